@@ -1,0 +1,399 @@
+"""Make pracmln 1.2.4 import and run on Python 3.11 with numpy 2, headless.
+
+pracmln's last release (May 2019) predates Python 3.9; this module repairs it
+from the outside, at import time, without touching site-packages.  It is
+applied by importing any of this project's packages (each imports
+:mod:`pracmln_fastexact`, whose first act is ``from . import compat``).
+
+The items follow the table C1..C11 of the project's audit notes
+(``shared/docs/pracmln-on-python311.md``, section 0):
+
+=====  ===============================================================
+C1     ``tkinter.filedialog.StringVar`` (removed in 3.9) -- set before
+       pracmln is imported.
+C2     ``collections.Mapping``/``Iterable`` in ``utils.project``.
+C3     unhashable logic classes -- identity hashing (a string hash would
+       merge distinct ground formulas that print alike, losing weights).
+C4     ``sys`` missing in ``mlnlearn``.
+C5     ``e.message`` in ``parse_db`` hides every .db parse error.
+C6     the GUI settings folder does not exist after a root build.
+C7     MCSAT's KeyError for ground formulas whose CNF is a constant.
+C8     SAMaxWalkSAT grounding only negative-weight formulas.
+C9     GibbsSampler resampling evidence atoms.
+C10    mpmath is a hard dependency (checked with a clear message).
+C11    ``colorize`` printing ``{''}`` with colored >= 2.
+=====  ===============================================================
+
+Also: WCSPInference fails with a clear message when toulbar2 is absent.
+
+Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
+"""
+from __future__ import annotations
+
+import collections.abc
+import functools
+import importlib.util
+import os
+import sys
+import types
+from typing import Callable
+
+APPLIED: list[str] = []
+
+
+class PracmlnUnavailable(ImportError):
+    """pracmln cannot be imported in this environment."""
+
+
+def _patch_tkinter_stringvar() -> None:
+    """C1: pracmln.mlnquery imports StringVar from tkinter.filedialog."""
+    try:
+        import tkinter
+        import tkinter.filedialog
+    except ImportError as exc:  # pragma: no cover - depends on the Python build
+        raise PracmlnUnavailable(
+            "pracmln imports tkinter even for headless use, but this Python has no "
+            "tkinter (install your distribution's python3-tk / Tk 8.6)") from exc
+    if not hasattr(tkinter.filedialog, "StringVar"):
+        tkinter.filedialog.StringVar = tkinter.StringVar
+    APPLIED.append("C1")
+
+
+def _check_mpmath() -> None:
+    """C10: without mpmath, pracmln.mln.util never defines fsum/exp/log."""
+    if importlib.util.find_spec("mpmath") is None:
+        raise PracmlnUnavailable("pracmln needs mpmath (pip install mpmath)")
+    APPLIED.append("C10")
+
+
+def _replace_everywhere(old: Callable, new: Callable) -> None:
+    """Rebind every pracmln module global that refers to ``old``."""
+    for name, module in list(sys.modules.items()):
+        if not name.startswith("pracmln") or module is None:
+            continue
+        for attr, value in list(vars(module).items()):
+            if value is old:
+                setattr(module, attr, new)
+
+
+def _patch_collections() -> None:
+    """C2: utils.project.convert uses collections.Mapping/Iterable."""
+    from pracmln.utils import project
+
+    shim = types.SimpleNamespace(Mapping=collections.abc.Mapping,
+                                 Iterable=collections.abc.Iterable)
+    project.collections = shim
+    APPLIED.append("C2")
+
+
+def _patch_hashing() -> None:
+    """C3: classes defining __eq__ without __hash__ are unhashable in Python 3."""
+    from pracmln.logic.common import Logic
+    from pracmln.logic.fol import FirstOrderLogic
+    from pracmln.logic.fuzzy import FuzzyLogic
+
+    for owner in (Logic, FirstOrderLogic, FuzzyLogic):
+        for value in vars(owner).values():
+            if isinstance(value, type) and value.__hash__ is None:
+                value.__hash__ = object.__hash__
+    APPLIED.append("C3")
+
+
+def _patch_mlnlearn_sys() -> None:
+    """C4: mlnlearn uses sys, which `from tkinter import *` no longer provides."""
+    from pracmln import mlnlearn, mlnquery
+
+    for module in (mlnlearn, mlnquery):
+        if not hasattr(module, "sys"):
+            module.sys = sys
+    APPLIED.append("C4")
+
+
+def _patch_parse_db() -> None:
+    """C5: report .db parse errors as MLNParsingError instead of AttributeError."""
+    from pracmln.mln import database
+    from pracmln.mln.errors import MLNParsingError
+
+    original = database.parse_db
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def parse_db(*args, **kwargs):
+        try:
+            return original(*args, **kwargs)
+        except AttributeError as exc:
+            cause = exc.__context__
+            if "message" not in str(exc) or cause is None:
+                raise
+            raise MLNParsingError(f"cannot parse database: {cause}") from cause
+
+    parse_db._robot_memory_patched = True
+    # parse_db prints the swallowed traceback before failing; keep stderr clean.
+    database.traceback = types.SimpleNamespace(print_exc=lambda *a, **k: None)
+    _replace_everywhere(original, parse_db)
+    APPLIED.append("C5")
+
+
+def _patch_config_dump() -> None:
+    """C6: PRACMLNConfig.dump fails when pracmln's user data folder is missing."""
+    from pracmln.utils.project import PRACMLNConfig
+
+    original = PRACMLNConfig.dump
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def dump(self):
+        if self.config_file is not None and self.config_file.project is None:
+            os.makedirs(self.config_file.resolve_path(), exist_ok=True)
+        return original(self)
+
+    dump._robot_memory_patched = True
+    PRACMLNConfig.dump = dump
+    APPLIED.append("C6")
+
+
+def _patch_mcsat() -> None:
+    """C7: drop ground formulas whose CNF became a constant from MCSAT's KB.
+
+    ``MCSAT._initkb`` keeps them in ``gndformulas`` without clause indices, so
+    ``_satisfy_subset`` looks up a missing key.  A constant formula only adds a
+    constant factor (true) or, if hard and false, makes the evidence
+    impossible, which is reported as such.
+    """
+    from pracmln.logic.common import Logic
+    from pracmln.mln.errors import SatisfiabilityException
+    from pracmln.mln.inference.mcsat import MCSAT
+
+    original = MCSAT._initkb
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def _initkb(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        keep = []
+        for i, gf in enumerate(self.gndformulas):
+            if i in self.gf2clauseidx:
+                keep.append(i)
+            elif (isinstance(gf, Logic.TrueFalse) and gf.ishard and gf.truth() == 0):
+                raise SatisfiabilityException(
+                    "MLN is unsatisfiable: a hard formula is false given the evidence")
+        self.gf2clauseidx = {new: self.gf2clauseidx[old] for new, old in enumerate(keep)}
+        self.gndformulas = [self.gndformulas[i] for i in keep]
+
+    _initkb._robot_memory_patched = True
+    MCSAT._initkb = _initkb
+    APPLIED.append("C7")
+
+
+def _patch_maxwalksat() -> None:
+    """C8: SAMaxWalkSAT must ground positive and hard formulas too.
+
+    The original constructor only collects ``negate(f)`` for ``f.weight < 0``.
+    We let it run on a formula list where positive and hard formulas pass
+    unchanged and negative ones are negated with a positive weight.
+    """
+    from pracmln.mln.inference import maxwalk
+
+    original = maxwalk.SAMaxWalkSAT.__init__
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def __init__(self, mrf, queries=maxwalk.ALL, state=None, **params):
+        grounder_cls = maxwalk.FastConjunctionGrounding
+
+        def grounder(mrf_, formulas, **kwargs):
+            fixed = []
+            for f in mrf.formulas:
+                if f.weight < 0:
+                    neg = mrf.mln.logic.negate(f)
+                    neg.weight = -f.weight
+                    fixed.append(neg.nnf())
+                else:
+                    fixed.append(f)
+            return grounder_cls(mrf, formulas=fixed, **kwargs)
+
+        maxwalk.FastConjunctionGrounding = grounder
+        try:
+            original(self, mrf, queries, state, **params)
+        finally:
+            maxwalk.FastConjunctionGrounding = grounder_cls
+
+    __init__._robot_memory_patched = True
+    maxwalk.SAMaxWalkSAT.__init__ = __init__
+    APPLIED.append("C8")
+
+
+def _patch_gibbs() -> None:
+    """C9: GibbsSampler must not resample atoms fixed by the evidence.
+
+    ``Chain.step`` skips a variable only when it has a single value at all;
+    ``_valueprobs`` marks impossible values only for variables that occur in a
+    ground formula.  We compute the admissible values given the evidence for
+    every variable and keep determined variables fixed.
+    """
+    import numpy
+
+    from pracmln.mln.inference.gibbs import GibbsSampler
+
+    chain = GibbsSampler.Chain
+    if getattr(chain.step, "_robot_memory_patched", False):
+        return
+
+    def _valueprobs(self, var, world):
+        evidence = self.infer.mrf.evidence
+        possible = {i for i, _ in var.itervalues(evidence)}
+        sums = [0.0 if i in possible else None for i in range(var.valuecount())]
+        for gf in self.infer.var2gf[var.idx]:
+            for i, value in var.itervalues(evidence):
+                if sums[i] is None:
+                    continue
+                truth = gf(var.setval(value, list(world)))
+                if gf.ishard:
+                    if truth == 0:
+                        sums[i] = None
+                else:
+                    sums[i] += gf.weight * truth
+        finite = [s for s in sums if s is not None]
+        top = max(finite)
+        expsums = numpy.array([numpy.exp(s - top) if s is not None else 0.0 for s in sums])
+        return expsums / expsums.sum()
+
+    def step(self):
+        import random
+
+        mrf = self.infer.mrf
+        for var in mrf.variables:
+            if var.valuecount(mrf.evidence) == 1:
+                continue
+            probs = self._valueprobs(var, self.state)
+            values = list(var.values())
+            r = random.uniform(0, 1)
+            idx, acc = 0, probs[0]
+            while r > acc and idx + 1 < len(probs):
+                idx += 1
+                acc += probs[idx]
+            var.setval(values[idx], self.state)
+        self.update(self.state)
+
+    step._robot_memory_patched = True
+    chain._valueprobs = _valueprobs
+    chain.step = step
+    APPLIED.append("C9")
+
+
+def _patch_colorize() -> None:
+    """C11: colored >= 2 changed ``stylize``; build the escape codes ourselves."""
+    import colored
+
+    from pracmln.mln import util
+
+    original = util.colorize
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def colorize(message, format, color=False):
+        if color is False:
+            return message
+        bg, fg, bold = format
+        codes = []
+        if bold:
+            codes.append(colored.attr("bold"))
+        if bg:
+            codes.append(colored.bg(bg))
+        if fg:
+            codes.append(colored.fg(fg))
+        if not codes:
+            return message
+        return "".join(codes) + message + colored.attr("reset")
+
+    colorize._robot_memory_patched = True
+    _replace_everywhere(original, colorize)
+    APPLIED.append("C11")
+
+
+def toulbar2_available() -> bool:
+    """True when pracmln's WCSP solver binary can be executed."""
+    from pracmln.wcsp import wcsp
+
+    return wcsp.is_executable(wcsp._tb2path) is not None
+
+
+def _patch_wcsp() -> None:
+    """WCSPInference: use a toulbar2 from PATH if pracmln's copy is missing, and
+    fail with a clear message before grounding when there is none at all."""
+    import shutil
+
+    from pracmln.mln.inference.wcspinfer import WCSPInference
+    from pracmln.wcsp import wcsp
+
+    if wcsp.is_executable(wcsp._tb2path) is None:
+        found = shutil.which("toulbar2")
+        if found:
+            wcsp._tb2path = found
+    original = WCSPInference.__init__
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def __init__(self, *args, **kwargs):
+        if not toulbar2_available():
+            raise RuntimeError(
+                "WCSPInference needs the toulbar2 solver, which was not found "
+                f"(looked for {wcsp._tb2path} and for toulbar2 on PATH). "
+                "Reinstall pracmln with `make` (its build copies toulbar2 into "
+                "pracmln's data folder) or install Debian's toulbar2 package.")
+        original(self, *args, **kwargs)
+
+    __init__._robot_memory_patched = True
+    WCSPInference.__init__ = __init__
+    APPLIED.append("wcsp")
+
+
+def _quiet_pracmln_import():
+    """pracmln logs a toulbar2 error at import when the solver is missing; we
+    report that ourselves, on use, so keep the import silent."""
+    import logging
+
+    class _DropToulbarNotice(logging.Filter):
+        def filter(self, record):
+            return "toulbar2 was expected" not in record.getMessage()
+
+    notice = _DropToulbarNotice()
+    logging.getLogger().addFilter(notice)
+    for handler in logging.getLogger().handlers:
+        handler.addFilter(notice)
+    return notice
+
+
+def apply() -> None:
+    """Apply every patch (idempotent); import pracmln on the way."""
+    if "pracmln" in sys.modules and "C1" in APPLIED and len(APPLIED) > 5:
+        return
+    APPLIED.clear()
+    _patch_tkinter_stringvar()
+    _check_mpmath()
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        _quiet_pracmln_import()
+        import pracmln  # noqa: F401  (imports every module we patch)
+        import pracmln.mlnlearn  # noqa: F401
+    _patch_collections()
+    _patch_hashing()
+    _patch_mlnlearn_sys()
+    _patch_parse_db()
+    _patch_config_dump()
+    _patch_mcsat()
+    _patch_maxwalksat()
+    _patch_gibbs()
+    _patch_colorize()
+    _patch_wcsp()
+
+
+apply()

@@ -1,0 +1,1 @@
+"""The ``robot-memory`` command line: one subcommand module per package."""

@@ -1,0 +1,15 @@
+"""Shared fixtures.  Importing pracmln_fastexact applies the compat layer."""
+import os
+import random
+
+import pytest
+
+import pracmln_fastexact  # noqa: F401
+
+
+@pytest.fixture(autouse=True)
+def _isolated_pracmln_home(tmp_path, monkeypatch):
+    """Keep pracmln's GUI settings file (under XDG_DATA_HOME) out of the user's home."""
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "xdg"))
+    random.seed(0)
+    yield

@@ -1,0 +1,185 @@
+"""pracmln 1.2.4 on Python 3.11 through pracmln_fastexact.compat (issue: foundation).
+
+Every registered inference method answers P(Likes(Marc,Pizza) | CSS(Marc)) on
+thesis listing 2.5 with human={Marc,Svenja}, meal={Pizza}; the reference is
+computed here by enumerating the 16 worlds of table 2.1 (equation 2.5).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import random
+
+import pytest
+
+from pracmln import MLN, Database, MLNQuery
+from pracmln.mln.database import parse_db
+from pracmln.mln.errors import MLNParsingError
+from pracmln_fastexact import compat
+from robot_memory_cli.demo import example_path
+
+W_CS_LIKES, W_CS_NOT, W_NOT_LIKES, W_NOT_NOT = 6.197, 4.0, 9.794, 9.794
+
+
+def world_logweight(cs: dict, likes: dict) -> float:
+    total = 0.0
+    for person in ("Marc", "Svenja"):
+        c, l = cs[person], likes[person]
+        total += {(1, 1): W_CS_LIKES, (1, 0): W_CS_NOT,
+                  (0, 1): W_NOT_LIKES, (0, 0): W_NOT_NOT}[(c, l)]
+    return total
+
+
+def all_worlds():
+    for cm, cs_, lm, ls in itertools.product((0, 1), repeat=4):
+        yield {"Marc": cm, "Svenja": cs_}, {"Marc": lm, "Svenja": ls}
+
+
+def hand_probability() -> float:
+    """Equation 2.5 over the worlds 9..16 of table 2.1 (CSS(Marc) true)."""
+    num = den = 0.0
+    for cs, likes in all_worlds():
+        if not cs["Marc"]:
+            continue
+        weight = math.exp(world_logweight(cs, likes))
+        den += weight
+        num += weight * likes["Marc"]
+    return num / den
+
+
+@pytest.fixture(scope="module")
+def pizza():
+    mln = MLN.load(example_path("pizza.mln"), grammar="StandardGrammar")
+    db = Database.load(mln, example_path("pizza.db"))[0]
+    return mln, db
+
+
+def run(pizza, method, queries="Likes", **params):
+    mln, db = pizza
+    random.seed(0)
+    return MLNQuery(mln=mln, db=db, method=method, queries=queries,
+                    multicore=False, verbose=False, **params).run().results
+
+
+def test_hand_value_matches_thesis():
+    assert hand_probability() == pytest.approx(0.89998, abs=1e-5)
+
+
+def test_every_item_of_the_audit_table_is_applied():
+    assert set(compat.APPLIED) >= {f"C{i}" for i in range(1, 12)}
+
+
+def test_enumeration_ask_is_exact(pizza):
+    assert run(pizza, "EnumerationAsk")["Likes(Marc,Pizza)"] == pytest.approx(
+        hand_probability(), abs=1e-6)
+
+
+@pytest.mark.parametrize("method,params", [
+    ("MCSAT", {"maxsteps": 5000, "rndseed": 0}),
+    ("GibbsSampler", {"maxsteps": 5000}),
+])
+def test_sampling_methods_are_close(pizza, method, params):
+    assert run(pizza, method, **params)["Likes(Marc,Pizza)"] == pytest.approx(
+        hand_probability(), abs=0.05)
+
+
+def test_gibbs_keeps_evidence_fixed(pizza):
+    """C9: an evidence atom has marginal 1, not about 0.5."""
+    results = run(pizza, "GibbsSampler", queries="ComputerScienceStudent", maxsteps=300)
+    assert results["ComputerScienceStudent(Marc)"] == 1.0
+
+
+@pytest.mark.parametrize("method", ["SAMaxWalkSAT", "WCSPInference"])
+def test_map_methods_return_a_most_probable_world(pizza, method):
+    if method == "WCSPInference" and not compat.toulbar2_available():
+        pytest.fail("toulbar2 must be installed by `make` (pracmln's build copies it)")
+    results = run(pizza, method, queries="Likes,ComputerScienceStudent")
+    cs = {p: int(results[f"ComputerScienceStudent({p})"]) for p in ("Marc", "Svenja")}
+    likes = {p: int(results[f"Likes({p},Pizza)"]) for p in ("Marc", "Svenja")}
+    assert cs["Marc"] == 1  # evidence
+    best = max(world_logweight(c, l) for c, l in all_worlds() if c["Marc"])
+    assert world_logweight(cs, likes) == pytest.approx(best)
+
+
+def test_maxwalksat_sees_positive_formulas(pizza):
+    """C8: with only positive weights the answer used to be a random world."""
+    answers = {run(pizza, "SAMaxWalkSAT")["Likes(Marc,Pizza)"] for _ in range(5)}
+    assert answers == {1}
+
+
+def test_mcsat_survives_constant_cnf_formulas():
+    """C7: a ground formula made constant by the evidence used to raise KeyError."""
+    mln = MLN(grammar="StandardGrammar")
+    mln << "a(dom)"
+    mln << "b(dom)"
+    mln << "1.0 a(x) v b(x)"
+    mln << "1.5 a(x)"
+    db = parse_db(mln, "dom = {X, Y}\nb(X)\n")[0]
+    random.seed(1)
+    results = MLNQuery(mln=mln, db=db, method="MCSAT", queries="a", maxsteps=3000,
+                       multicore=False, verbose=False).run().results
+    # worlds of (a(Y), b(Y)): 11 and 10 weigh e^2.5, 01 weighs e^1, 00 weighs 1
+    expected = 2 * math.exp(2.5) / (2 * math.exp(2.5) + math.exp(1.0) + 1.0)
+    assert results["a(Y)"] == pytest.approx(expected, abs=0.05)
+
+
+def test_db_parse_errors_are_readable():
+    """C5: a bad .db line raises MLNParsingError with the reason, not AttributeError."""
+    mln = MLN(grammar="StandardGrammar")
+    mln << "a(dom)"
+    with pytest.raises(MLNParsingError, match="cannot parse"):
+        parse_db(mln, "dom = {X}\na(X,,)\n")
+
+
+def test_gui_config_dump_creates_its_folder(tmp_path):
+    """C2 and C6: PRACMLNConfig reads back and dumps into a missing folder."""
+    from pracmln.utils.project import PRACMLNConfig
+    from pracmln.mlnquery import DEFAULT_CONFIG
+
+    conf = PRACMLNConfig(DEFAULT_CONFIG)
+    conf["prev_query_path"] = str(tmp_path)
+    conf.dump()
+    again = PRACMLNConfig(DEFAULT_CONFIG)
+    assert again["prev_query_path"] == str(tmp_path)
+
+
+def test_logic_objects_hash_by_identity():
+    """C3: distinct ground formulas that print alike stay distinct in a set."""
+    mln = MLN(grammar="StandardGrammar")
+    mln << "a(dom)"
+    mln << "1 a(x)"
+    db = parse_db(mln, "dom = {X}\n")[0]
+    mrf = mln.materialize(db).ground(db)
+    lit1 = mln.logic.gnd_lit(mrf.gndatom("a(X)"), negated=False, mln=mln)
+    lit2 = mln.logic.gnd_lit(mrf.gndatom("a(X)"), negated=False, mln=mln)
+    assert lit1 == lit2 and len({lit1, lit2}) == 2
+
+
+def test_colorize_prints_no_set_braces():
+    """C11."""
+    from pracmln.mln.util import colorize
+
+    text = colorize("hello", (None, "red", True), True)
+    assert "{" not in text and "hello" in text
+
+
+def test_wcsp_without_toulbar2_fails_clearly(pizza, monkeypatch):
+    from pracmln.wcsp import wcsp
+
+    monkeypatch.setattr(wcsp, "_tb2path", "/nonexistent/toulbar2")
+    with pytest.raises(RuntimeError, match="toulbar2"):
+        run(pizza, "WCSPInference")
+
+
+@pytest.mark.parametrize("method", ["LL", "BPLL", "CLL"])
+def test_learner_recovers_weight(method):
+    """Independent atoms a(X1), a(X2), !a(X3): the ML weight is ln(2/1)."""
+    from pracmln import MLNLearn
+
+    mln = MLN(grammar="StandardGrammar")
+    mln << "a(dom)"
+    mln << "0 a(x)"
+    db = parse_db(mln, "dom = {X1, X2, X3}\na(X1)\na(X2)\n!a(X3)\n")[0]
+    learned = MLNLearn(mln=mln, db=[db], method=method, multicore=False,
+                       verbose=False).run()
+    assert learned.formulas[0].weight == pytest.approx(math.log(2), abs=1e-3)
