@@ -1,0 +1,99 @@
+"""Designators: CRAM's nested key/value descriptions, as an immutable value.
+
+A designator has a *kind* (``object``, ``location``, ``action``, ``human`` or
+``unknown``) and an ordered tuple of properties; a property's value is either
+a text or another designator.  Keys are kept as CRAM writes them in logs
+(upper case, e.g. ``TYPE``, ``AT``, ``ON``).
+
+:meth:`Designator.flatten` implements the key flattening of thesis section
+4.6 (and section 5.10 of the log-format spec): nested designators are merged
+into one, the path to each property is encoded in its key, e.g.::
+
+    >>> mug = Designator("object", (("TYPE", "MUG"),
+    ...     ("AT", Designator("location", (("ON", "Cupboard"),
+    ...                                    ("NAME", "kitchen_sink_block"))))))
+    >>> mug.flatten()
+    (('object.TYPE', 'MUG'), ('object.AT::location.ON', 'Cupboard'), ('object.AT::location.NAME', 'kitchen_sink_block'))
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterator, Union
+
+KINDS = ("object", "location", "action", "human", "unknown")
+
+Value = Union[str, "Designator"]
+
+
+@dataclass(frozen=True)
+class Designator:
+    """An immutable designator: ``kind`` plus ordered ``(key, value)`` pairs."""
+
+    kind: str
+    properties: tuple[tuple[str, Value], ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown designator kind {self.kind!r}; expected one of {KINDS}")
+        props = tuple((str(k), v) for k, v in self.properties)
+        for key, value in props:
+            if not isinstance(value, (str, Designator)):
+                raise TypeError(f"property {key!r}: value must be str or Designator, "
+                                f"not {type(value).__name__}")
+        object.__setattr__(self, "properties", props)
+
+    def get(self, key: str, default: Value | None = None) -> Value | None:
+        """The first value stored under ``key`` (keys may repeat)."""
+        for k, v in self.properties:
+            if k == key:
+                return v
+        return default
+
+    def keys(self) -> list[str]:
+        return [k for k, _ in self.properties]
+
+    def with_property(self, key: str, value: Value) -> "Designator":
+        """A copy with ``(key, value)`` appended."""
+        return Designator(self.kind, self.properties + ((key, value),))
+
+    def iter_flat(self, prefix: str = "") -> Iterator[tuple[str, str]]:
+        head = f"{prefix}::{self.kind}." if prefix else f"{self.kind}."
+        for key, value in self.properties:
+            if isinstance(value, Designator):
+                yield from value.iter_flat(head + key)
+            else:
+                yield head + key, value
+
+    def flatten(self) -> tuple[tuple[str, str], ...]:
+        """All leaf properties as ``(flattened key, text)`` pairs, in order."""
+        return tuple(self.iter_flat())
+
+    @classmethod
+    def from_flat(cls, pairs: "list[tuple[str, str]] | tuple[tuple[str, str], ...]") -> "Designator":
+        """Rebuild a designator from flattened pairs (inverse of :meth:`flatten`).
+
+        Nested designators are merged by path, so the result has one
+        sub-designator per distinct path prefix, in first-seen order.
+        """
+        if not pairs:
+            raise ValueError("cannot rebuild a designator from no properties")
+        kinds = {key.split("::", 1)[0].split(".", 1)[0] for key, _ in pairs}
+        if len(kinds) != 1:
+            raise ValueError(f"flattened keys disagree on the designator kind: {sorted(kinds)}")
+        kind = kinds.pop()
+        groups: dict[str, list[tuple[str, str]]] = {}
+        order: list[tuple[str, object]] = []
+        for key, value in pairs:
+            head, _, rest = key.partition(".")
+            if head != kind or not rest:
+                raise ValueError(f"malformed flattened key {key!r}")
+            prop, sep, sub = rest.partition("::")
+            if sep:
+                if prop not in groups:
+                    groups[prop] = []
+                    order.append((prop, groups[prop]))
+                groups[prop].append((sub, value))
+            else:
+                order.append((prop, value))
+        props = tuple((k, cls.from_flat(v) if isinstance(v, list) else v) for k, v in order)
+        return cls(kind, props)
