@@ -1,6 +1,34 @@
 """FastExact: exact inference for conjunctive Markov logic networks (thesis ch. 5),
 as a pracmln inference method, plus the compatibility layer that makes
-pracmln 1.2.4 work on Python 3.11 (:mod:`pracmln_fastexact.compat`)."""
+pracmln 1.2.4 work on Python 3.11 (:mod:`pracmln_fastexact.compat`).
+
+Importing this package registers the method id ``FastExact`` in
+``pracmln.mln.methods.InferenceMethods``, so ``MLNQuery(method='FastExact')``
+and pracmln's query GUI offer it.
+"""
 from . import compat  # noqa: F401  (must run before anything imports pracmln)
+from .grounding import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
+from .inference import FastExact
 
 __version__ = "0.1.0"
+__all__ = ["FastExact", "ConjunctionGrounder", "FastExactGrounding", "NotConjunctiveError",
+           "register"]
+
+METHOD_ID = "FastExact"
+METHOD_NAME = "FastExact (exact, conjunctive MLNs)"
+
+
+def register() -> None:
+    """Add FastExact to pracmln's inference methods (idempotent).
+
+    pracmln's modules share one ``InferenceMethods`` object, so its three
+    dicts are extended in place (see the pracmln notes, section 8).
+    """
+    from pracmln.mln.methods import InferenceMethods
+
+    InferenceMethods.id2clazz[METHOD_ID] = FastExact
+    InferenceMethods.id2name[METHOD_ID] = METHOD_NAME
+    InferenceMethods.name2id[METHOD_NAME] = METHOD_ID
+
+
+register()

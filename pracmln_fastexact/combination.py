@@ -1,0 +1,186 @@
+"""Combining ground formulas and counting their worlds (thesis 5.1.2 - 5.1.4).
+
+Given the ground conjunctions of one independent component (already
+conjoined with the evidence), this module
+
+1. builds the *compatibility graph* -- an edge joins two ground formulas that
+   some world satisfies together (figure 5.4) -- with networkx, whose maximal
+   cliques bound the combinations that can exist;
+2. enumerates every *consistent combination*: every set of ground formulas
+   that some world satisfies jointly (table 5.3), each exactly once, by a
+   depth-first search over the graph that extends a combination only with
+   later neighbours of all its members and prunes as soon as the joint
+   conjunction admits no world (pairwise compatibility is not enough for
+   functional blocks);
+3. counts the worlds of each combination exactly (Python integers): the
+   "maximum number of worlds" of table 5.3;
+4. turns these into the worlds in which *exactly* that combination holds --
+   the containment step of table 5.4 -- by the superset Moebius transform on
+   the (downward-closed) family of combinations;
+5. sums equation 5.3, ``|X_f| + sum_c a(c) exp(sum of weights)``, in log space.
+
+Numerators for any number of queries are computed in the same pass: each
+combination also carries the number of its worlds that satisfy each query.
+
+Example (listing 5.3 with the evidence of listing 5.4, see the tests for the
+whole of table 5.4)::
+
+    >>> from pracmln_fastexact.worldspace import WorldSpace
+    >>> space = WorldSpace.from_blocks([("binary", 1)] * 3, [None] * 3)
+    >>> formulas = [(1.0, {0: (True, 1)}), (2.0, {0: (True, 0)})]
+    >>> table = world_table(space, formulas, [0, 1, 2])
+    >>> sorted((c, n) for c, n in table.items())
+    [((), 0), ((0,), 4), ((1,), 4)]
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import networkx as nx
+import numpy as np
+
+from .worldspace import Term, WorldSpace
+
+#: A ground formula of a component: (weight, term); weight -inf forbids its worlds.
+WeightedTerm = tuple
+
+
+def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> nx.Graph:
+    """Nodes are formula indices; an edge means "satisfiable together"."""
+    graph = nx.Graph()
+    graph.add_nodes_from(range(len(formulas)))
+    by_variable: dict[int, list[int]] = {}
+    for i, (_, term) in enumerate(formulas):
+        for v in term:
+            by_variable.setdefault(v, []).append(i)
+    sharing: dict[int, set] = {i: set() for i in range(len(formulas))}
+    for members in by_variable.values():
+        for i in members:
+            sharing[i].update(members)
+    for i in range(len(formulas)):
+        for j in range(i + 1, len(formulas)):
+            if j not in sharing[i] or space.conjoin(formulas[i][1], formulas[j][1]) is not None:
+                graph.add_edge(i, j)
+    return graph
+
+
+def combination_estimate(graph: nx.Graph, cap: float = 1e12) -> float:
+    """An upper bound on the number of combinations: sum over the maximal
+    cliques (networkx) of 2**size."""
+    total = 1.0
+    for clique in nx.find_cliques(graph):
+        total += 2.0 ** min(len(clique), 60)
+        if total > cap:
+            return cap
+    return total
+
+
+def _factor(space: WorldSpace, term: Term, v: int) -> int:
+    return space.count(v, term.get(v))
+
+
+def consistent_combinations(space: WorldSpace, formulas: Sequence[WeightedTerm],
+                            variables: Sequence[int], graph: Optional[nx.Graph] = None):
+    """Every consistent combination with its merged term and world count.
+
+    Returns a dict ``{formula indices (sorted tuple): (term, count)}``; the
+    empty combination maps to all worlds over ``variables``.
+    """
+    graph = compatibility_graph(space, formulas) if graph is None else graph
+    later = {i: sorted(j for j in graph[i] if j > i) for i in graph}
+    table = {(): ({}, space.total_worlds(variables))}
+    stack = [((), {}, table[()][1], sorted(graph.nodes))]
+    while stack:
+        combo, term, count, candidates = stack.pop()
+        for pos, j in enumerate(candidates):
+            extra = formulas[j][1]
+            merged = space.conjoin(term, extra)
+            if merged is None:
+                continue
+            new_count = count
+            for v in extra:
+                new_count = new_count // _factor(space, term, v) * _factor(space, merged, v)
+            if new_count == 0:
+                continue
+            new_combo = combo + (j,)
+            table[new_combo] = (merged, new_count)
+            neighbours = later[j]
+            rest = [k for k in candidates[pos + 1:] if k in graph[j]] if combo else neighbours
+            if rest:
+                stack.append((new_combo, merged, new_count, rest))
+    return table
+
+
+def exact_counts(table: dict, columns: np.ndarray) -> np.ndarray:
+    """Superset Moebius transform: from "worlds where at least combination c
+    holds" to "worlds where exactly c holds" (thesis table 5.4).
+
+    ``columns`` has one row per entry of ``table`` (same order) holding
+    integer counts (object dtype); the transform is applied to each column.
+    """
+    keys = list(table)
+    index = {k: i for i, k in enumerate(keys)}
+    out = columns.copy()
+    members: dict[int, list[int]] = {}
+    for i, k in enumerate(keys):
+        for e in k:
+            members.setdefault(e, []).append(i)
+    for e, rows in members.items():
+        for i in rows:
+            k = keys[i]
+            out[index[tuple(x for x in k if x != e)]] -= out[i]
+    return out
+
+
+def world_table(space: WorldSpace, formulas: Sequence[WeightedTerm],
+                variables: Sequence[int]) -> dict:
+    """Worlds in which exactly each combination holds (table 5.4's last column)."""
+    table = consistent_combinations(space, formulas, variables)
+    counts = np.array([[n] for _, n in table.values()], dtype=object)
+    exact = exact_counts(table, counts)
+    return {k: int(exact[i, 0]) for i, k in enumerate(table)}
+
+
+def count_with(space: WorldSpace, term: Term, count: int, query: Sequence[Term]) -> int:
+    """Worlds of a combination (``term``, ``count``) that also satisfy a query
+    given as pairwise disjoint terms."""
+    total = 0
+    for q in query:
+        merged = space.conjoin(term, q)
+        if merged is None:
+            continue
+        n = count
+        for v in q:
+            n = n // _factor(space, term, v) * _factor(space, merged, v)
+        total += n
+    return total
+
+
+def log_sums(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int],
+             queries: Sequence[Sequence[Term]], graph: Optional[nx.Graph] = None):
+    """ln of equation 5.3's sum over the component, and of each query's numerator.
+
+    Returns ``(log_z, [log_numerator...], number_of_combinations)``; a
+    numerator of no world is ``-inf``.
+    """
+    table = consistent_combinations(space, formulas, variables, graph)
+    rows = []
+    for term, count in table.values():
+        rows.append([count] + [count_with(space, term, count, q) for q in queries])
+    exact = exact_counts(table, np.array(rows, dtype=object))
+    logw = np.array([sum(formulas[i][0] for i in combo) for combo in table], dtype=float)
+    results = []
+    for col in range(exact.shape[1]):
+        results.append(_logsumexp_counts(exact[:, col], logw))
+    return results[0], results[1:], len(table)
+
+
+def _logsumexp_counts(counts: np.ndarray, logw: np.ndarray) -> float:
+    """ln sum_i counts[i] * exp(logw[i]) for non-negative integer counts."""
+    terms = [math.log(int(n)) + w for n, w in zip(counts, logw)
+             if n > 0 and w != -math.inf]
+    if not terms:
+        return -math.inf
+    top = max(terms)
+    return top + math.log(math.fsum(math.exp(t - top) for t in terms))

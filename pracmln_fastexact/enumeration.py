@@ -1,0 +1,159 @@
+"""Exact enumeration in log space: FastExact's second route and its fallback.
+
+Two enumerations live here:
+
+* :func:`log_sums_by_classes` -- for a component of conjunctive ground
+  formulas.  Values of a variable that no formula or query mentions are
+  interchangeable, so each variable's values are grouped into *classes* (each
+  mentioned value alone, all others together with their multiplicity) and
+  only the product of classes is enumerated, vectorised with numpy.  It is
+  exact, and much cheaper than combining formulas when many formulas overlap
+  (the thesis measured its algorithm 46x slower than plain enumeration on
+  pracmln's taxonomies example; see ``FastExact``'s route choice).
+* :func:`log_enumeration_ask` -- pracmln's EnumerationAsk in log space, for
+  MLNs FastExact cannot count (formulas that are not conjunctions, fuzzy
+  evidence); enabled with ``fallback=True``.  Unlike EnumerationAsk it does
+  not overflow once a world's weight sum passes ~709.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from .worldspace import Term, WorldSpace
+
+#: Above this many class combinations the class enumeration is not attempted.
+MAX_STATES = 4_000_000
+
+
+def _mentioned(space: WorldSpace, terms, v: int) -> set:
+    codes = set()
+    for term in terms:
+        c = term.get(v)
+        if c is not None:
+            codes.update((c[1],) if c[0] else c[1])
+    return codes & space.allowed[v]
+
+
+def value_classes(space: WorldSpace, formulas, variables, queries):
+    """Per variable: (representative codes, multiplicities)."""
+    terms = [t for _, t in formulas] + [t for q in queries for t in q]
+    classes = []
+    for v in variables:
+        mentioned = sorted(_mentioned(space, terms, v))
+        reps, sizes = list(mentioned), [1] * len(mentioned)
+        rest = sorted(space.allowed[v] - set(mentioned))
+        if rest:
+            reps.append(rest[0])
+            sizes.append(len(rest))
+        classes.append((reps, sizes))
+    return classes
+
+
+def class_enumeration_cost(space: WorldSpace, formulas, variables, queries) -> float:
+    """Number of class combinations times the formulas and queries to test."""
+    states = 1.0
+    for reps, _ in value_classes(space, formulas, variables, queries):
+        states *= len(reps)
+    return states * (len(formulas) + len(queries) + 1)
+
+
+def _satisfied(space: WorldSpace, term: Term, axes: dict, reps) -> np.ndarray:
+    """Boolean array over the class grid: where ``term`` holds."""
+    shape = [len(r) for r, _ in reps]
+    mask = np.ones([1] * len(shape), dtype=bool)
+    for v, c in term.items():
+        axis = axes[v]
+        codes = reps[axis][0]
+        ok = np.array([(code == c[1]) if c[0] else (code not in c[1]) for code in codes])
+        view = [1] * len(shape)
+        view[axis] = len(codes)
+        mask = mask & ok.reshape(view)
+    return np.broadcast_to(mask, shape)
+
+
+def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
+                        queries: Sequence[Sequence[Term]]):
+    """Same contract as :func:`pracmln_fastexact.combination.log_sums`."""
+    variables = list(variables)
+    reps = value_classes(space, formulas, variables, queries)
+    shape = [len(r) for r, _ in reps]
+    axes = {v: i for i, v in enumerate(variables)}
+    logw = np.zeros(shape)
+    forbidden = np.zeros(shape, dtype=bool)
+    for weight, term in formulas:
+        sat = _satisfied(space, term, axes, reps)
+        if weight == -math.inf:
+            forbidden |= sat
+        else:
+            logw = logw + weight * sat
+    logmult = np.zeros(shape)
+    for i, (_, sizes) in enumerate(reps):
+        view = [1] * len(shape)
+        view[i] = len(sizes)
+        logmult = logmult + np.log(np.array(sizes, dtype=float)).reshape(view)
+    total = np.where(forbidden, -np.inf, logw + logmult)
+    log_z = _logsumexp(total)
+    numerators = []
+    for query in queries:
+        mask = np.zeros(shape, dtype=bool)
+        for term in query:
+            mask |= _satisfied(space, term, axes, reps)
+        numerators.append(_logsumexp(np.where(mask, total, -np.inf)))
+    return log_z, numerators, int(np.prod(shape))
+
+
+def _logsumexp(values: np.ndarray) -> float:
+    top = np.max(values)
+    if top == -np.inf:
+        return -math.inf
+    return float(top + np.log(np.sum(np.exp(values - top))))
+
+
+def log_enumeration_ask(inference) -> tuple[dict, float, int]:
+    """EnumerationAsk over every world of a pracmln inference, in log space.
+
+    Returns ``(results, log_z, worlds)`` with ``results`` keyed like
+    EnumerationAsk's.  Soft evidence (FirstOrderLogic with degrees of truth)
+    is not supported -- exactly as in EnumerationAsk's hard-evidence path,
+    fuzzy truth values of FuzzyLogic count with their degree.
+    """
+    from pracmln.mln.constants import HARD
+    from pracmln.mln.errors import SatisfiabilityException
+    from pracmln.mln.grounding.fastconj import FastConjunctionGrounding
+
+    mrf = inference.mrf
+    grounder = FastConjunctionGrounding(mrf, simplify=False, unsatfailure=False,
+                                        formulas=mrf.formulas, cache=None,
+                                        verbose=False, multicore=False)
+    gfs = list(grounder.itergroundings())
+    queries = inference.queries
+    log_world, log_query = [], [[] for _ in queries]
+    worlds = 0
+    for world in mrf.worlds():
+        worlds += 1
+        total = 0.0
+        for gf in gfs:
+            truth = gf(world)
+            if gf.weight == HARD:
+                if truth != 1:
+                    total = -math.inf
+                    break
+            elif truth:
+                total += truth * gf.weight
+        if total == -math.inf:
+            continue
+        log_world.append(total)
+        for i, q in enumerate(queries):
+            if q(world):
+                log_query[i].append(total)
+    if not log_world:
+        raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence "
+                                      "and the hard formulas")
+    log_z = _logsumexp(np.array(log_world))
+    results = {}
+    for q, values in zip(queries, log_query):
+        results[str(q)] = (math.exp(_logsumexp(np.array(values)) - log_z) if values else 0.0)
+    return results, log_z, worlds

@@ -1,0 +1,307 @@
+"""The improved conjunction grounder of thesis section 5.1.1 (table 5.2).
+
+For a formula that is a conjunction of literals (equality constraints and
+section-4.5-style negated existential quantifiers allowed), the grounder
+
+1. determines, per literal, the candidate ground atoms that can satisfy it
+   given the evidence and pracmln's functional (``!``) and soft-functional
+   (``?``) constraints (a positive literal on a block whose value the
+   evidence fixes elsewhere has no candidate);
+2. grounds the literal with the fewest candidates first (re-evaluated after
+   every binding);
+3. takes variable values only from the intersection of the candidates of the
+   literals that share the variable, using an index by argument position, so
+   incompatible values are never tried;
+4. expands a negated existential ``!(EXIST ?k,?v (cond ^ p(?d,?k,?v)))`` into
+   the negated atoms of ``p`` whose arguments satisfy ``cond`` -- instead of
+   pracmln's large disjunction.
+
+Literals the evidence makes true are left out of the ground conjunction; a
+grounding with a literal the evidence makes false is never produced.
+
+:class:`ConjunctionGrounder` yields ground conjunctions as lists of
+``(atom index, positive)``; :class:`FastExactGrounding` wraps it as a pracmln
+grounding factory, so other pracmln code can use it like
+``FastConjunctionGrounding``::
+
+    >>> grounder = FastExactGrounding(mrf, formulas=mrf.formulas)  # doctest: +SKIP
+    >>> for gf in grounder.itergroundings(): print(gf)             # doctest: +SKIP
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Iterator, Optional
+
+from pracmln.logic.common import Logic
+from pracmln.mln.grounding.default import DefaultGroundingFactory
+
+from .worldspace import WorldSpace
+
+GroundConjunction = list  # of (atom index, positive)
+
+
+class NotConjunctiveError(ValueError):
+    """A formula FastExact cannot count: not a conjunction of literals."""
+
+    def __init__(self, formula, detail: str = ""):
+        self.formula = formula
+        extra = f" ({detail})" if detail else ""
+        super().__init__(
+            f"FastExact needs formulas that are conjunctions of literals after "
+            f"materialisation, but formula #{getattr(formula, 'idx', '?')} is not{extra}: "
+            f"{formula}. Pass fallback=True to answer such MLNs by exact enumeration.")
+
+
+class _Pattern:
+    """A literal ``[!]p(t1..tn)`` whose terms are variables or constants."""
+
+    __slots__ = ("predname", "args", "positive")
+
+    def __init__(self, predname: str, args, positive: bool):
+        self.predname, self.args, self.positive = predname, tuple(args), positive
+
+
+class _NegatedExists:
+    """``!(EXIST vars (equality condition ^ literal))`` (thesis section 4.5)."""
+
+    __slots__ = ("variables", "literal", "condition")
+
+    def __init__(self, variables, literal: _Pattern, condition):
+        self.variables, self.literal, self.condition = set(variables), literal, condition
+
+
+class ConjunctionGrounder:
+    """Grounds conjunctive formulas over an MRF (thesis section 5.1.1)."""
+
+    def __init__(self, mrf, space: Optional[WorldSpace] = None):
+        self.mrf = mrf
+        self.logic = mrf.mln.logic
+        self.space = space if space is not None else WorldSpace.from_mrf(mrf)
+        self._atoms: dict[str, list[tuple[int, tuple]]] = defaultdict(list)
+        for atom in mrf.gndatoms:
+            self._atoms[atom.predname].append((atom.idx, tuple(atom.args)))
+        self._by_position: dict[tuple, list] = {}
+        self._candidates: dict[tuple, list] = {}
+
+    # -- candidate atoms (table 5.2) -----------------------------------------------
+
+    def _matching(self, predname: str, args: tuple) -> list[tuple[int, tuple]]:
+        """Atoms of ``predname`` whose arguments agree with the constants in
+        ``args`` (variables match anything; a repeated variable must repeat)."""
+        isvar = self.logic.isvar
+        fixed = [(i, a) for i, a in enumerate(args) if not isvar(a)]
+        if fixed:
+            pools = []
+            for i, a in fixed:
+                key = (predname, i)
+                if key not in self._by_position:
+                    index = defaultdict(list)
+                    for entry in self._atoms[predname]:
+                        index[entry[1][i]].append(entry)
+                    self._by_position[key] = index
+                pools.append(self._by_position[key].get(a, ()))
+            pool = min(pools, key=len)
+        else:
+            pool = self._atoms[predname]
+        repeated = _repeated_positions(args, isvar)
+        return [(idx, atom_args) for idx, atom_args in pool
+                if all(atom_args[i] == a for i, a in fixed)
+                and all(atom_args[i] == atom_args[j] for i, j in repeated)]
+
+    def candidates(self, pattern: _Pattern, binding: dict) -> list[tuple[int, tuple]]:
+        """Atoms that can satisfy ``pattern`` under ``binding`` and the evidence."""
+        args = tuple(binding.get(a, a) for a in pattern.args)
+        key = (pattern.predname, args, pattern.positive)
+        cached = self._candidates.get(key)
+        if cached is None:
+            forbidden = 0 if pattern.positive else 1
+            cached = [(idx, atom_args) for idx, atom_args in self._matching(pattern.predname, args)
+                      if self.space.atom_truth(idx) != forbidden]
+            self._candidates[key] = cached
+        return cached
+
+    # -- formula structure -----------------------------------------------------------
+
+    def _parts(self, formula):
+        """Split a formula into literal patterns, equalities and negated existentials."""
+        patterns, equalities, negexists = [], [], []
+        stack = [formula]
+        while stack:
+            f = stack.pop()
+            if isinstance(f, Logic.Conjunction):
+                stack.extend(reversed(f.children))
+            elif isinstance(f, Logic.Lit):
+                patterns.append(_Pattern(f.predname, f.args, not f.negated))
+            elif isinstance(f, Logic.GroundLit):
+                patterns.append(_Pattern(f.gndatom.predname, f.gndatom.args, not f.negated))
+            elif isinstance(f, Logic.Equality):
+                equalities.append(f)
+            elif isinstance(f, Logic.TrueFalse):
+                if f.truth() == 0:
+                    return None
+                if f.truth() != 1:
+                    raise NotConjunctiveError(formula, "fuzzy truth constant")
+            elif isinstance(f, Logic.Negation) and isinstance(f.children[0], Logic.Exist):
+                negexists.append(self._negated_exists(formula, f.children[0]))
+            else:
+                raise NotConjunctiveError(formula, f"contains {type(f).__name__} {f}")
+        return patterns, equalities, negexists
+
+    def _negated_exists(self, formula, exist) -> _NegatedExists:
+        body = exist.children[0]
+        children = body.children if isinstance(body, Logic.Conjunction) else [body]
+        literals = [c for c in children if isinstance(c, Logic.Lit)]
+        condition = [c for c in children if not isinstance(c, Logic.Lit)]
+        if len(literals) != 1 or not all(_is_equality_formula(c) for c in condition):
+            raise NotConjunctiveError(
+                formula, "a negated existential must hold exactly one literal and equality conditions")
+        lit = literals[0]
+        return _NegatedExists(exist.vars, _Pattern(lit.predname, lit.args, not lit.negated), condition)
+
+    # -- grounding -------------------------------------------------------------------------
+
+    def groundings(self, formula) -> Iterator[GroundConjunction]:
+        """Ground conjunctions of ``formula`` not falsified by the evidence."""
+        parts = self._parts(formula)
+        if parts is None:
+            return
+        patterns, equalities, negexists = parts
+        isvar = self.logic.isvar
+        bound_later = {a for p in patterns for a in p.args if isvar(a)}
+        free = []
+        for v, dom in formula.vardoms().items():
+            if v not in bound_later and not any(v in ne.variables for ne in negexists):
+                free.append((v, self.mrf.domains.get(dom, [])))
+        yield from self._join(patterns, equalities, negexists, free, {}, [])
+
+    def _join(self, patterns, equalities, negexists, free, binding, chosen):
+        if not patterns:
+            yield from self._bind_free(equalities, negexists, free, binding, chosen)
+            return
+        best, best_cands = None, None
+        for i, pattern in enumerate(patterns):
+            cands = self.candidates(pattern, binding)
+            if best_cands is None or len(cands) < len(best_cands):
+                best, best_cands = i, cands
+                if not cands:
+                    return
+        pattern = patterns[best]
+        rest = patterns[:best] + patterns[best + 1:]
+        isvar = self.logic.isvar
+        for atom, atom_args in best_cands:
+            new = dict(binding)
+            for term, value in zip(pattern.args, atom_args):
+                if isvar(term):
+                    new[term] = value
+            if not _equalities_hold(equalities, new, isvar):
+                continue
+            yield from self._join(rest, equalities, negexists, free, new,
+                                  chosen + [(atom, pattern.positive)])
+
+    def _bind_free(self, equalities, negexists, free, binding, chosen):
+        if free:
+            (var, values), rest = free[0], free[1:]
+            for value in values:
+                new = dict(binding, **{var: value})
+                if _equalities_hold(equalities, new, self.logic.isvar):
+                    yield from self._bind_free(equalities, negexists, rest, new, chosen)
+            return
+        literals = list(chosen)
+        for ne in negexists:
+            expanded = self._expand_negated_exists(ne, binding)
+            if expanded is None:
+                return
+            literals.extend(expanded)
+        yield [(atom, positive) for atom, positive in _unique(literals)
+               if self.space.atom_truth(atom) != int(positive)]
+
+    def _expand_negated_exists(self, ne: _NegatedExists, binding: dict):
+        """The negated atoms a negated existential stands for, under ``binding``
+        (None when the evidence makes one of them true)."""
+        isvar = self.logic.isvar
+        pattern = ne.literal
+        args = tuple(binding.get(a, a) for a in pattern.args)
+        out = []
+        for atom, atom_args in self._matching(pattern.predname, args):
+            inner = dict(binding)
+            for term, value in zip(args, atom_args):
+                if isvar(term):
+                    inner[term] = value
+            if all(_eval_equality(c, inner, isvar) for c in ne.condition):
+                truth = self.space.atom_truth(atom)
+                if truth == int(pattern.positive):
+                    return None
+                out.append((atom, not pattern.positive))
+        return out
+
+
+class FastExactGrounding(DefaultGroundingFactory):
+    """A pracmln grounding factory backed by :class:`ConjunctionGrounder`.
+
+    It yields pracmln ground formulas (conjunctions of ground literals, or
+    ``TrueFalse`` constants for groundings the evidence makes true) for
+    conjunctive formulas and raises :class:`NotConjunctiveError` otherwise.
+    """
+
+    def _itergroundings(self, simplify=True, unsatfailure=False):
+        logic, mln = self.mrf.mln.logic, self.mrf.mln
+        grounder = ConjunctionGrounder(self.mrf)
+        for formula in self.formulas:
+            for literals in grounder.groundings(formula):
+                if not literals:
+                    yield logic.true_false(1, mln=mln, idx=formula.idx)
+                    continue
+                lits = [logic.gnd_lit(self.mrf.gndatom(a), not positive, mln=mln)
+                        for a, positive in literals]
+                yield (lits[0] if len(lits) == 1 else
+                       logic.conjunction(lits, mln=mln, idx=formula.idx))
+
+
+def _repeated_positions(args, isvar) -> list[tuple[int, int]]:
+    first: dict[str, int] = {}
+    pairs = []
+    for i, a in enumerate(args):
+        if isvar(a):
+            if a in first:
+                pairs.append((first[a], i))
+            else:
+                first[a] = i
+    return pairs
+
+
+def _unique(literals):
+    seen = set()
+    for lit in literals:
+        if lit not in seen:
+            seen.add(lit)
+            yield lit
+
+
+def _is_equality_formula(f) -> bool:
+    if isinstance(f, Logic.Equality):
+        return True
+    if isinstance(f, (Logic.Conjunction, Logic.Disjunction, Logic.Negation)):
+        return all(_is_equality_formula(c) for c in f.children)
+    return False
+
+
+def _eval_equality(f, binding: dict, isvar) -> bool:
+    """Truth of an equality-only formula under a complete binding."""
+    if isinstance(f, Logic.Equality):
+        a, b = (binding.get(x, x) for x in f.args)
+        return (a != b) if f.negated else (a == b)
+    if isinstance(f, Logic.Negation):
+        return not _eval_equality(f.children[0], binding, isvar)
+    values = (_eval_equality(c, binding, isvar) for c in f.children)
+    return all(values) if isinstance(f, Logic.Conjunction) else any(values)
+
+
+def _equalities_hold(equalities, binding: dict, isvar) -> bool:
+    """False only when an equality whose arguments are bound is violated."""
+    for eq in equalities:
+        a, b = (binding.get(x, x) for x in eq.args)
+        if isvar(a) or isvar(b):
+            continue
+        if (a == b) == bool(eq.negated):
+            return False
+    return True
