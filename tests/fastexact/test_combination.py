@@ -1,0 +1,102 @@
+"""Thesis section 5.1 on its own example: listing 5.3 with the evidence of
+listing 5.4 (tables 5.1, 5.3 and 5.4, equation 5.3)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from pracmln import MLN, MLNQuery
+from pracmln.mln.database import parse_db
+from pracmln_fastexact import combination
+from pracmln_fastexact.inference import GroundProblem
+
+
+@pytest.fixture(scope="module")
+def listing_5_3():
+    mln = MLN(grammar="PRACGrammar")
+    for line in ["foo(x)", "bar(y)", "baz(y,z)",
+                 "40.0 foo(?v) ^ bar(?w)", "40.0 !foo(?v)", "40.0 baz(?v, ?w) ^ bar(?v)"]:
+        mln << line
+    db = parse_db(mln, "x = {a, b}\ny = {0}\nz = {alpha}\nfoo(a)\n")[0]
+    return mln, db
+
+
+def readable(problem, term) -> str:
+    """A merged term as the conjunction of table 5.3, e.g. ``bar(0) ^ !foo(b)``."""
+    mrf, space = problem.mrf, problem.space
+    parts = []
+    for atom in mrf.gndatoms:
+        v = space.var_of_atom[atom.idx]
+        if v in term:
+            parts.append(("" if term[v][1] == 1 else "!") + str(atom))
+    return " ^ ".join(sorted(parts, key=lambda s: s.lstrip("!")))
+
+
+def test_table_5_4_world_counts(listing_5_3):
+    mln, db = listing_5_3
+    problem = GroundProblem(mln.materialize(db).ground(db), [])
+    variables = sorted({v for _, t in problem.formulas for v in t})
+    # section 5.1.1: four ground formulas survive the conjunction with foo(a)
+    assert len(problem.formulas) == 4
+    table = combination.consistent_combinations(problem.space, problem.formulas, variables)
+    exact = combination.world_table(problem.space, problem.formulas, variables)
+    maximum, generated = {}, {}
+    for combo, (term, count) in table.items():
+        if combo:
+            name = readable(problem, term)
+            maximum[name] = count
+            generated[name] = generated.get(name, 0) + exact[combo]
+    # table 5.3 ("maximum number of worlds") and table 5.4 ("generated worlds")
+    assert maximum == {
+        "!foo(b)": 4, "bar(0)": 4, "bar(0) ^ foo(b)": 2, "bar(0) ^ baz(0,alpha)": 2,
+        "bar(0) ^ !foo(b)": 2, "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
+        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1}
+    assert generated == {
+        "!foo(b)": 2, "bar(0)": 0, "bar(0) ^ foo(b)": 1, "bar(0) ^ baz(0,alpha)": 0,
+        "bar(0) ^ !foo(b)": 1, "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
+        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1}
+    assert sum(generated.values()) == 6
+    # |X_f| = 2^3 - 6 worlds satisfy no formula
+    assert exact[()] == 2
+
+
+def test_denominator_from_table_5_1(listing_5_3):
+    """Equation 5.3 against table 5.1: the eight worlds with foo(a) true have
+    (!foo, foo^bar, baz^bar) counts (1,0,0) x2, (1,1,0), (1,1,1), (0,0,0) x2,
+    (0,2,0), (0,2,1), all weights 40."""
+    mln, db = listing_5_3
+    rows = [(1, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 1), (0, 0, 0), (0, 0, 0), (0, 2, 0), (0, 2, 1)]
+    expected = math.log(math.fsum(math.exp(40.0 * sum(r)) for r in rows))
+    result = MLNQuery(mln=mln, db=db, method="FastExact", queries="foo", multicore=False,
+                      route="combinations").run()
+    assert result.stats["log_partition"] == pytest.approx(expected, abs=1e-9)
+    # P(foo(b)) from table 5.1: worlds 5-8 against all eight
+    num = math.fsum(math.exp(40.0 * sum(r)) for r in rows[4:])
+    assert result.results["foo(b)"] == pytest.approx(num / math.exp(expected), abs=1e-9)
+    assert result.results["foo(a)"] == 1.0
+
+
+def test_combinations_are_downward_closed_and_unique(listing_5_3):
+    mln, db = listing_5_3
+    problem = GroundProblem(mln.materialize(db).ground(db), [])
+    variables = sorted({v for _, t in problem.formulas for v in t})
+    table = combination.consistent_combinations(problem.space, problem.formulas, variables)
+    for combo in table:
+        assert list(combo) == sorted(set(combo))
+        for e in combo:
+            assert tuple(x for x in combo if x != e) in table
+
+
+def test_pairwise_compatible_but_jointly_inconsistent():
+    """Three negated atoms of a functional block of three: every pair leaves a
+    value, all three leave none, so the triple is no combination."""
+    from pracmln_fastexact.worldspace import WorldSpace
+
+    space = WorldSpace.from_blocks([("mutex", 3)], [None] * 3)
+    formulas = [(1.0, space.term([(i, False)])) for i in range(3)]
+    table = combination.consistent_combinations(space, formulas, [0])
+    assert (0, 1, 2) not in table and (0, 1) in table
+    exact = combination.world_table(space, formulas, [0])
+    # each world (value) makes exactly two of the three formulas true
+    assert exact == {(): 0, (0,): 0, (1,): 0, (2,): 0, (0, 1): 1, (0, 2): 1, (1, 2): 1}
