@@ -1,2 +1,22 @@
-"""memory_builder: CRAM plan logs to a lifelong-learned MLN memory (thesis 4.3, 4.6, 6.2)."""
+"""memory_builder: CRAM plan logs to a lifelong-learned MLN memory (thesis 4.3, 4.6, 6.2).
+
+Public API::
+
+    learn(paths, memory_dir, *, constant=None, keep_goal_perform=False,
+          on_error="skip", progress=False) -> LearnSummary
+    learn_sources([EpisodeSource(owl, designators_or_uri)], memory_dir, ...) -> LearnSummary
+    Memory.open(memory_dir) -> Memory      # NotAMemoryError if there is none
+    merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
+    quote(text) / unquote(constant)        # the one escaping rule for pracmln constants
+"""
 import pracmln_fastexact  # noqa: F401  (applies the pracmln compatibility layer)
+
+from .designator import Designator
+from .errors import LogError, MemoryFormatError, NotAMemoryError
+from .escaping import quote, unquote
+from .learn import EpisodeSkipped, EpisodeSource, LearnSummary, find_episodes, learn, learn_sources
+from .memory import Memory, merge
+
+__all__ = ["Designator", "EpisodeSkipped", "EpisodeSource", "LearnSummary", "LogError", "Memory",
+           "MemoryFormatError", "NotAMemoryError", "find_episodes", "learn", "learn_sources", "merge",
+           "quote", "unquote"]

@@ -15,6 +15,9 @@ from pracmln_fastexact import __version__
 #: Modules providing ``register(subparsers)``; one line per package.
 SUBCOMMAND_MODULES: tuple[str, ...] = (
     "robot_memory_cli.demo",
+    "robot_memory_cli.gui",
+    "memory_builder.cli",
+    "sim_eval.cli",
 )
 
 

@@ -1,0 +1,127 @@
+"""Learning speed of memory_builder (issue 4 item 10); run on demand:
+
+    .venv/bin/python benchmarks/learning.py [--tasks-per-episode 60] [--sizes 10,100,1000]
+
+1. Tasks learned per second: generated episodes (log_writer) are read and
+   turned into formula counts (OWL parse, task tree, join, normalisation,
+   counting); target >= 2,000 tasks/s.
+2. The cost of adding one episode to memories of 10, 100 and 1,000 episodes,
+   split into the in-memory update (``Memory.add_episode``; target:
+   independent of the memory size) and regenerating the files (``save``).
+"""
+from __future__ import annotations
+
+import argparse
+import random
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from rdflib import Graph  # noqa: E402
+
+from memory_builder.designator import Designator  # noqa: E402
+from memory_builder.learn import DocumentCache, EpisodeSource, read_episode  # noqa: E402
+from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
+from memory_builder.memory import EpisodeRecord, Memory  # noqa: E402
+
+OBJECTS = ["MUG", "CUP", "PLATE", "BOWL", "SPOON", "FORK", "KNIFE", "PANCAKE-MAKER"]
+PLACES = ["Cupboard", "CounterTop", "Table", "Sink", "Fridge", "Drawer"]
+NAMES = ["kitchen_sink_block", "pancake_table", "kitchen_island", "fridge_area"]
+COLORS = ["RED", "BLUE", "WHITE", "GREEN"]
+
+
+def make_episode(seed: int, tasks: int) -> Episode:
+    """An episode of about ``tasks`` tasks: ACHIEVE goals with object and
+    location parameters, perceptions, performs (some failing) and bookkeeping."""
+    rng = random.Random(seed)
+    ep = Episode(seed=seed)
+    t = 0.0
+    root = ep.begin_task("ANONYMOUS-TOP-LEVEL", t)
+    while len(ep.tasks) < tasks:
+        t += 1.0
+        obj = Designator("object", (("TYPE", rng.choice(OBJECTS)), ("COLOR", rng.choice(COLORS)),
+                                    ("AT", Designator("location", (("ON", rng.choice(PLACES)),
+                                                                   ("NAME", rng.choice(NAMES)))))))
+        loc = Designator("location", (("ON", rng.choice(PLACES)), ("NAME", rng.choice(NAMES))))
+        goal = ep.begin_task("GOAL-ACHIEVE", t, parent=root, goal_pattern=[["LOC", "?OBJ", "?LOC"]],
+                             parameters={"?OBJ": obj, "?LOC": loc})
+        handler = ep.begin_task("WITH-FAILURE-HANDLING", t + 0.1, parent=goal)
+        perceive = ep.begin_task("GOAL-PERCEIVE-OBJECT", t + 0.2, parent=handler,
+                                 goal_pattern=["A", "?OBJ-DESIG"], parameters={"?OBJ-DESIG": obj})
+        uima = ep.begin_task("UIMA-PERCEIVE", t + 0.3, parent=perceive)
+        ep.attach(uima, obj, role="perceptionRequest")
+        ep.end_task(uima, t + 0.4)
+        ep.end_task(perceive, t + 0.5)
+        perform = ep.begin_task("GOAL-PERFORM", t + 0.6, parent=handler)
+        ep.attach(perform, Designator("action", (("TO", "GRASP"), ("OBJ", obj))),
+                  poses={"POSE": PoseStamped("map", (rng.random(), rng.random(), 0.9))})
+        if rng.random() < 0.3:
+            ep.fail(perform, "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE", t + 0.7)
+            ep.catch(handler, perform)
+        ep.end_task(perform, t + 0.8)
+        park = ep.begin_task("PARK-ARMS", t + 0.85, parent=goal)
+        ep.end_task(park, t + 0.9)
+        ep.end_task(handler, t + 0.9)
+        ep.end_task(goal, t + 0.95)
+    ep.end_task(root, t + 1.0)
+    return ep
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tasks-per-episode", type=int, default=60)
+    parser.add_argument("--episodes", type=int, default=20, help="episodes for the throughput run")
+    parser.add_argument("--sizes", default="10,100,1000")
+    args = parser.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        owls = [make_episode(i, args.tasks_per_episode).write(root / f"episode-{i}", json_file=False)
+                for i in range(args.episodes)]
+        cache = DocumentCache()
+        start = time.perf_counter()
+        results = [read_episode(EpisodeSource(owl, owl.parent / "logged_designators.bson"), cache=cache)
+                   for owl in owls]
+        elapsed = time.perf_counter() - start
+        owl_tasks = args.episodes * args.tasks_per_episode
+        kept = sum(r.record.tasks for r in results)
+        print(f"throughput: {args.episodes} episodes, {owl_tasks} OWL tasks ({kept} kept after the filter) "
+              f"in {elapsed:.2f} s = {owl_tasks / elapsed:,.0f} OWL tasks/s, {kept / elapsed:,.0f} kept tasks/s")
+
+        start = time.perf_counter()
+        for owl in owls:
+            Graph().parse(str(owl), format="xml")
+        parse = time.perf_counter() - start
+        print(f"  of which rdflib's RDF/XML parser alone: {parse:.2f} s "
+              f"(ceiling {owl_tasks / parse:,.0f} OWL tasks/s)")
+
+        print("adding one episode to a memory of N episodes (median of 5):")
+        for size in sizes:
+            memory = Memory(root / f"memory-{size}")
+            for i in range(size):  # distinct episodes: vary the content hash of the read results
+                r = results[i % len(results)]
+                record = EpisodeRecord(f"{i:064x}", f"{r.record.source}#{i}", r.record.tasks,
+                                       r.record.designators, r.record.databases, 0)
+                memory.add_episode(record, r.task_counts, r.taskless_counts)
+            extra = make_episode(10_000 + size, args.tasks_per_episode).write(root / f"extra-{size}", json_file=False)
+            new = read_episode(EpisodeSource(extra, extra.parent / "logged_designators.bson"))
+            add_times, save_times = [], []
+            for repeat in range(5):
+                record = EpisodeRecord(f"new{size}-{repeat}", "extra", 1, 1, 1, 0)
+                t0 = time.perf_counter()
+                memory.add_episode(record, new.task_counts, new.taskless_counts)
+                t1 = time.perf_counter()
+                memory.save()
+                t2 = time.perf_counter()
+                add_times.append(t1 - t0)
+                save_times.append(t2 - t1)
+            add, save = sorted(add_times)[2], sorted(save_times)[2]
+            print(f"  N = {size:5d}: update {add * 1e3:8.3f} ms, writing files {save * 1e3:8.1f} ms "
+                  f"({memory.formula_count} formulas)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+"""``robot-memory learn`` and ``robot-memory info`` (issue 4 item 8)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+
+from .errors import LogError, MemoryFormatError, NotAMemoryError
+from .learn import EpisodeSkipped, learn
+from .memory import Memory
+
+
+def _learn(args: argparse.Namespace) -> int:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", EpisodeSkipped)  # reported below, once each
+        try:
+            summary = learn(args.episodes, args.memory, constant=args.constant,
+                            keep_goal_perform=args.keep_goal_perform,
+                            on_error="abort" if args.abort_on_error else "skip",
+                            progress=sys.stderr.isatty())
+        except (LogError, NotAMemoryError, MemoryFormatError, ValueError) as exc:
+            print(f"robot-memory learn: error: {exc}", file=sys.stderr)
+            return 2
+    for source, problem in summary.failed:
+        print(f"warning: skipped {problem}", file=sys.stderr)
+    if args.verbose:
+        for warning in summary.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
+    print(summary.line())
+    return 1 if summary.failed else 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    try:
+        stats = Memory.open(args.memory).stats()
+    except (NotAMemoryError, MemoryFormatError) as exc:
+        print(f"robot-memory info: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(stats, sort_keys=True))
+    else:
+        largest = "-" if stats["largest_weight"] is None else f"{stats['largest_weight']:.3f}"
+        print(f"{args.memory}: {stats['episodes']} episodes, {stats['tasks']} tasks, "
+              f"{stats['designators']} designators, {stats['formulas']} formulas "
+              f"({stats['taskless_formulas']} task-less), c = {stats['constant']:g}"
+              f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``learn`` and ``info`` to the ``robot-memory`` command line."""
+    p = subparsers.add_parser("learn", help="learn CRAM plan logs into a memory",
+                              description="Learn episodes (OWL files, episode folders or directories "
+                                          "of them; designators next to each OWL file) into a memory.")
+    p.add_argument("episodes", nargs="+", metavar="EPISODE_OR_DIR")
+    p.add_argument("--memory", required=True, metavar="DIR", help="the memory directory (created if needed)")
+    p.add_argument("--constant", type=float, metavar="C", help="the c of w = c + ln(count) (default: chosen)")
+    p.add_argument("--keep-goal-perform", action="store_true",
+                   help="keep GOAL-PERFORM tasks (thesis table 7.4)")
+    p.add_argument("--abort-on-error", action="store_true",
+                   help="abort (memory unchanged) instead of skipping unreadable episodes")
+    p.add_argument("-v", "--verbose", action="store_true", help="print every reader warning")
+    p.set_defaults(handler=_learn)
+    p = subparsers.add_parser("info", help="summarise a memory")
+    p.add_argument("--memory", required=True, metavar="DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=_info)

@@ -1,0 +1,57 @@
+"""The one escaping rule for texts in pracmln constants (pracmln notes, section 9).
+
+Every value text that goes into an ``.mln`` formula, a ``.db`` line, a domain
+declaration or a query string passes through :func:`quote`; nothing else in
+the project may build a quoted constant.  Under pracmln's ``PRACGrammar`` a
+quoted constant may hold printable ASCII and spaces but no ``"`` and there is
+no escape mechanism and no empty constant; ``.db`` parsing treats any line
+with ``{`` as a domain declaration, domain declarations and ``Database.write``
+split on ``,``, ``parse_queries`` counts parentheses without regard to quotes,
+tabs are expanded by column, non-ASCII fails, and the comment stripper treats
+``\\`` inside quotes as an escape.
+
+The rule:
+
+* kept verbatim: ASCII letters, digits, space and ``_ - . : ; / ? < > = !``
+  (so ``"OBJECT-IN-HAND ?OBJ"``, ``"object.AT::location.ON"``,
+  ``"<hard coded pose>"`` and ``" "`` stay readable; runs of spaces were
+  probed and survive formulas, ``.db`` lines, queries and domain declarations);
+* every other character, and ``%`` itself, becomes ``%XX`` for each byte of
+  its UTF-8 encoding (upper-case hex);
+* the empty text becomes ``"%"`` -- a lone ``%`` never occurs otherwise, so
+  the encoding is unambiguous.
+"""
+from __future__ import annotations
+
+import re
+import string
+
+SAFE_CHARACTERS = frozenset(string.ascii_letters + string.digits + " _-.:;/?<>=!")
+EMPTY_TEXT = '"%"'
+_ESCAPE = re.compile(r"(?:%[0-9A-F]{2})+")
+
+
+def quote(text: str) -> str:
+    """The pracmln constant (double quotes included) that stands for ``text``."""
+    if text == "":
+        return EMPTY_TEXT
+    out = []
+    for char in text:
+        if char in SAFE_CHARACTERS:
+            out.append(char)
+        else:
+            out.extend(f"%{byte:02X}" for byte in char.encode("utf-8"))
+    return '"' + "".join(out) + '"'
+
+
+def unquote(constant: str) -> str:
+    """The text a constant made by :func:`quote` stands for (its inverse)."""
+    if len(constant) < 2 or constant[0] != '"' or constant[-1] != '"':
+        raise ValueError(f"not a quoted constant: {constant!r}")
+    if constant == EMPTY_TEXT:
+        return ""
+    body = constant[1:-1]
+    rest = _ESCAPE.sub("", body)
+    if any(char not in SAFE_CHARACTERS for char in rest):
+        raise ValueError(f"not a constant made by quote(): {constant!r}")
+    return _ESCAPE.sub(lambda m: bytes.fromhex(m.group(0).replace("%", "")).decode("utf-8"), body)

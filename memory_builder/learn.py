@@ -1,0 +1,212 @@
+"""Learning episodes into a memory (issue 4; thesis 6.2, figure 6.5).
+
+One episode = one OWL file plus its designator documents.  The pipeline per
+episode is read OWL -> task tree -> drop task contexts -> join designators ->
+normalise values -> count formula keys; all episodes are read before the
+memory is locked, and the memory is only written when every requested
+episode has been read (or skipped with a warning, ``on_error="skip"``), so
+bad input never changes a memory.
+"""
+from __future__ import annotations
+
+import hashlib
+import warnings
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .designator_reader import Pairs, index_documents, read_bson, read_json_lines, read_mongodb
+from .errors import LogError
+from .memory import EpisodeRecord, Memory
+from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
+from .owl_reader import read_owl
+from .task_tree import attach_designators, build_tree, iter_tasks
+from .training import count_formulas
+
+DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
+PROGRESS_THRESHOLD = 10
+
+
+class EpisodeSkipped(UserWarning):
+    """An episode could not be read and was left out (``on_error="skip"``)."""
+
+
+@dataclass(frozen=True)
+class EpisodeSource:
+    """An OWL file and where its designators are: a ``.bson``/``.json`` file,
+    a ``mongodb://`` URI, or None when the episode links no designators."""
+
+    owl: Path
+    designators: Path | str | None
+
+
+@dataclass
+class EpisodeResult:
+    """The counts one episode contributes."""
+
+    record: EpisodeRecord
+    task_counts: Counter
+    taskless_counts: Counter
+    warnings: list[str]
+
+
+@dataclass
+class LearnSummary:
+    """What one :func:`learn` call did."""
+
+    memory_dir: str
+    learned: list[str] = field(default_factory=list)
+    already_known: list[str] = field(default_factory=list)
+    failed: list[tuple[str, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    tasks: int = 0
+    databases: int = 0
+    stats: dict = field(default_factory=dict)
+
+    def line(self) -> str:
+        """The one-line summary of the CLI."""
+        s = self.stats
+        return (f"learned {len(self.learned)} episode(s) ({self.tasks} tasks, {self.databases} training "
+                f"databases), {len(self.already_known)} already known, {len(self.failed)} skipped; "
+                f"memory {self.memory_dir}: {s.get('episodes', 0)} episodes, {s.get('formulas', 0)} formulas, "
+                f"c = {s.get('constant', 0):g}")
+
+
+def _next_to(owl: Path) -> Path | None:
+    return next((owl.parent / n for n in DESIGNATOR_FILES if (owl.parent / n).is_file()), None)
+
+
+def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
+    """OWL files, episode folders or directories of episode folders -> sources,
+    designators found next to each OWL file."""
+    owls: list[Path] = []
+    for path in map(Path, paths):
+        if path.is_dir():
+            found = sorted(path.rglob("*.owl"))
+            if not found:
+                raise LogError(path, "directory", "contains no .owl episode")
+            owls += found
+        elif path.is_file():
+            owls.append(path)
+        else:
+            raise LogError(path, "path", "does not exist")
+    return [EpisodeSource(owl, _next_to(owl)) for owl in dict.fromkeys(owls)]
+
+
+class DocumentCache:
+    """Designator documents per source, read once per learn call (collections
+    are shared by the episodes of an experiment, spec §2.7)."""
+
+    def __init__(self) -> None:
+        self._files: dict[Path, tuple[dict[str, list[Pairs]], list[str]]] = {}
+
+    def index(self, source: Path | str, ids: set[str]) -> tuple[dict[str, list[Pairs]], list[str]]:
+        if isinstance(source, str) and source.startswith(("mongodb://", "mongodb+srv://")):
+            return index_documents(read_mongodb(source, ids)), []
+        path = Path(source)
+        if path not in self._files:
+            if not path.is_file():
+                raise LogError(path, "designator documents", "file does not exist")
+            if path.suffix == ".bson":
+                self._files[path] = index_documents(read_bson(path)), []
+            else:
+                docs, problems = read_json_lines(path)
+                self._files[path] = index_documents(docs), problems
+        return self._files[path]
+
+
+def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
+    digest = hashlib.sha256(owl.read_bytes())
+    for ident in sorted(ids):
+        digest.update(b"\0" + ident.encode() + b"\0" + repr([d["designator"] for d in index[ident]]).encode())
+    return digest.hexdigest()
+
+
+def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
+                 contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
+                 cache: DocumentCache | None = None) -> EpisodeResult:
+    """One episode's formula counts; :class:`LogError` if it cannot be learned."""
+    owl = Path(source.owl)
+    try:
+        log = read_owl(owl)
+        roots = filter_tasks(build_tree(log), dropped_contexts(keep_goal_perform, contexts))
+        ids = {ident for task in iter_tasks(roots) for _, ident in task.designator_links}
+        index: dict[str, list[Pairs]] = {}
+        if ids:
+            if source.designators is None:
+                raise LogError(owl, "designator documents",
+                               f"the episode links designators but none of {', '.join(DESIGNATOR_FILES)} is next to it")
+            index, problems = (cache or DocumentCache()).index(source.designators, ids)
+            log.warnings += problems
+        attach_designators(roots, index, str(owl), log.warnings)
+        normalise_values(roots)
+        task_counts, taskless_counts = count_formulas(roots)
+        tasks = list(iter_tasks(roots))
+        record = EpisodeRecord(hash=_hash(owl, index, ids), source=str(owl), tasks=len(tasks),
+                               designators=sum(len(t.parameters) for t in tasks),
+                               databases=sum(task_counts.values()), warnings=len(log.warnings))
+    except OSError as exc:
+        raise LogError(owl, "file", f"cannot read ({exc})") from exc
+    return EpisodeResult(record, task_counts, taskless_counts, log.warnings)
+
+
+def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, constant: float | None = None,
+                  keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
+                  contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS) -> LearnSummary:
+    """Learn explicit sources (designators given per episode, or a MongoDB URI)."""
+    if on_error not in ("skip", "abort"):
+        raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
+    if constant is not None and not constant > 0:
+        raise ValueError(f"the constant c must be positive, not {constant!r}")
+    summary = LearnSummary(str(memory_dir))
+    cache = DocumentCache()
+    results = []
+    bar = tqdm(sources, desc="learning", unit="episode",
+               disable=not progress or len(sources) < PROGRESS_THRESHOLD)
+    for source in bar:
+        try:
+            results.append(read_episode(source, keep_goal_perform=keep_goal_perform,
+                                        contexts=contexts, cache=cache))
+        except LogError as exc:
+            if on_error == "abort":
+                raise
+            summary.failed.append((str(source.owl), str(exc)))
+            warnings.warn(f"skipped episode: {exc}", EpisodeSkipped, stacklevel=2)
+    with Memory.lock(memory_dir):
+        memory = Memory.open_or_create(memory_dir)
+        changed = not memory.memory_path.exists()
+        dropped = tuple(sorted(dropped_contexts(keep_goal_perform, contexts)))
+        if memory.dropped_contexts is None:
+            memory.dropped_contexts = dropped
+        elif memory.dropped_contexts != dropped:
+            raise ValueError(f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
+                             f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory")
+        if constant is not None and constant != memory.user_constant:
+            memory.user_constant, changed = float(constant), True
+        for result in results:
+            summary.warnings += result.warnings
+            if memory.add_episode(result.record, result.task_counts, result.taskless_counts):
+                summary.learned.append(result.record.source)
+                summary.tasks += result.record.tasks
+                summary.databases += result.record.databases
+                changed = True
+            else:
+                summary.already_known.append(result.record.source)
+        for check in memory.constant_checks():
+            if not check.ok:
+                summary.warnings.append(check.message())
+        if changed:
+            memory.save()
+        summary.stats = memory.stats()
+    return summary
+
+
+def learn(paths: Iterable[str | Path], memory_dir: str | Path, *, constant: float | None = None,
+          keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False) -> LearnSummary:
+    """Learn OWL files, episode folders or directories of them into ``memory_dir``
+    (created if needed); designators are read from the files next to each OWL file."""
+    return learn_sources(find_episodes(paths), memory_dir, constant=constant,
+                         keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress)

@@ -1,0 +1,299 @@
+"""The on-disk memory (issue 4 items 6, 7, 9).
+
+A memory is a directory::
+
+    memory.json            source of truth: format version, constant c (and
+                           whether the user set it), learned episodes (content
+                           hash, source, sizes), counts per formula key of the
+                           task MLN and of the task-less MLN, summary stats
+    memory.mln             task MLN (listing 4.25 declarations, w = c + ln(count))
+    memory-taskless.mln    task-less MLN (thesis 6.2 footnote 4)
+    training.db            one training database per distinct formula key,
+    training-taskless.db   preceded by a "// count: N" comment, separated by ---
+    memory.pracmln         ZIP project: mlns/, dbs/, learn.conf, query.conf
+    .lock                  filelock serialising writers
+
+The pracmln files are regenerated from the counts on every save; each file is
+written to a temporary file in the same directory and renamed, memory.json last.
+"""
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+import zipfile
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from filelock import FileLock
+
+from .errors import MemoryFormatError, NotAMemoryError
+from .mln_design import (PREDICATES, TASKLESS_PREDICATES, TaskFormula, TasklessFormula,
+                         task_database, task_formula, taskless_database, taskless_formula)
+from .weights import (ConstantCheck, choose_constant, log_world_count, log_world_count_taskless,
+                      weight)
+
+FORMAT = "robot-memory"
+FORMAT_VERSION = 1
+MEMORY_FILE = "memory.json"
+MLN_FILE, TASKLESS_MLN_FILE = "memory.mln", "memory-taskless.mln"
+DB_FILE, TASKLESS_DB_FILE = "training.db", "training-taskless.db"
+PROJECT_FILE = "memory.pracmln"
+LOCK_FILE = ".lock"
+LOCK_TIMEOUT = 600.0
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """What the memory keeps about one learned episode."""
+
+    hash: str
+    source: str
+    tasks: int
+    designators: int
+    databases: int
+    warnings: int
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file next to ``path`` and rename it over ``path``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _task_key(row: list) -> TaskFormula:
+    name, failure, pattern, parameter, k0, v0, k1, v1 = row
+    return TaskFormula(name, failure, pattern, parameter, TasklessFormula((k0, v0), (k1, v1)))
+
+
+def _task_row(f: TaskFormula) -> list[str]:
+    return [f.name, f.failure, f.goal_pattern, f.parameter, *f.properties.first, *f.properties.second]
+
+
+def _pair_row(f: TasklessFormula) -> list[str]:
+    return [*f.first, *f.second]
+
+
+class Memory:
+    """A lifelong-learned memory: counts per formula, files derived from them."""
+
+    def __init__(self, directory: str | Path) -> None:
+        self.directory = Path(directory)
+        self.user_constant: float | None = None
+        #: task contexts dropped by normalisation (spec §5.7); fixed per memory
+        self.dropped_contexts: tuple[str, ...] | None = None
+        self.episodes: dict[str, EpisodeRecord] = {}
+        self.task_counts: Counter = Counter()
+        self.taskless_counts: Counter = Counter()
+
+    # -- paths ---------------------------------------------------------------
+    memory_path = property(lambda self: self.directory / MEMORY_FILE)
+    mln_path = property(lambda self: self.directory / MLN_FILE)
+    taskless_mln_path = property(lambda self: self.directory / TASKLESS_MLN_FILE)
+    db_path = property(lambda self: self.directory / DB_FILE)
+    taskless_db_path = property(lambda self: self.directory / TASKLESS_DB_FILE)
+    project_path = property(lambda self: self.directory / PROJECT_FILE)
+
+    @staticmethod
+    def lock(directory: str | Path, timeout: float = LOCK_TIMEOUT) -> FileLock:
+        """The lock serialising writers of the memory in ``directory``."""
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        return FileLock(str(Path(directory) / LOCK_FILE), timeout=timeout)
+
+    # -- loading -------------------------------------------------------------
+    @classmethod
+    def open(cls, directory: str | Path) -> "Memory":
+        """The memory in ``directory``; :class:`NotAMemoryError` if there is none."""
+        directory = Path(directory)
+        if not (directory / MEMORY_FILE).is_file():
+            raise NotAMemoryError(f"{directory}: not a robot memory (no {MEMORY_FILE})")
+        try:
+            data = json.loads((directory / MEMORY_FILE).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise MemoryFormatError(f"{directory / MEMORY_FILE}: unreadable ({exc})") from exc
+        if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != FORMAT_VERSION:
+            raise MemoryFormatError(f"{directory / MEMORY_FILE}: not a {FORMAT} file of version {FORMAT_VERSION}")
+        memory = cls(directory)
+        memory.user_constant = data["constant"] if data["constant_user_set"] else None
+        memory.dropped_contexts = tuple(data["dropped_contexts"])
+        memory.episodes = {e["hash"]: EpisodeRecord(**e) for e in data["episodes"]}
+        memory.task_counts = Counter({_task_key(r[:-1]): r[-1] for r in data["task_formulas"]})
+        memory.taskless_counts = Counter({TasklessFormula((r[0], r[1]), (r[2], r[3])): r[4]
+                                          for r in data["taskless_formulas"]})
+        return memory
+
+    @classmethod
+    def open_or_create(cls, directory: str | Path) -> "Memory":
+        """The memory in ``directory``, or a new empty one if there is none yet."""
+        directory = Path(directory)
+        if directory.exists() and not directory.is_dir():
+            raise NotAMemoryError(f"{directory}: not a directory")
+        return cls.open(directory) if (directory / MEMORY_FILE).exists() else cls(directory)
+
+    # -- learning ------------------------------------------------------------
+    def add_episode(self, record: EpisodeRecord, task_counts: Counter, taskless_counts: Counter) -> bool:
+        """Add one episode's counts (O(size of the episode)); False if already learned."""
+        if record.hash in self.episodes:
+            return False
+        self.episodes[record.hash] = record
+        self.task_counts.update(task_counts)
+        self.taskless_counts.update(taskless_counts)
+        return True
+
+    # -- derived values --------------------------------------------------------
+    def constant_checks(self) -> tuple[ConstantCheck, ConstantCheck]:
+        """Appendix A condition 1 for the task and the task-less MLN."""
+        ln_task = log_world_count(self.task_counts)
+        ln_taskless = log_world_count_taskless(self.taskless_counts)
+        c = self.user_constant if self.user_constant is not None else choose_constant(max(ln_task, ln_taskless))
+        return ConstantCheck(c, ln_task), ConstantCheck(c, ln_taskless)
+
+    @property
+    def constant(self) -> float:
+        """The c of ``w = c + ln(count)``: the user's, else chosen from the domains."""
+        return self.constant_checks()[0].constant
+
+    @property
+    def formula_count(self) -> int:
+        return len(self.task_counts)
+
+    @property
+    def taskless_formula_count(self) -> int:
+        return len(self.taskless_counts)
+
+    def _rows(self, taskless: bool) -> list[tuple[str, list[str], int]]:
+        """(formula text, database lines, count) sorted by formula key."""
+        if taskless:
+            return [(taskless_formula(k), taskless_database(k), n) for k, n in sorted(self.taskless_counts.items())]
+        return [(task_formula(k), task_database(k), n) for k, n in sorted(self.task_counts.items())]
+
+    def weights(self, taskless: bool = False) -> dict[str, float]:
+        """Formula text -> weight ``c + ln(count)``."""
+        c = self.constant
+        counts = self.taskless_counts if taskless else self.task_counts
+        render = taskless_formula if taskless else task_formula
+        return {render(k): weight(n, c) for k, n in counts.items()}
+
+    def stats(self) -> dict[str, Any]:
+        """The summary kept in memory.json and printed by ``robot-memory info``."""
+        task_check, taskless_check = self.constant_checks()
+        largest = max(self.task_counts.values(), default=0)
+        return {
+            "episodes": len(self.episodes),
+            "tasks": sum(e.tasks for e in self.episodes.values()),
+            "designators": sum(e.designators for e in self.episodes.values()),
+            "training_databases": sum(self.task_counts.values()),
+            "formulas": len(self.task_counts),
+            "taskless_formulas": len(self.taskless_counts),
+            "constant": task_check.constant,
+            "constant_user_set": self.user_constant is not None,
+            "largest_weight": round(weight(largest, task_check.constant), 6) if largest else None,
+            "ln_worlds": round(task_check.ln_worlds, 6),
+            "ln_worlds_taskless": round(taskless_check.ln_worlds, 6),
+            "constant_condition_holds": task_check.ok and taskless_check.ok,
+        }
+
+    # -- files -----------------------------------------------------------------
+    def mln_text(self, taskless: bool = False) -> str:
+        c = self.constant
+        kind = "task-less MLN (thesis 6.2, footnote 4)" if taskless else "task MLN (thesis 4.6)"
+        lines = [f"// robot memory: {kind}; generated from {MEMORY_FILE}, do not edit",
+                 f"// weights: c + ln(count) with c = {c:g}", "", "// predicate declarations"]
+        lines += TASKLESS_PREDICATES if taskless else PREDICATES
+        lines += ["", "// formulas"]
+        lines += [f"{weight(n, c):.6f} {text}" for text, _, n in self._rows(taskless)]
+        return "\n".join(lines) + "\n"
+
+    def db_text(self, taskless: bool = False) -> str:
+        blocks = [f"// count: {n}\n" + "\n".join(atoms) for _, atoms, n in self._rows(taskless)]
+        return "\n---\n".join(blocks) + "\n"
+
+    def _project(self, texts: dict[str, str]) -> bytes:
+        common = {"grammar": "PRACGrammar", "logic": "FirstOrderLogic", "multicore": 0,
+                  "verbose": 0, "profile": 0, "ignore_unknown_preds": 0, "save": 0}
+        query = dict(common, mln=MLN_FILE, db=DB_FILE, emln="", use_emln=0, method="EnumerationAsk",
+                     queries="failure", params="", cw=0, cw_preds="", output_filename="results")
+        learn = dict(common, mln=MLN_FILE, db=DB_FILE, method="LL", params="", pattern="", qpreds="",
+                     epreds="", discr_preds=0, use_prior=0, prior_mean=0, prior_stdev=5,
+                     use_initial_weights=0, incremental=0, shuffle=0, ignore_zero_weight_formulas=0,
+                     output_filename="learnt.mln")
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+            entries = {"learn.conf": json.dumps(learn, indent=4), "query.conf": json.dumps(query, indent=4),
+                       f"mlns/{MLN_FILE}": texts[MLN_FILE], f"mlns/{TASKLESS_MLN_FILE}": texts[TASKLESS_MLN_FILE],
+                       f"dbs/{DB_FILE}": texts[DB_FILE], f"dbs/{TASKLESS_DB_FILE}": texts[TASKLESS_DB_FILE]}
+            for name, text in entries.items():
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                archive.writestr(info, text)
+        return buffer.getvalue()
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT, "version": FORMAT_VERSION,
+            "constant": self.constant, "constant_user_set": self.user_constant is not None,
+            "dropped_contexts": sorted(self.dropped_contexts or ()),
+            "episodes": [asdict(e) for _, e in sorted(self.episodes.items())],
+            "task_formulas": [_task_row(k) + [n] for k, n in sorted(self.task_counts.items())],
+            "taskless_formulas": [_pair_row(k) + [n] for k, n in sorted(self.taskless_counts.items())],
+            "stats": self.stats(),
+        }
+
+    def save(self) -> None:
+        """Regenerate every file from the counts (the caller holds :meth:`lock`)."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        texts = {MLN_FILE: self.mln_text(), TASKLESS_MLN_FILE: self.mln_text(taskless=True),
+                 DB_FILE: self.db_text(), TASKLESS_DB_FILE: self.db_text(taskless=True)}
+        for name, text in texts.items():
+            write_atomic(self.directory / name, text.encode("utf-8"))
+        write_atomic(self.project_path, self._project(texts))
+        write_atomic(self.memory_path, (json.dumps(self.to_json(), indent=1, sort_keys=True) + "\n").encode("utf-8"))
+
+    def load_mln(self, taskless: bool = False):
+        """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
+        from pracmln import MLN
+        return MLN.load(str(self.taskless_mln_path if taskless else self.mln_path),
+                        logic="FirstOrderLogic", grammar="PRACGrammar")
+
+    def load_databases(self, taskless: bool = False) -> list:
+        """The distinct training databases as pracmln ``Database`` objects."""
+        from pracmln import Database
+        return Database.load(self.load_mln(taskless), str(self.taskless_db_path if taskless else self.db_path))
+
+
+def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Path) -> Memory:
+    """A memory with the episodes and summed counts of two memories (thesis 6.2:
+    adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``).  Episodes in
+    both are refused; a user-set constant is kept (the larger of two)."""
+    a, b = Memory.open(memory_a_dir), Memory.open(memory_b_dir)
+    with Memory.lock(out_dir):
+        out = Memory(out_dir)
+        if (Path(out_dir) / MEMORY_FILE).exists():
+            raise FileExistsError(f"{out_dir}: already holds a memory; merge into a new directory")
+        shared = a.episodes.keys() & b.episodes.keys()
+        if shared:
+            raise ValueError(f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes; "
+                             f"adding their counts would count them twice")
+        if a.dropped_contexts != b.dropped_contexts:
+            raise ValueError(f"{memory_a_dir} and {memory_b_dir} were learned with different task filters")
+        out.dropped_contexts = a.dropped_contexts
+        out.episodes = {**a.episodes, **b.episodes}
+        out.task_counts = a.task_counts + b.task_counts
+        out.taskless_counts = a.taskless_counts + b.taskless_counts
+        constants = [m.user_constant for m in (a, b) if m.user_constant is not None]
+        out.user_constant = max(constants) if constants else None
+        out.save()
+    return out

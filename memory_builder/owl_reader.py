@@ -1,0 +1,205 @@
+"""The semrec OWL task tree, read with rdflib into raw individuals (spec §1).
+
+Individuals are identified by their local name (the part after ``#``) in any
+namespace (§1.2, Q10); tasks are the subjects with a ``taskContext`` literal
+(§1.3).  A file that is not well-formed is repaired once (Q4 unescaped ``<``
+and ``&`` in literals, Q6 undeclared entities and prefixes) and marked
+``repaired``.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rdflib import RDF, RDFS, Graph, Literal, URIRef
+
+from .errors import LogError
+
+KNOWROB_NAMESPACES = ("http://knowrob.org/kb/knowrob.owl#",
+                      "http://ias.cs.tum.edu/kb/knowrob.owl#", "http://knowrob.org#")
+#: Task properties that are structure, not designator links (§1.4).
+STRUCTURE_PROPERTIES = frozenset({"subAction", "nextAction", "previousAction", "eventFailure",
+                                  "caughtFailure", "startTime", "endTime", "startTimeSystem"})
+DESIGNATOR_CLASSES = frozenset({"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator",
+                                "CRAMLocationDesignator", "CRAMHumanDesignator"})
+IGNORED_CLASSES = frozenset({"NamedIndividual", "namedIndividual"})
+DESIGNATOR_ID = re.compile(r"^(action|object|location|human|designator)_[0-9A-Za-z]+$")
+KNOWN_ENTITIES = {"knowrob_cram": "http://knowrob.org/kb/knowrob_cram.owl#"}
+
+
+def local_name(iri: str) -> str:
+    """The part of an IRI after ``#`` (or after the last ``/``)."""
+    return iri.rsplit("#", 1)[-1] if "#" in iri else iri.rsplit("/", 1)[-1]
+
+
+def parse_time(time_point: str) -> float | None:
+    """Seconds of a ``timepoint_<seconds>`` local name; None for ``timepoint_`` (§1.5, Q3)."""
+    suffix = time_point.partition("timepoint_")[2]
+    try:
+        return float(suffix) if suffix else None
+    except ValueError:
+        return None
+
+
+@dataclass
+class RawTask:
+    """A task individual's triples (§1.4), link targets as local names."""
+
+    local_name: str
+    context: str
+    goal_context: str | None = None
+    success: bool | None = None
+    start: float | None = None
+    end: float | None = None
+    sub_actions: list[str] = field(default_factory=list)
+    next_actions: list[str] = field(default_factory=list)
+    previous_actions: list[str] = field(default_factory=list)
+    event_failures: list[str] = field(default_factory=list)
+    caught_failures: list[str] = field(default_factory=list)
+    #: ``(property local name, designator ID)``, e.g. ``("designator", "action_…")``.
+    designator_links: list[tuple[str, str]] = field(default_factory=list)
+
+
+@dataclass
+class RawFailure:
+    """A failure individual (§1.6); several labels if merged (Q8)."""
+
+    local_name: str
+    labels: list[str] = field(default_factory=list)
+    classes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class OwlLog:
+    """Everything the task tree needs from one OWL file."""
+
+    path: str
+    tasks: dict[str, RawTask]
+    failures: dict[str, RawFailure]
+    designators: set[str]
+    warnings: list[str] = field(default_factory=list)
+    repaired: bool = False
+
+
+_LITERAL_ELEMENT = re.compile(r"(<([\w.-]+:[\w.-]+)\b[^<>]*?rdf:datatype=\"[^\"]*\"[^<>]*>)(.*?)(</\2\s*>)",
+                              re.DOTALL)
+_BARE_AMPERSAND = re.compile(r"&(?!(?:#[0-9]+|#x[0-9A-Fa-f]+|[A-Za-z_][\w.-]*);)")
+
+
+def repair_xml(text: str) -> str:
+    """Q4: escape ``&``/``<`` inside literal elements; Q6: declare entities and
+    prefixes that are used but not declared (placeholder IRIs)."""
+    def escape(match: re.Match) -> str:
+        body = _BARE_AMPERSAND.sub("&amp;", match.group(3)).replace("<", "&lt;")
+        return match.group(1) + body + match.group(4)
+
+    text = _LITERAL_ELEMENT.sub(escape, text)
+    declared = set(re.findall(r"<!ENTITY\s+([\w.-]+)", text))
+    builtin = {"amp", "lt", "gt", "quot", "apos"}
+    missing = sorted(set(re.findall(r"&([A-Za-z_][\w.-]*);", text)) - declared - builtin)
+    bound = set(re.findall(r"xmlns:([\w.-]+)=", text)) | {"xml"}
+    unbound = sorted(set(re.findall(r"</?([A-Za-z_][\w.-]*):[\w.-]+", text)) - bound)
+    iri = lambda name: KNOWN_ENTITIES.get(name, f"urn:semrec-undeclared:{name}#")  # noqa: E731
+    if missing:
+        entities = "".join(f'\n    <!ENTITY {name} "{iri(name)}">' for name in missing)
+        if "<!DOCTYPE" in text:
+            text = re.sub(r"(<!DOCTYPE\s+[\w:]+\s*\[)", lambda m: m.group(1) + entities, text, count=1)
+        else:
+            text = re.sub(r"(<\?xml[^>]*\?>)", lambda m: m.group(1) + f"\n<!DOCTYPE rdf:RDF [{entities}\n]>",
+                          text, count=1)
+    if unbound:
+        xmlns = "".join(f' xmlns:{name}="{iri(name)}"' for name in unbound)
+        text = re.sub(r"<rdf:RDF\b", lambda m: m.group(0) + xmlns, text, count=1)
+    return text
+
+
+def _parse(path: Path) -> tuple[Graph, bool]:
+    try:
+        return Graph().parse(str(path), format="xml"), False
+    except Exception as first:  # rdflib raises SAX, rdflib and value errors alike
+        try:
+            text = path.read_text(encoding="utf-8", errors="replace")
+        except OSError as exc:
+            raise LogError(path, "file", f"cannot read ({exc})") from exc
+        try:
+            return Graph().parse(data=repair_xml(text), format="xml",
+                                 publicID="http://knowrob.org/kb/cram_log.owl"), True
+        except Exception:
+            where = first.getLineNumber() if hasattr(first, "getLineNumber") else None
+            element = f"line {where}" if where else "RDF/XML"
+            raise LogError(path, element, f"not a readable OWL file ({first})") from first
+
+
+def _knowrob(predicate: URIRef) -> str | None:
+    text = str(predicate)
+    for ns in KNOWROB_NAMESPACES:
+        if text.startswith(ns):
+            return text[len(ns):]
+    return None
+
+
+def read_owl(path: str | Path) -> OwlLog:
+    """Read one semrec OWL file (spec §1); raises :class:`LogError` if unreadable."""
+    path = Path(path)
+    graph, repaired = _parse(path)
+    tasks: dict[str, RawTask] = {}
+    by_subject: dict[str, list[tuple[str | None, URIRef, object]]] = {}
+    classes: dict[str, set[str]] = {}
+    for s, p, o in graph:
+        if not isinstance(s, URIRef):
+            continue
+        name = local_name(str(s))
+        if p == RDF.type:
+            if isinstance(o, URIRef) and local_name(str(o)) not in IGNORED_CLASSES:
+                classes.setdefault(name, set()).add(local_name(str(o)))
+            continue
+        by_subject.setdefault(name, []).append((_knowrob(p), p, o))
+    for name in sorted(by_subject):
+        contexts = sorted(str(o) for prop, _, o in by_subject[name]
+                          if prop == "taskContext" and isinstance(o, Literal))
+        if contexts:
+            tasks[name] = RawTask(name, contexts[0])
+    designators = {n for n, c in classes.items() if c & DESIGNATOR_CLASSES}
+    objects = {n: local_name(str(o)) for n, triples in by_subject.items() if n not in tasks
+               for prop, _, o in triples if prop == "designator" and isinstance(o, URIRef)}
+    failures: dict[str, RawFailure] = {}
+    log = OwlLog(str(path), tasks, failures, designators, repaired=repaired)
+    if repaired:
+        log.warnings.append(f"{path}: not well-formed; read after repair (Q4/Q6)")
+    for name, task in tasks.items():
+        for prop, predicate, o in sorted(by_subject[name], key=lambda t: (str(t[1]), str(t[2]))):
+            if isinstance(o, Literal):
+                if prop == "goalContext":
+                    task.goal_context = str(o)
+                elif prop == "taskSuccess":
+                    task.success = str(o).strip().lower() == "true"
+                continue
+            target = local_name(str(o))
+            if prop in ("startTime", "endTime"):
+                if getattr(task, prop[:-4]) is None:
+                    setattr(task, prop[:-4], parse_time(target))
+            elif prop == "subAction":
+                task.sub_actions.append(target)
+            elif prop == "nextAction":
+                task.next_actions.append(target)
+            elif prop == "previousAction":
+                task.previous_actions.append(target)
+            elif prop == "eventFailure":
+                task.event_failures.append(target)
+            elif prop == "caughtFailure":
+                task.caught_failures.append(target)
+            elif prop in STRUCTURE_PROPERTIES or target in tasks:
+                continue
+            elif target in objects:
+                task.designator_links.append((local_name(str(predicate)), objects[target]))
+            elif DESIGNATOR_ID.match(target) or target in designators:
+                task.designator_links.append((local_name(str(predicate)), target))
+    for name in sorted({f for t in tasks.values() for f in t.event_failures}):
+        triples = by_subject.get(name, [])
+        failures[name] = RawFailure(
+            name, sorted(str(o) for _, p, o in triples if p == RDFS.label),
+            sorted(classes.get(name, ())))
+    if designators and not any(t.designator_links for t in tasks.values()):
+        log.warnings.append(f"{path}: no designator links (Q11); tasks are learned without designators")
+    return log

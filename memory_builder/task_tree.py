@@ -1,0 +1,190 @@
+"""The task tree of one episode (spec §4, §5.1-5.3, §5.6): parent/child via
+``subAction``, order via ``nextAction``, failures, goal patterns and goal
+parameters joined from the designator documents by ID (§3)."""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+from .designator import Designator
+from .designator_reader import Pairs
+from .documents import designator_kind, extract_designator, fold_parameters, goal_pattern
+from .errors import LogError
+from .owl_reader import OwlLog, RawTask
+
+UNKNOWN_FAILURE = "UNKNOWN-FAILURE"
+
+
+@dataclass
+class Task:
+    """One plan context of the tree."""
+
+    local_name: str
+    context: str
+    start: float | None = None
+    end: float | None = None
+    failure: str | None = None
+    goal_pattern: str | None = None
+    #: goal parameters ``(variable, designator)``, or ``(OWL property, designator)``
+    #: for tasks without goal pattern (§5.3)
+    parameters: list[tuple[str, Designator]] = field(default_factory=list)
+    children: list["Task"] = field(default_factory=list)
+    designator_links: list[tuple[str, str]] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        """Spec §5.1: the context with a leading ``GOAL-`` removed."""
+        return self.context[5:] if self.context.startswith("GOAL-") else self.context
+
+
+def iter_tasks(roots: list[Task]) -> Iterator[Task]:
+    """All tasks, pre-order."""
+    stack = list(reversed(roots))
+    while stack:
+        task = stack.pop()
+        yield task
+        stack.extend(reversed(task.children))
+
+
+def _contains(parent: RawTask, child: RawTask) -> bool:
+    return (None not in (parent.start, parent.end, child.start)
+            and parent.start <= child.start <= parent.end)
+
+
+def _parents(log: OwlLog) -> dict[str, str]:
+    """Each task's parent (Q7: a task with two parents keeps the one whose time
+    span contains it, else the first in IRI order); raises on a cycle."""
+    candidates: dict[str, list[str]] = {}
+    for name, task in log.tasks.items():
+        for child in sorted(set(task.sub_actions)):
+            if child not in log.tasks:
+                log.warnings.append(f"{log.path}: {name}: subAction target {child} is not a task; ignored")
+            else:
+                candidates.setdefault(child, []).append(name)
+    parents = {}
+    for child, names in candidates.items():
+        names.sort()
+        if len(names) > 1:
+            fitting = [n for n in names if _contains(log.tasks[n], log.tasks[child])]
+            log.warnings.append(f"{log.path}: {child}: subAction of several tasks {names} (Q7)")
+            names = fitting or names
+        parents[child] = names[0]
+    done: set[str] = set()
+    for start in sorted(parents):
+        seen: list[str] = []
+        node = start
+        while node in parents and node not in done:
+            if node in seen:
+                cycle = seen[seen.index(node):]
+                raise LogError(log.path, f"task {node}",
+                               f"subAction cycle {' -> '.join(cycle + [node])}")
+            seen.append(node)
+            node = parents[node]
+        done.update(seen)
+    return parents
+
+
+def _ordered(names: list[str], log: OwlLog, where: str) -> list[str]:
+    """Spec §4.2: walk the nextAction chain, else order by start time and name."""
+    members = set(names)
+    heads = [n for n in names if not members.intersection(log.tasks[n].previous_actions)]
+    if len(heads) == 1:
+        chain, node = [], heads[0]
+        while node is not None and node not in chain:
+            chain.append(node)
+            node = next((n for n in sorted(log.tasks[node].next_actions) if n in members), None)
+        if node is None and len(chain) == len(members):
+            return chain
+    if len(names) > 1:
+        log.warnings.append(f"{log.path}: {where}: nextAction chain broken; ordered by start time")
+    return sorted(names, key=lambda n: (math.inf if log.tasks[n].start is None else log.tasks[n].start, n))
+
+
+def _failure_name(log: OwlLog, failure: str) -> str:
+    raw = log.failures.get(failure)
+    if raw and raw.labels:
+        if len(set(raw.labels)) > 1:
+            log.warnings.append(f"{log.path}: {failure}: merged failure with labels {raw.labels} (Q8); "
+                                f"using {raw.labels[0]}")
+        return raw.labels[0]
+    log.warnings.append(f"{log.path}: {failure}: failure without label (Q8)")
+    return raw.classes[0] if raw and raw.classes else UNKNOWN_FAILURE
+
+
+def _emitter(failure: str) -> str:
+    return failure.split("_failure_", 1)[0]
+
+
+def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog,
+                        parents: dict[str, str]) -> None:
+    """Spec §5.6 (thesis mode): a failure goes to every task on the path from
+    its emitter up to, excluding, the topmost catcher; uncaught failures to none."""
+    post_order = list(reversed(list(iter_tasks(roots))))  # children before parents
+    for task in post_order:
+        raw = log.tasks[task.local_name]
+        if not raw.event_failures:
+            continue
+        failure = raw.event_failures[0]
+        label = _failure_name(log, failure)
+        path, node = [], task.local_name
+        while node is not None:
+            path.append(node)
+            node = parents.get(node)
+        catchers = [i for i, n in enumerate(path)
+                    if any(_emitter(c) == _emitter(failure) for c in log.tasks[n].caught_failures)]
+        for name in path[:max(catchers, default=0)]:
+            if by_name[name].failure is None:
+                by_name[name].failure = label
+
+
+def build_tree(log: OwlLog) -> list[Task]:
+    """The ordered root tasks of an OWL log, with failures attributed."""
+    parents = _parents(log)
+    by_name = {n: Task(n, t.context, t.start, t.end, designator_links=list(t.designator_links))
+               for n, t in log.tasks.items()}
+    children: dict[str, list[str]] = {}
+    for child, parent in parents.items():
+        children.setdefault(parent, []).append(child)
+    for parent, names in children.items():
+        by_name[parent].children = [by_name[n] for n in _ordered(sorted(names), log, parent)]
+    roots = [by_name[n] for n in _ordered(sorted(set(log.tasks) - set(parents)), log, "roots")]
+    _attribute_failures(roots, by_name, log, parents)
+    return roots
+
+
+def _document(index: dict[str, list[Pairs]], ident: str, task: Task, path: str) -> Pairs:
+    """The one ``designator`` sub-document with this ID (spec §3, Q1, Q2)."""
+    docs = index.get(ident, [])
+    if not docs:
+        raise LogError(path, f"designator {ident} of task {task.local_name}", "no designator document")
+    bodies = [d["designator"] for d in docs]
+    if any(body != bodies[0] for body in bodies[1:]):
+        raise LogError(path, f"designator {ident} of task {task.local_name}",
+                       f"{len(docs)} different documents with this ID (Q2)")
+    return bodies[0]
+
+
+def attach_designators(roots: list[Task], index: dict[str, list[Pairs]], path: str,
+                       warnings: list[str]) -> None:
+    """Spec §5.2/5.3: goal pattern and goal parameters of every task from its
+    linked designator documents."""
+    for task in iter_tasks(roots):
+        linked = [(role, _document(index, ident, task, path)) for role, ident in task.designator_links]
+        goals = [body for _, body in linked if isinstance(body.get("PATTERN"), Pairs)]
+        where = f"{path}: {task.local_name}"
+        if goals:
+            patterns = sorted({goal_pattern(body["PATTERN"]) for body in goals})
+            if len(patterns) > 1:
+                warnings.append(f"{where}: several goal patterns {patterns}; using {patterns[0]}")
+            goal = next(b for b in goals if goal_pattern(b["PATTERN"]) == patterns[0])
+            task.goal_pattern = patterns[0]
+            parameters = goal.get("PARAMETERS")
+            if isinstance(parameters, Pairs):
+                for key, value in fold_parameters(parameters).pairs:
+                    if isinstance(value, Pairs) and designator_kind(value) is not None:
+                        task.parameters.append((key, extract_designator(value, warnings, f"{where}/{key}")))
+        else:
+            for role, body in linked:
+                if body.values_of("_designator_type"):
+                    task.parameters.append((role, extract_designator(body, warnings, f"{where}/{role}")))

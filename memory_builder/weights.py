@@ -1,0 +1,97 @@
+"""Closed-form weights (thesis 4.3, appendix A, 6.2).
+
+``w = c + ln(count)``.  Appendix A's conditions for this to maximise the log
+likelihood are: (1) ``exp(c) >> |X|``, the number of worlds of one training
+database's constants and the MLN; (2) every formula occurs in the data;
+(3) the formulas are mutually exclusive; (4) each is true in the same number
+of worlds; (5) each database has exactly one true ground formula.  (2) holds
+because formulas are made from the data only; (3)-(5) hold by the design of
+:mod:`memory_builder.training`: every database has the objects Task,
+Designator, Property0, Property1, every formula fixes all their atoms (the
+predicates are functional), so exactly one formula -- the database's own --
+is true in it, with exactly one true grounding, and each formula is true in
+exactly 2 worlds (the two ways to assign its two properties to the two
+property objects).
+
+(1) is a property of the whole memory: with functional constraints the worlds
+of one database are ``|names| * |failures| * |patterns| * |parameter keys| *
+(|designators| + 1)^2 * |property keys|^2 * |property values|^2`` (one task,
+one designator, two properties).  The constant is chosen as
+``ceil(ln |X| + ln(MARGIN))`` so ``exp(c) >= MARGIN * |X|``, and a constant
+(also a user's) is accepted as "much larger" when ``exp(c) >= MINIMUM_RATIO * |X|``.
+The choice depends only on the memory's domains, which only grow, so it is the
+same however the episodes were learned.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from .mln_design import TaskFormula, TasklessFormula
+
+MARGIN = 1e6
+MINIMUM_RATIO = 1e3
+
+
+def weight(count: int, constant: float) -> float:
+    """Thesis 4.3: ``c + ln(count)``."""
+    return constant + math.log(count)
+
+
+def merge_weight(w1: float, w2: float, constant: float) -> float:
+    """Thesis 6.2: ``c + ln(exp(w1 - c) + exp(w2 - c))`` (= adding counts)."""
+    return constant + math.log(math.exp(w1 - constant) + math.exp(w2 - constant))
+
+
+def _pair_domains(pairs: Iterable[TasklessFormula]) -> tuple[int, int]:
+    keys, values = set(), set()
+    for pair in pairs:
+        for key, value in pair:
+            keys.add(key)
+            values.add(value)
+    return len(keys), len(values)
+
+
+def log_world_count(task_formulas: Iterable[TaskFormula]) -> float:
+    """ln |X| for one training database of the task MLN (condition 1)."""
+    formulas = list(task_formulas)
+    if not formulas:
+        return 0.0
+    keys, values = _pair_domains(f.properties for f in formulas)
+    sizes = [len({f.name for f in formulas}), len({f.failure for f in formulas}),
+             len({f.goal_pattern for f in formulas}), len({f.parameter for f in formulas})]
+    return sum(map(math.log, sizes)) + 2 * math.log(2) + 2 * math.log(keys) + 2 * math.log(values)
+
+
+def log_world_count_taskless(pairs: Iterable[TasklessFormula]) -> float:
+    """ln |X| for one training database of the task-less MLN."""
+    keys, values = _pair_domains(pairs)
+    return 0.0 if not keys else 2 * math.log(2) + 2 * math.log(keys) + 2 * math.log(values)
+
+
+def choose_constant(ln_worlds: float) -> float:
+    """The automatic c: the smallest integer with ``exp(c) >= MARGIN * |X|``."""
+    return float(math.ceil(ln_worlds + math.log(MARGIN)))
+
+
+@dataclass(frozen=True)
+class ConstantCheck:
+    """Appendix A condition 1 for a constant: ``ratio_ln = c - ln |X|``."""
+
+    constant: float
+    ln_worlds: float
+
+    @property
+    def ratio_ln(self) -> float:
+        return self.constant - self.ln_worlds
+
+    @property
+    def ok(self) -> bool:
+        return self.ratio_ln >= math.log(MINIMUM_RATIO)
+
+    def message(self) -> str:
+        verdict = "holds" if self.ok else "VIOLATED"
+        return (f"appendix A condition exp(c) >> worlds {verdict}: c = {self.constant:g}, "
+                f"ln(worlds per training database) = {self.ln_worlds:.2f}, "
+                f"exp(c)/worlds = e^{self.ratio_ln:.1f}")

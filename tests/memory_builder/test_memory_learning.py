@@ -1,0 +1,227 @@
+"""Learning into a memory: formulas, weights, lifelong learning, files, errors,
+locking and the CLI (issue 4 items 4, 6-9)."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+from log_samples import generated_episode, write_raw_episode
+from pracmln import MLN, Database
+from pracmln.utils.project import MLNProject
+
+from memory_builder import EpisodeSkipped, LogError, Memory, NotAMemoryError, learn, merge
+from memory_builder.weights import merge_weight
+from robot_memory_cli.main import main
+
+LISTING_4_26 = ('name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") ^ '
+                'goalParameter(?d,?t) ^ goalParameterKey(?d,"?OBJ") ^ designatorProperty(?p0,?d) ^ '
+                'propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard") ^ '
+                'designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")')
+FILES = ("memory.json", "memory.mln", "memory-taskless.mln", "training.db", "training-taskless.db", "memory.pracmln")
+
+
+def snapshot(memory_dir: Path) -> dict[str, bytes]:
+    return {name: (memory_dir / name).read_bytes() for name in FILES}
+
+
+def test_raw_episode_gives_the_thesis_formulas(tmp_path):
+    summary = learn([write_raw_episode(tmp_path / "ep")], tmp_path / "mem")
+    memory = Memory.open(tmp_path / "mem")
+    weights = memory.weights()
+    assert len(weights) == 3 and summary.learned and not summary.failed
+    assert weights[LISTING_4_26] == pytest.approx(memory.constant)  # count 1: w = c
+    taskless = memory.weights(taskless=True)
+    assert ('designatorProperty(?p0,?d) ^ propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard")'
+            ' ^ designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")') in taskless
+    mln = memory.load_mln()
+    assert len(mln.formulas) == 3 and len(mln.predicates) == 8
+    assert len(memory.load_mln(taskless=True).predicates) == 3
+    dbs = memory.load_databases()
+    assert len(dbs) == 3 and all(len(db.evidence) == 11 for db in dbs)
+
+
+def test_weights_are_constant_plus_log_count(tmp_path):
+    episodes = [generated_episode(seed).write(tmp_path / f"ep{seed}") for seed in range(3)]
+    learn(episodes, tmp_path / "mem", constant=25)
+    memory = Memory.open(tmp_path / "mem")
+    assert memory.constant == 25
+    assert set(memory.task_counts.values()) == {3}  # three episodes with the same content
+    assert list(memory.weights().values()) == pytest.approx([25 + math.log(3)] * memory.formula_count)
+    mln = MLN.load(str(memory.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar")
+    assert {round(float(f.weight), 6) for f in mln.formulas} == {round(25 + math.log(3), 6)}
+
+
+def test_empty_key_and_keyed_parameters_learn_alike(tmp_path):
+    learn([generated_episode(1).write(tmp_path / "a")], tmp_path / "m1")
+    learn([generated_episode(1, keyed=True).write(tmp_path / "b")], tmp_path / "m2")
+    assert Memory.open(tmp_path / "m1").task_counts == Memory.open(tmp_path / "m2").task_counts
+
+
+def test_beyond_thesis_shapes_are_learned(tmp_path):
+    learn([generated_episode(1).write(tmp_path / "a")], tmp_path / "mem")
+    counts = Memory.open(tmp_path / "mem").task_counts
+    perceive = [f for f in counts if f.name == "PERCEIVE-OBJECT"]
+    assert [f.properties for f in perceive] == [(("<no property>", " "), ("object.TYPE", "MUG"))]
+    park = [f for f in counts if f.name == "PARK-ARMS"]
+    assert [(f.parameter, f.properties) for f in park] == [(" ", (("<no other property>", " "), ("<no property>", " ")))]
+
+
+def test_relearning_an_episode_is_detected(tmp_path):
+    folder = write_raw_episode(tmp_path / "ep")
+    learn([folder], tmp_path / "mem")
+    before = snapshot(tmp_path / "mem")
+    summary = learn([folder], tmp_path / "mem")
+    assert summary.already_known == [str(folder / "log.owl")] and not summary.learned
+    assert snapshot(tmp_path / "mem") == before
+
+
+POOL_SIZE = 6
+
+
+@pytest.fixture(scope="module")
+def pool(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pool")
+    objects = ["MUG", "CUP", "PLATE"]
+    return [generated_episode(i, obj=objects[i % 3], place=["Cupboard", "Table"][i % 2], fail=i % 2 == 0)
+            .write(root / f"ep{i}") for i in range(POOL_SIZE)]
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.permutations(range(POOL_SIZE)), st.integers(1, POOL_SIZE))
+def test_one_at_a_time_equals_all_at_once(pool, order, n):
+    chosen = [pool[i] for i in order[:n]]
+    with tempfile.TemporaryDirectory() as tmp:
+        learn(sorted(chosen), Path(tmp) / "all")
+        for episode in chosen:
+            learn([episode], Path(tmp) / "single")
+        assert snapshot(Path(tmp) / "all") == snapshot(Path(tmp) / "single")
+
+
+def test_merge_adds_counts(pool, tmp_path):
+    learn(pool[:3], tmp_path / "a")
+    learn(pool[3:], tmp_path / "b")
+    learn(pool, tmp_path / "all")
+    merged = merge(tmp_path / "a", tmp_path / "b", tmp_path / "merged")
+    whole = Memory.open(tmp_path / "all")
+    assert merged.task_counts == whole.task_counts and merged.constant == whole.constant
+    assert (tmp_path / "merged" / "memory.mln").read_bytes() == (tmp_path / "all" / "memory.mln").read_bytes()
+    a, b = Memory.open(tmp_path / "a"), Memory.open(tmp_path / "b")
+    c = whole.constant
+    for key, n in whole.task_counts.items():
+        if a.task_counts[key] and b.task_counts[key]:  # the thesis's merge rule agrees with adding counts
+            w = merge_weight(c + math.log(a.task_counts[key]), c + math.log(b.task_counts[key]), c)
+            assert w == pytest.approx(c + math.log(n))
+    with pytest.raises(ValueError, match="share"):
+        merge(tmp_path / "a", tmp_path / "all", tmp_path / "twice")
+
+
+def test_constant_is_chosen_checked_and_overridable(pool, tmp_path):
+    learn(pool, tmp_path / "mem")
+    memory = Memory.open(tmp_path / "mem")
+    checks = memory.constant_checks()
+    assert all(check.ok for check in checks)
+    assert math.exp(memory.constant) >= 1e6 * math.exp(checks[0].ln_worlds)
+    assert memory.constant == math.ceil(max(c.ln_worlds for c in checks) + math.log(1e6))
+    summary = learn(pool[:1], tmp_path / "small", constant=2.0)
+    assert Memory.open(tmp_path / "small").constant == 2.0
+    assert any("VIOLATED" in w for w in summary.warnings)
+    assert json.loads((tmp_path / "small" / "memory.json").read_text())["constant_user_set"] is True
+
+
+def test_project_archive_opens_in_pracmln(pool, tmp_path):
+    learn(pool[:2], tmp_path / "mem")
+    memory = Memory.open(tmp_path / "mem")
+    with zipfile.ZipFile(memory.project_path) as archive:
+        names = set(archive.namelist())
+        for conf in ("learn.conf", "query.conf"):
+            settings_ = eval(archive.read(conf).decode())  # pracmln reads them with eval()
+            assert settings_["grammar"] == "PRACGrammar" and settings_["multicore"] == 0
+    assert {"mlns/memory.mln", "mlns/memory-taskless.mln", "dbs/training.db", "dbs/training-taskless.db"} <= names
+    project = MLNProject.open(str(memory.project_path))
+    mln = project.loadmln("query")  # query.conf names memory.mln and training.db
+    assert len(mln.formulas) == memory.formula_count
+    assert len(project.loaddb(mln, "query")) == memory.formula_count
+    assert len(project.loadmln("learn", "memory-taskless.mln").formulas) == memory.taskless_formula_count
+    via_path = MLN.load(f"{memory.project_path}:memory.mln", logic="FirstOrderLogic", grammar="PRACGrammar")
+    assert len(Database.load(via_path, f"{memory.project_path}:training.db")) == memory.formula_count
+
+
+def test_open_requires_a_memory(tmp_path):
+    with pytest.raises(NotAMemoryError):
+        Memory.open(tmp_path / "nothing")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(NotAMemoryError):
+        Memory.open(tmp_path / "empty")
+
+
+@pytest.mark.parametrize("damage", ["owl", "bson", "cycle", "missing"])
+def test_bad_episode_aborts_or_is_skipped_without_touching_the_memory(pool, tmp_path, damage):
+    learn(pool[:2], tmp_path / "mem")
+    before = snapshot(tmp_path / "mem")
+    bad = generated_episode(99).write(tmp_path / "bad")
+    if damage == "owl":
+        bad.write_text(bad.read_text()[:-40])
+    elif damage == "bson":
+        (tmp_path / "bad" / "logged_designators.json").unlink()
+        (tmp_path / "bad" / "logged_designators.bson").write_bytes(b"\x05\x00\x00")
+    elif damage == "cycle":
+        text = bad.read_text()
+        root = text.split('<knowrob:subAction rdf:resource="&log;')[-1].split('"')[0]
+        child = text.split('<knowrob:subAction rdf:resource="&log;')[1].split('"')[0]
+        bad.write_text(text.replace(f'<owl:NamedIndividual rdf:about="&log;{child}">\n',
+                                    f'<owl:NamedIndividual rdf:about="&log;{child}">\n'
+                                    f'        <knowrob:subAction rdf:resource="&log;{root}"/>\n'))
+    else:
+        (tmp_path / "bad" / "logged_designators.bson").unlink()
+        lines = (tmp_path / "bad" / "logged_designators.json").read_text().splitlines()
+        (tmp_path / "bad" / "logged_designators.json").write_text("\n".join(lines[1:]) + "\n")
+    with pytest.raises(LogError) as info:
+        learn([pool[2], bad], tmp_path / "mem", on_error="abort")
+    assert str(tmp_path / "bad") in str(info.value)
+    assert snapshot(tmp_path / "mem") == before
+    with pytest.warns(EpisodeSkipped):
+        summary = learn([pool[2], bad], tmp_path / "mem")
+    assert [s for s, _ in summary.failed] == [str(bad)] and summary.learned == [str(pool[2])]
+
+
+def test_concurrent_learners_lose_no_update(pool, tmp_path):
+    memory_dir = tmp_path / "mem"
+    script = ("import sys; from memory_builder import learn; "
+              "[learn([p], sys.argv[1]) for p in sys.argv[2:]]")
+    halves = [pool[0::2], pool[1::2]]
+    processes = [subprocess.Popen([sys.executable, "-c", script, str(memory_dir), *map(str, half)])
+                 for half in halves]
+    assert [p.wait(timeout=300) for p in processes] == [0, 0]
+    memory = Memory.open(memory_dir)
+    assert len(memory.episodes) == POOL_SIZE
+    learn(pool, tmp_path / "sequential")
+    assert memory.task_counts == Memory.open(tmp_path / "sequential").task_counts
+
+
+def test_cli_learn_and_info(pool, tmp_path, capsys):
+    assert main(["learn", str(pool[0]), str(pool[1]), "--memory", str(tmp_path / "mem"), "--constant", "30"]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("learned 2 episode(s)") and "c = 30" in line
+    assert main(["info", "--memory", str(tmp_path / "mem"), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert {"episodes": 2, "constant": 30.0}.items() <= info.items()
+    assert info["formulas"] == Memory.open(tmp_path / "mem").formula_count and info["tasks"] > 0
+    assert main(["info", "--memory", str(tmp_path / "nothing")]) == 2
+    assert "not a robot memory" in capsys.readouterr().err
+    assert main(["learn", str(tmp_path / "missing"), "--memory", str(tmp_path / "mem")]) == 2
+
+
+def test_cli_keep_goal_perform_needs_a_new_memory(pool, tmp_path, capsys):
+    assert main(["learn", str(pool[0]), "--memory", str(tmp_path / "mem")]) == 0
+    before = snapshot(tmp_path / "mem")
+    assert main(["learn", str(pool[1]), "--memory", str(tmp_path / "mem"), "--keep-goal-perform"]) == 2
+    assert snapshot(tmp_path / "mem") == before
+    assert main(["learn", str(pool[1]), "--memory", str(tmp_path / "m2"), "--keep-goal-perform"]) == 0
+    assert any(f.name == "PERFORM" for f in Memory.open(tmp_path / "m2").task_counts)
