@@ -1,0 +1,203 @@
+"""The protocol of the evaluation (thesis section 7.1.1): training and tests, one CSV each.
+
+* **training** -- in every training kitchen the robot displaces each object
+  to the ``pancake_table`` with its training object designator, the log is
+  written and learned into the memory right away (one :func:`memory_builder.learn`
+  call per kitchen log: lifelong, incremental learning);
+* **informed** test -- in every test kitchen the same with the training
+  object designators (which carry the dummy property there);
+* **naive** completion test -- the test object designator (no location) is
+  completed with the rows of table 7.2 in table order until a displacement
+  succeeds; the CSV has the number of tries.
+
+The MLN completion test and the theoretical test need the ``queries``
+package; they plug in as further :data:`Strategy` functions (one call per
+object, the :class:`~sim_eval.plans.Plans` at hand) -- a completer that
+proposes designators one after another fits :func:`try_in_turn`.
+
+Every phase writes ``OUT/<phase>/<kitchen>/`` (the episode's ``log.owl`` and
+designator files, then ``results.csv``) and finally ``OUT/<phase>.csv``.  A
+kitchen whose ``results.csv`` exists is finished and is not run again, so an
+interrupted run resumes where it stopped; the run is deterministic, and the
+learner recognises an episode it has learned already, so redoing a kitchen
+that was interrupted after learning changes nothing.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+from tqdm import tqdm
+
+from memory_builder.designator import Designator
+from memory_builder.log_writer import Episode
+from sim_eval.plans import Outcome, Plans, SimClock
+from sim_eval.robot import Robot
+from sim_eval.sampling import (Kitchen, SampledObject, load_kitchens, location_designator,
+                               sample_kitchens, save_kitchens)
+from sim_eval.tables import TARGET_LOCATION_NAME, TARGET_LOCATION_TYPE, THESIS_TABLES, Tables
+from sim_eval.world import KitchenWorld
+
+RESULTS = "results.csv"
+PHASES = ("training", "informed", "naive")
+
+#: One object's test: run plans for it, return its CSV row (without the kitchen columns).
+Strategy = Callable[[Plans, SampledObject, Tables], dict[str, Any]]
+#: Learn episode folders into a memory directory (``memory_builder.learn``).
+Learner = Callable[[Sequence[Path], Path], Any]
+
+
+@dataclass(frozen=True)
+class Config:
+    """What a run is; stored as ``OUT/config.json`` so that a resumed run cannot differ."""
+
+    n_train: int = 20
+    n_test: int = 5
+    n_objects: int = 10
+    seed: int = 0
+
+
+def target_designator() -> Designator:
+    """The location every object is displaced to (section 7.1.1)."""
+    return Designator("location", (("ON", TARGET_LOCATION_TYPE), ("NAME", TARGET_LOCATION_NAME)))
+
+
+def designator_text(d: Designator) -> str:
+    """A designator as CRAM prints it, e.g. ``(an object (TYPE MUG) (AT (a location (ON "Drawer"))))``."""
+    article = "an" if d.kind[0] in "aeiou" else "a"
+    parts = []
+    for key, value in d.properties:
+        parts.append(f"({key} {designator_text(value)})" if isinstance(value, Designator)
+                     else f'({key} "{value}")' if key != "TYPE" else f"({key} {value})")
+    return f"({article} {d.kind} {' '.join(parts)})"
+
+
+def _outcome_columns(outcome: Outcome) -> dict[str, Any]:
+    return {"success": int(outcome.success), "failure": outcome.failure or "",
+            "found_at": outcome.found_at or ""}
+
+
+def informed(plans: Plans, obj: SampledObject, tables: Tables) -> dict[str, Any]:
+    """Training and informed test: displace with the training object designator."""
+    designator = obj.training_designator(tables)
+    return {"designator": designator_text(designator),
+            **_outcome_columns(plans.displace(designator, target_designator()))}
+
+
+def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any]:
+    """Displace with each candidate designator until one succeeds; count the tries."""
+    tries, outcome, designator = 0, Outcome(False, "no candidate"), None
+    for designator in candidates:
+        tries += 1
+        outcome = plans.displace(designator, target_designator())
+        if outcome.success:
+            break
+    return {"designator": designator_text(designator) if designator else "", "tries": tries,
+            **_outcome_columns(outcome)}
+
+
+def naive(plans: Plans, obj: SampledObject, tables: Tables) -> dict[str, Any]:
+    """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
+    test = obj.test_designator(tables)
+    return try_in_turn(plans, (test.with_property("AT", location_designator(loc.name, tables))
+                               for loc in tables.locations))
+
+
+STRATEGIES: dict[str, Strategy] = {"training": informed, "informed": informed, "naive": naive}
+
+
+def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Episode,
+                tables: Tables = THESIS_TABLES) -> list[dict[str, Any]]:
+    """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn."""
+    world = KitchenWorld()
+    try:
+        world.spawn(kitchen.objects)
+        plans = Plans(Robot(world), episode, SimClock(), tables)
+        rows = []
+        for obj in kitchen.objects:
+            row = {"kitchen": kitchen.name, "object": obj.index, "type": obj.type,
+                   "location": obj.location, "x": obj.position[0], "y": obj.position[1],
+                   "z": obj.position[2]}
+            row.update(strategy(plans, obj, tables))
+            rows.append(row)
+        return rows
+    finally:
+        world.close()
+
+
+def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["kitchen"])
+        writer.writeheader()
+        writer.writerows(rows)
+    tmp.replace(path)
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def episode_seed(config: Config, phase: str, index: int) -> int:
+    """The seed of a kitchen's episode writer: distinct per phase and kitchen, so that
+    designator IDs never repeat across the episodes of one experiment (spec Q2)."""
+    return config.seed * 100_000 + PHASES.index(phase) * 1_000 + index
+
+
+def run_phase(out: Path, phase: str, kitchens: Sequence[Kitchen], config: Config,
+              strategy: Strategy, learner: Learner | None = None, tables: Tables = THESIS_TABLES,
+              progress: bool = False) -> list[dict[str, Any]]:
+    """Run one phase over ``kitchens``, skipping finished ones; returns all rows."""
+    rows: list[dict[str, Any]] = []
+    for index, kitchen in enumerate(tqdm(kitchens, desc=phase, unit="kitchen", disable=not progress)):
+        folder = out / phase / kitchen.name
+        if (folder / RESULTS).exists():
+            rows += read_csv(folder / RESULTS)
+            continue
+        episode = Episode(seed=episode_seed(config, phase, index), experiment=f"sim_eval {phase} {kitchen.name}")
+        kitchen_rows = run_kitchen(kitchen, strategy, episode, tables)
+        episode.write(folder)
+        if learner is not None:
+            learner([folder], out / "memory")
+        write_csv(folder / RESULTS, kitchen_rows)
+        rows += kitchen_rows
+    write_csv(out / f"{phase}.csv", rows)
+    return rows
+
+
+def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[Kitchen]:
+    """Create ``out`` with its config and kitchens, or check a run being resumed."""
+    out.mkdir(parents=True, exist_ok=True)
+    config_path = out / "config.json"
+    if config_path.exists():
+        stored = Config(**json.loads(config_path.read_text()))
+        if stored != config:
+            raise ValueError(f"{out} holds a run with {stored}; it cannot be resumed with {config}")
+        return load_kitchens(out / "kitchens.json")
+    kitchens = sample_kitchens(config.n_train, config.n_test, config.n_objects, config.seed, tables)
+    save_kitchens(kitchens, out / "kitchens.json")
+    config_path.write_text(json.dumps(asdict(config), indent=1) + "\n")
+    return kitchens
+
+
+def default_learner(folders: Sequence[Path], memory_dir: Path) -> Any:
+    from memory_builder import learn
+    return learn(folders, memory_dir)
+
+
+def run(out: Path, config: Config = Config(), phases: Sequence[str] = PHASES,
+        learner: Learner = default_learner, tables: Tables = THESIS_TABLES,
+        progress: bool = False) -> dict[str, list[dict[str, Any]]]:
+    """Run (or resume) the phases of the protocol in ``out``; returns each phase's rows."""
+    kitchens = prepare(out, config, tables)
+    results = {}
+    for phase in phases:
+        subset = [k for k in kitchens if k.test == (phase != "training")]
+        results[phase] = run_phase(out, phase, subset, config, STRATEGIES[phase],
+                                   learner if phase == "training" else None, tables, progress)
+    return results

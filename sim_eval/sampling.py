@@ -1,0 +1,133 @@
+"""Sampling the kitchens of the evaluation (thesis section 7.1.1).
+
+Every kitchen holds the same furniture; kitchens differ in their objects.
+Per object, in this order: the object type uniformly from table 7.1; in test
+kitchens a dummy key and a dummy value, each uniformly from a population of
+five; the location type uniformly from the object's location types; the
+location name uniformly from the table 7.2 rows of that type; the position
+uniformly in that row's x and y range at its height z; the orientation is
+always (0, 0, 0, 1).  One generator seeded with the experiment's seed (0 in
+the thesis) draws all kitchens in turn, training kitchens first.
+
+A *training object designator* holds the type (and in test kitchens the dummy
+property) plus a location designator with the preposition's key (``ON`` or
+``IN``) and, where the location type has several locations, a ``NAME``
+(listings 7.1, 7.2).  The *test object designator* is the same without the
+location.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from memory_builder.designator import Designator
+from sim_eval.tables import THESIS_TABLES, Tables
+
+#: Populations of the dummy property of test designators (listing 7.2).
+DUMMY_KEYS: tuple[str, ...] = tuple(f"DUMMY-KEY-{i}" for i in range(5))
+DUMMY_VALUES: tuple[str, ...] = tuple(f"dummy-val-{i}" for i in range(5))
+ORIENTATION: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+#: Positions are rounded like the poses of listing 7.1 (four decimals).
+POSITION_DECIMALS = 4
+
+
+@dataclass(frozen=True)
+class SampledObject:
+    """One object of a kitchen: what it is, where it is, how the plans name it."""
+
+    index: int
+    type: str                               #: table 7.1 name, e.g. ``pancake-maker``
+    location: str                           #: table 7.2 name, e.g. ``drawer_island_left_upper``
+    position: tuple[float, float, float]
+    dummy: tuple[str, str] | None = None    #: (key, value) in test kitchens
+    orientation: tuple[float, float, float, float] = ORIENTATION
+
+    def training_designator(self, tables: Tables = THESIS_TABLES) -> Designator:
+        """The object designator with its location designator (listings 7.1, 7.2)."""
+        return self.test_designator(tables).with_property("AT", location_designator(self.location, tables))
+
+    def test_designator(self, tables: Tables = THESIS_TABLES) -> Designator:
+        """The object designator without a location (listing 7.2, last designator)."""
+        props: list[tuple[str, str]] = [("TYPE", tables.object_type(self.type).symbol)]
+        if self.dummy is not None:
+            props.append(self.dummy)
+        return Designator("object", tuple(props))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"index": self.index, "type": self.type, "location": self.location,
+                "position": list(self.position), "orientation": list(self.orientation),
+                "dummy": list(self.dummy) if self.dummy else None}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "SampledObject":
+        return cls(index=int(data["index"]), type=data["type"], location=data["location"],
+                   position=tuple(float(v) for v in data["position"]),  # type: ignore[arg-type]
+                   dummy=tuple(data["dummy"]) if data.get("dummy") else None,  # type: ignore[arg-type]
+                   orientation=tuple(float(v) for v in data["orientation"]))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class Kitchen:
+    """One sampled kitchen: an identifier, its role and its objects."""
+
+    name: str                               #: e.g. ``train-00``, ``test-03``
+    test: bool
+    objects: tuple[SampledObject, ...] = field(default_factory=tuple)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"name": self.name, "test": self.test, "objects": [o.to_json() for o in self.objects]}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "Kitchen":
+        return cls(data["name"], bool(data["test"]),
+                   tuple(SampledObject.from_json(o) for o in data["objects"]))
+
+
+def location_designator(name: str, tables: Tables = THESIS_TABLES) -> Designator:
+    """The location designator of a table 7.2 row: ``(ON|IN type)`` [+ ``(NAME name)``]."""
+    loc = tables.location(name)
+    props: list[tuple[str, str]] = [(loc.key, loc.type)]
+    if tables.has_several(loc.type):
+        props.append(("NAME", loc.name))
+    return Designator("location", tuple(props))
+
+
+def sample_object(rng: np.random.Generator, index: int, test: bool,
+                  tables: Tables = THESIS_TABLES) -> SampledObject:
+    """Draw one object by the rules of section 7.1.1 (see the module docstring)."""
+    obj = tables.objects[int(rng.integers(len(tables.objects)))]
+    dummy = None
+    if test:
+        dummy = (DUMMY_KEYS[int(rng.integers(len(DUMMY_KEYS)))],
+                 DUMMY_VALUES[int(rng.integers(len(DUMMY_VALUES)))])
+    location_type = obj.location_types[int(rng.integers(len(obj.location_types)))]
+    candidates = tables.locations_of_type(location_type)
+    loc = candidates[int(rng.integers(len(candidates)))]
+    x = round(float(rng.uniform(*loc.x)), POSITION_DECIMALS)
+    y = round(float(rng.uniform(*loc.y)), POSITION_DECIMALS)
+    return SampledObject(index, obj.name, loc.name, (x, y, loc.z), dummy)
+
+
+def sample_kitchens(n_train: int = 20, n_test: int = 5, n_objects: int = 10, seed: int = 0,
+                    tables: Tables = THESIS_TABLES) -> list[Kitchen]:
+    """The kitchens of the evaluation: ``n_train`` training kitchens, then ``n_test`` test kitchens."""
+    rng = np.random.default_rng(seed)
+    kitchens = []
+    for k in range(n_train + n_test):
+        test = k >= n_train
+        name = f"test-{k - n_train:02d}" if test else f"train-{k:02d}"
+        objects = tuple(sample_object(rng, i, test, tables) for i in range(n_objects))
+        kitchens.append(Kitchen(name, test, objects))
+    return kitchens
+
+
+def save_kitchens(kitchens: list[Kitchen], path: Path) -> None:
+    path.write_text(json.dumps([k.to_json() for k in kitchens], indent=1) + "\n")
+
+
+def load_kitchens(path: Path) -> list[Kitchen]:
+    return [Kitchen.from_json(k) for k in json.loads(path.read_text())]
