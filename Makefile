@@ -20,6 +20,7 @@ demo: $(STAMP)
 	$(BIN)/python -m robot_memory_cli.demo
 
 test: $(STAMP)
+	bash tools/ensure_xvfb.sh
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)

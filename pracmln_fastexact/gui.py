@@ -1,0 +1,376 @@
+"""pracmln's query and learning GUIs on Python 3.11, with FastExact selectable.
+
+``robot-memory gui`` (:mod:`robot_memory_cli.gui`) is a thin front end to
+this module.  What it adds to ``pracmln.mlnquery.main()`` /
+``pracmln.mlnlearn.main()``:
+
+* the compat layer (:mod:`pracmln_fastexact.compat`) is applied and FastExact
+  is registered before the GUI classes are constructed, so the method list
+  (filled once, in ``MLNQueryGUI.__init__``; pracmln notes section 8) offers
+  ``FastExact (exact, conjunctive MLNs)``;
+* the GUI settings file stays where pracmln keeps it,
+  ``appdirs.user_data_dir('pracmln', 'danielnyga')/.pracmln.conf``, resolved
+  when the GUI starts (pracmln resolves it once, at import).  A settings file
+  that pracmln cannot use -- invalid JSON, values of the wrong type, a
+  remembered project that no longer exists or cannot be opened, or one whose
+  query/learn method is not registered (pracmln raises ``KeyError`` at every
+  start, notes section 7 item 7) -- is ignored with a :class:`SettingsWarning`;
+  the GUI starts with fresh settings and overwrites the file when it next
+  saves them;
+* a robot memory (a directory written by :mod:`memory_builder`) is opened as
+  its ``memory.pracmln`` project.  When that project lacks the ready evidence
+  database for a success query (``success-query.db``, thesis listing 4.30)
+  or the query preset (``failure`` with FastExact, PRACGrammar,
+  FirstOrderLogic), a completed *copy* is written to the user cache folder
+  (``appdirs.user_cache_dir('robot-memory')/gui/...``) and opened instead;
+  the memory itself is never modified;
+* the query window shows the results of the last run below the Start button
+  (pracmln itself prints them only to the console); the last inference object
+  and its results are kept on the GUI object (:attr:`MemoryQueryGUI.last_result`).
+
+Only pracmln's public classes are used; nothing in site-packages is edited.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import re
+import traceback
+import types
+import warnings
+from pathlib import Path
+from typing import Optional
+
+import pracmln_fastexact  # noqa: F401  (compat layer + FastExact registration)
+from pracmln_fastexact import METHOD_ID
+
+SETTINGS_FILENAME = ".pracmln.conf"
+SUCCESS_DB = "success-query.db"
+#: The query preset of a memory's project (pracmln stores 0/1, never JSON booleans:
+#: project confs are read back with ``eval``, notes section 6).
+QUERY_PRESET = {"method": METHOD_ID, "queries": "failure", "db": SUCCESS_DB,
+                "grammar": "PRACGrammar", "logic": "FirstOrderLogic"}
+_GEOMETRY = re.compile(r"^\d+x\d+([+-]-?\d+[+-]-?\d+)?$|^[+-]-?\d+[+-]-?\d+$")
+#: settings keys of each GUI: (last directory, {directory: project name}, window geometry)
+_KEYS = {"query": ("prev_query_path", "prev_query_project", "window_loc_query"),
+         "learn": ("prev_learnwts_path", "prev_learnwts_project", "window_loc_learn")}
+
+
+class SettingsWarning(UserWarning):
+    """pracmln's GUI settings file was unusable and has been ignored."""
+
+
+class GuiError(RuntimeError):
+    """The GUI cannot be started (no display, not a memory, ...)."""
+
+
+# -- settings ---------------------------------------------------------------------------------
+
+def settings_path() -> Path:
+    """pracmln's GUI settings file, resolved now (pracmln resolves it at import:
+    ``pracmln.mlnquery.DEFAULT_CONFIG``), so a changed ``XDG_DATA_HOME`` is honoured."""
+    import appdirs
+    from pracmln._version import APPAUTHOR, APPNAME
+
+    return Path(appdirs.user_data_dir(APPNAME, APPAUTHOR)) / SETTINGS_FILENAME
+
+
+def _fresh_settings(path: Path):
+    from pracmln.utils.project import PRACMLNConfig, mlnpath
+
+    conf = PRACMLNConfig()
+    conf.config_file = mlnpath(str(path))  # dump() writes to pracmln's usual file
+    return conf
+
+
+def _check_project(path: str, kind: str) -> None:
+    """Raise ValueError if pracmln's GUI could not open ``path`` at start."""
+    from pracmln.mln.methods import InferenceMethods, LearningMethods
+    from pracmln.utils.project import MLNProject
+
+    if not os.path.isfile(path):
+        raise ValueError(f"the remembered project {path} no longer exists")
+    try:
+        project = MLNProject.open(path)
+    except Exception as exc:  # BadZipFile, eval() of a broken conf, ...
+        raise ValueError(f"the remembered project {path} cannot be opened ({exc})") from exc
+    for conf, methods, what in ((project.queryconf, InferenceMethods, "inference"),
+                                (project.learnconf, LearningMethods, "learning")):
+        method = conf.get("method")
+        if method is not None and method not in methods.id2name:
+            raise ValueError(f"the remembered project {path} names the {what} method "
+                             f"{method!r}, which is not registered")
+
+
+def _check_settings(config, kind: str, directory: Optional[str]) -> None:
+    """Raise ValueError for settings pracmln's GUI of ``kind`` would fail on."""
+    if not isinstance(config, dict):
+        raise ValueError(f"expected a JSON object, found {type(config).__name__}")
+    for gui_keys in _KEYS.values():
+        path_key, project_key, geometry_key = gui_keys
+        if config.get(path_key) is not None and not isinstance(config[path_key], str):
+            raise ValueError(f"{path_key} is not a string")
+        projects = config.get(project_key)
+        if projects is not None and not (isinstance(projects, dict) and all(
+                isinstance(k, str) and isinstance(v, str) for k, v in projects.items())):
+            raise ValueError(f"{project_key} is not a mapping of folders to project names")
+        geometry = config.get(geometry_key)
+        if geometry is not None and not (isinstance(geometry, str) and _GEOMETRY.match(geometry)):
+            raise ValueError(f"{geometry_key} is not a window geometry: {geometry!r}")
+    path_key, project_key, _ = _KEYS[kind]
+    start_dir = os.path.abspath(directory or config.get(path_key) or os.getcwd())
+    remembered = (config.get(project_key) or {}).get(start_dir)
+    if remembered is not None:
+        _check_project(os.path.join(start_dir, remembered), kind)
+
+
+def load_settings(kind: str = "query", directory: Optional[str] = None, path: Optional[Path] = None):
+    """pracmln's GUI settings as the ``PRACMLNConfig`` its GUIs expect.
+
+    ``kind`` is ``'query'`` or ``'learn'``; ``directory`` is the folder the GUI
+    will start in (its remembered project there is checked).  Unusable
+    settings give a :class:`SettingsWarning` and fresh settings that will be
+    written to the same file.
+    """
+    from pracmln.utils.project import PRACMLNConfig
+
+    if kind not in _KEYS:
+        raise ValueError(f"kind must be 'query' or 'learn', not {kind!r}")
+    path = Path(path) if path is not None else settings_path()
+    if not path.exists():
+        return _fresh_settings(path)
+    try:
+        conf = PRACMLNConfig(str(path))
+        _check_settings(conf.config, kind, directory)
+    except (ValueError, TypeError, OSError, AttributeError) as exc:
+        warnings.warn(f"ignoring pracmln's GUI settings file {path}: {exc}; starting with fresh "
+                      f"settings (the file is rewritten when the GUI saves its settings)",
+                      SettingsWarning, stacklevel=2)
+        return _fresh_settings(path)
+    return conf
+
+
+# -- memories -----------------------------------------------------------------------------------
+
+def _quote(value: str) -> str:
+    """A PRACGrammar constant; memory_builder's quoting rule when available."""
+    try:
+        from memory_builder import quote
+    except ImportError:  # pragma: no cover - memory_builder is part of this project
+        return '"%s"' % value
+    return quote(value)
+
+
+def success_evidence(memory) -> str:
+    """The evidence of a success query (thesis listing 4.30) for ``memory``.
+
+    The task (name, goal pattern, goal parameter) is that of the memory's most
+    frequent formula, preferring tasks that have failed at least once and then
+    tasks that have a goal parameter; its designator gets the two properties
+    of that formula plus, greedily by count,
+    every property that occurs in a formula of the same task together with one
+    already chosen and has a key not yet used -- for the kitchen examples the
+    ``MUG`` on the ``Cupboard`` at the ``kitchen_sink_block`` of the listing.
+    ``failure`` is left out, so that it can be queried.
+    """
+    from memory_builder.mln_design import DESIGNATOR, NO_FAILURE, NO_PARAMETER, TASK
+
+    counts = memory.task_counts
+    if not counts:
+        raise GuiError(f"{memory.directory}: the memory has learned nothing yet")
+    failed = {(f.name, f.goal_pattern, f.parameter) for f in counts if f.failure != NO_FAILURE}
+    ranked = sorted(counts.items(), key=lambda kv: (
+        (kv[0].name, kv[0].goal_pattern, kv[0].parameter) not in failed,
+        kv[0].parameter == NO_PARAMETER, -kv[1], kv[0]))
+    top = ranked[0][0]
+    context = (top.name, top.goal_pattern, top.parameter)
+    chosen = list(top.properties)
+    added = True
+    while added:
+        added = False
+        for formula, _ in ranked:
+            if (formula.name, formula.goal_pattern, formula.parameter) != context:
+                continue
+            pair = list(formula.properties)
+            for known, other in ((pair[0], pair[1]), (pair[1], pair[0])):
+                if known in chosen and other[0] not in {k for k, _ in chosen}:
+                    chosen.append(other)
+                    added = True
+                    break
+            if added:
+                break
+    atoms = [f"name({TASK},{_quote(top.name)})",
+             f"goalPattern({TASK},{_quote(top.goal_pattern)})",
+             f"goalParameter({DESIGNATOR},{TASK})",
+             f"goalParameterKey({DESIGNATOR},{_quote(top.parameter)})"]
+    for i, (key, value) in enumerate(chosen):
+        atoms += [f"designatorProperty(Property{i},{DESIGNATOR})",
+                  f"propertyKey(Property{i},{_quote(key)})",
+                  f"propertyValue(Property{i},{_quote(value)})"]
+    header = ["// Evidence for a success query (thesis listing 4.30): query failure,",
+              f"// i.e. P(failure({TASK},?f) | this task and its goal parameter designator)."]
+    return "\n".join(header + atoms) + "\n"
+
+
+def _cache_dir() -> Path:
+    import appdirs
+
+    return Path(appdirs.user_cache_dir("robot-memory"))
+
+
+def memory_project(memory_dir) -> Path:
+    """The ``.pracmln`` project the GUIs open for the memory in ``memory_dir``.
+
+    The memory's own ``memory.pracmln`` if it already holds the success-query
+    evidence and preset; otherwise a completed copy in the user cache folder
+    (rebuilt at every call, so it follows the memory).
+    """
+    from memory_builder import Memory
+    from pracmln.utils.project import MLNProject
+
+    memory = Memory.open(memory_dir)  # NotAMemoryError / MemoryFormatError
+    source = Path(memory.project_path)
+    if not source.is_file():
+        raise GuiError(f"{memory_dir}: the memory has no {source.name}")
+    project = MLNProject.open(str(source))
+    preset = dict(QUERY_PRESET, mln=memory.mln_path.name)
+    complete = SUCCESS_DB in project.dbs and all(
+        project.queryconf.get(k) == v for k, v in preset.items())
+    if complete:
+        return source
+    if SUCCESS_DB not in project.dbs:
+        project.add_db(SUCCESS_DB, success_evidence(memory))
+    project.queryconf.update(preset)
+    # FastExact is exact: no sampling parameters, no multiprocessing.
+    project.queryconf.update({"multicore": 0, "params": "", "cw": 0,
+                              "use_emln": 0, "save": 0, "output_filename": "success-query.result"})
+    resolved = Path(memory_dir).resolve()
+    digest = hashlib.sha1(str(resolved).encode("utf-8")).hexdigest()[:12]
+    target_dir = _cache_dir() / "gui" / f"{resolved.name or 'memory'}-{digest}"
+    target_dir.mkdir(parents=True, exist_ok=True)
+    project.name = source.name
+    buffer = io.BytesIO()
+    project.tostream(buffer)
+    tmp = target_dir / (source.name + ".tmp")
+    tmp.write_bytes(buffer.getvalue())
+    os.replace(tmp, target_dir / source.name)
+    return target_dir / source.name
+
+
+# -- the GUIs -----------------------------------------------------------------------------------
+
+def _probability(p: float) -> str:
+    return f"{p:.3e}" if 0 < p < 1e-6 else f"{p:.6f}"
+
+
+def _query_gui_class():
+    from tkinter import END, WORD, Label, Text
+
+    from pracmln import mlnquery
+
+    class MemoryQueryGUI(mlnquery.MLNQueryGUI):
+        """pracmln's query GUI plus a results panel below the Start button."""
+
+        def __init__(self, master, gconf, directory=None):
+            self.last_result = None      # the Inference object of the last run
+            self.last_results = None     # its results: ground atom -> probability
+            self.last_error = None       # the traceback text if the last run failed
+            super().__init__(master, gconf, directory=directory)
+            row = self.frame.grid_size()[1]
+            Label(self.frame, text="Results: ").grid(row=row, column=0, sticky="NE")
+            self.results_text = Text(self.frame, height=8, wrap=WORD)
+            self.results_text.grid(row=row, column=1, sticky="NEWS")
+            self._show("Press Start to run the query; the results appear here.")
+
+        def _show(self, text: str) -> None:
+            self.results_text.configure(state="normal")
+            self.results_text.delete("1.0", END)
+            self.results_text.insert("1.0", text)
+            self.results_text.configure(state="disabled")
+
+        def infer(self, savegeometry=True, options={}, *args):  # noqa: B006 (pracmln's signature)
+            captured = {}
+            original_query, original_tb = mlnquery.MLNQuery, mlnquery.traceback
+
+            class RecordingQuery(original_query):
+                def run(self_):
+                    result = super().run()
+                    captured["result"] = result
+                    return result
+
+            def print_exc(*a, **k):
+                captured["error"] = traceback.format_exc()
+                traceback.print_exc(*a, **k)
+
+            mlnquery.MLNQuery = RecordingQuery
+            mlnquery.traceback = types.SimpleNamespace(print_exc=print_exc)
+            self.last_result = self.last_results = self.last_error = None
+            try:
+                super().infer(savegeometry, options, *args)
+            finally:
+                mlnquery.MLNQuery, mlnquery.traceback = original_query, original_tb
+            result = captured.get("result")
+            if "error" in captured or result is None:
+                self.last_error = captured.get("error", "the query produced no result")
+                self._show("Inference failed:\n" + self.last_error)
+                return
+            self.last_result = result
+            self.last_results = dict(result.results)
+            method = mlnquery.InferenceMethods.name(self.config["method"])
+            lines = [f"{method}, queries: {self.config['queries']}"]
+            lines += [f"{_probability(p):>10}  {atom}" for atom, p in sorted(self.last_results.items())]
+            self._show("\n".join(lines))
+
+    return MemoryQueryGUI
+
+
+def _tk_root(master=None):
+    if master is not None:
+        return master
+    from tkinter import Tk, TclError
+
+    try:
+        return Tk()
+    except TclError as exc:
+        raise GuiError(f"cannot open a window ({exc}); the GUI needs an X display "
+                       f"(set DISPLAY, or run it under Xvfb)") from exc
+
+
+def _prepare(kind: str, memory_dir, master):
+    """(root, settings, start directory) with the memory's project remembered for it."""
+    project = memory_project(memory_dir) if memory_dir is not None else None
+    directory = str(project.parent) if project is not None else None
+    settings = load_settings(kind, directory=directory)
+    if project is not None:
+        _, project_key, _ = _KEYS[kind]
+        # the GUI opens the project remembered for its start folder while it is constructed
+        settings[project_key: os.path.abspath(directory)] = project.name
+    return _tk_root(master), settings, directory
+
+
+def start_query_gui(memory_dir=None, master=None):
+    """Construct pracmln's query GUI (with results panel) and return it; the
+    caller runs ``gui.master.mainloop()`` (or pumps ``update()`` in tests)."""
+    root, settings, directory = _prepare("query", memory_dir, master)
+    return _query_gui_class()(root, settings, directory=directory)
+
+
+def start_learn_gui(memory_dir=None, master=None):
+    """Construct pracmln's learning GUI and return it (see :func:`start_query_gui`)."""
+    from pracmln.mlnlearn import MLNLearnGUI
+
+    root, settings, directory = _prepare("learn", memory_dir, master)
+    return MLNLearnGUI(root, settings, directory=directory)
+
+
+def run(memory_dir=None, learn: bool = False) -> int:
+    """Start a GUI and run its main loop until the window is closed."""
+    gui = (start_learn_gui if learn else start_query_gui)(memory_dir)
+    gui.master.mainloop()
+    return 0
+
+
+__all__ = ["GuiError", "SettingsWarning", "SUCCESS_DB", "QUERY_PRESET", "load_settings",
+           "memory_project", "run", "settings_path", "start_learn_gui", "start_query_gui",
+           "success_evidence"]
