@@ -110,6 +110,8 @@ class GroundProblem:
         self.mrf = mrf
         self.space = WorldSpace.from_mrf(mrf)
         self.log_offset = 0.0
+        #: soft ground formulas the evidence does not make false (incl. decided true)
+        self.compatible_groundings = 0
         forbidden = self._apply_hard_formulas()
         self.formulas: list[tuple[float, Term]] = self._ground_soft_formulas()
         for term in forbidden:
@@ -170,6 +172,7 @@ class GroundProblem:
                 term = self.space.term(literals)
                 if term is None:
                     continue
+                self.compatible_groundings += 1
                 if term:
                     out.append((weight, term))
                 else:

@@ -1,2 +1,18 @@
-"""queries: what a robot plan asks its memory (thesis 4.6, 6.3)."""
+"""queries: what a robot plan asks its memory (thesis 4.6, 6.3).
+
+* :class:`RobotMemory` -- success probability, expected objects, general
+  queries and designator completion on a memory written by memory_builder;
+* :func:`parse_designator` / :func:`to_cram` -- CRAM's designator notation;
+* :func:`with_completed_designator` -- try completions until a plan succeeds.
+"""
 import pracmln_fastexact  # noqa: F401  (applies the pracmln compatibility layer)
+
+from memory_builder.designator import Designator
+
+from .completion import NoCompletionLeft, complete, with_completed_designator
+from .notation import DesignatorSyntaxError, parse_designator, to_cram
+from .robot_memory import Answer, Distribution, QueryError, RobotMemory, SuccessEstimate
+
+__all__ = ["Answer", "Designator", "DesignatorSyntaxError", "Distribution", "NoCompletionLeft",
+           "QueryError", "RobotMemory", "SuccessEstimate", "complete", "parse_designator",
+           "to_cram", "with_completed_designator"]

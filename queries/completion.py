@@ -1,0 +1,106 @@
+"""Designator completion with backtracking (thesis section 6.3, figures 6.6-6.8).
+
+Starting from the properties a plan knows, *completeKey* asks the memory for
+the key of one more property (listing 4.27) and *completeValue* for its value
+(listing 4.31); the new property joins the evidence and the walk recurses.
+Keys and values are tried best first, so the completions come out best
+first; a plan takes the next one after a failed attempt.
+
+A designator is considered **complete** when
+
+* the inferred key is already in the designator ("a property is inferred that
+  is already contained"), or is the memory's marker for "no further property";
+* no keys or values are left: every remaining one has a probability below
+  ``min_probability`` -- by appendix A's condition ``exp(c) >> worlds`` such
+  values carry no experience;
+* the distribution is uniform over all candidates (the memory does not
+  distinguish them; thesis: "a uniform distribution of the remaining keys
+  or values").
+
+The walk **backtracks** when
+
+* the completed designator, or a designator with a superset of its
+  properties, has been produced already;
+* the value would be a hard-coded pose (``<hard coded pose>``).
+
+    >>> candidates = memory.complete(mug, "ACHIEVE", "OBJECT-IN-HAND ?OBJ")   # doctest: +SKIP
+    >>> first = next(candidates); second = next(candidates)                  # doctest: +SKIP
+"""
+from __future__ import annotations
+
+from typing import Callable, Iterator, Optional, TypeVar
+
+from memory_builder.designator import Designator
+from memory_builder.mln_design import HARD_CODED_POSE
+
+from .robot_memory import MARKER_KEYS, RobotMemory
+
+T = TypeVar("T")
+
+
+class NoCompletionLeft(RuntimeError):
+    """Every completion was tried and none made the attempt succeed."""
+
+
+def complete(memory: RobotMemory, designator: Designator, task: Optional[str] = None,
+             goal_pattern: Optional[str] = None, parameter: Optional[str] = None, *,
+             min_probability: float = 1e-6, max_properties: int = 32) -> Iterator[Designator]:
+    """Yield completions of ``designator`` for a task's goal parameter, best first.
+
+    Without ``task`` the task-less MLN answers.  ``parameter`` defaults to the
+    goal pattern's only variable.
+    """
+    produced: list[frozenset] = []
+
+    def finish(properties: tuple) -> Iterator[Designator]:
+        current = frozenset(properties)
+        if any(current <= earlier for earlier in produced):
+            return  # backtrack: the same or a superset was tried already
+        produced.append(current)
+        yield Designator.from_flat(properties)
+
+    def walk(properties: tuple) -> Iterator[Designator]:
+        if len(properties) >= max_properties:
+            yield from finish(properties)
+            return
+        keys = memory.other_key(properties, task, goal_pattern, parameter, 0.0)
+        present = {k for k, _ in properties}
+        remaining = [k for k, p in keys.ranking if p >= min_probability]
+        if not remaining or keys.is_uniform():
+            yield from finish(properties)
+            return
+        for key in remaining:
+            if key in present or key in MARKER_KEYS:
+                yield from finish(properties)
+                continue
+            values = memory.other_value(properties, key, task, goal_pattern, parameter, 0.0)
+            candidates = [v for v, p in values.ranking if p >= min_probability]
+            if not candidates or values.is_uniform():
+                yield from finish(properties)
+                continue
+            for value in candidates:
+                if value == HARD_CODED_POSE:
+                    continue  # backtrack: a hard-coded pose is too special
+                yield from walk(properties + ((key, value),))
+
+    return walk(tuple(designator.flatten()))
+
+
+def with_completed_designator(memory: RobotMemory, designator: Designator,
+                              attempt: Callable[[Designator], T], task: Optional[str] = None,
+                              goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
+                              *, max_tries: Optional[int] = None,
+                              failures: tuple = (Exception,), **options) -> tuple[Designator, T]:
+    """Try completions until ``attempt`` succeeds (returns without raising one of
+    ``failures``); return the designator used and the attempt's result."""
+    errors = []
+    for tries, candidate in enumerate(
+            complete(memory, designator, task, goal_pattern, parameter, **options), 1):
+        try:
+            return candidate, attempt(candidate)
+        except failures as exc:  # the plan failed: backtrack to the next completion
+            errors.append(exc)
+        if max_tries is not None and tries >= max_tries:
+            break
+    raise NoCompletionLeft(f"no completion of {designator} succeeded after {len(errors)} "
+                           f"attempt(s)" + (f"; last failure: {errors[-1]!r}" if errors else ""))

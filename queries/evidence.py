@@ -1,0 +1,78 @@
+"""Evidence databases for the memory's MLN (thesis listings 4.27-4.31 and 6.1).
+
+A plan's task and designators become ground atoms of the final design
+(listing 4.25): the task is the object ``Task``, each goal parameter a
+designator object, each of its flattened properties a property object.
+Every value goes through :func:`memory_builder.escaping.quote`, the memory's
+one escaping rule, so evidence constants match the learned formulas.
+
+    >>> from memory_builder.designator import Designator
+    >>> lines = task_atoms("ACHIEVE", "OBJECT-IN-HAND ?OBJ", success=True)
+    >>> lines += parameter_atoms("?OBJ", Designator("object", (("TYPE", "MUG"),)), index=0)
+    >>> print("\\n".join(lines))
+    name(Task,"ACHIEVE")
+    failure(Task," ")
+    goalPattern(Task,"OBJECT-IN-HAND ?OBJ")
+    goalParameter(Designator0,Task)
+    goalParameterKey(Designator0,"?OBJ")
+    designatorProperty(Property0_0,Designator0)
+    propertyKey(Property0_0,"object.TYPE")
+    propertyValue(Property0_0,"MUG")
+"""
+from __future__ import annotations
+
+from typing import Iterable, Optional
+
+from memory_builder.designator import Designator
+from memory_builder.escaping import quote
+from memory_builder.mln_design import NO_FAILURE
+
+TASK = "Task"
+#: The property object whose key or value a completion query asks for.
+OTHER_PROPERTY = "OtherProperty"
+
+
+def designator_object(index: int) -> str:
+    return f"Designator{index}"
+
+
+def task_atoms(task: str, goal_pattern: str, success: Optional[bool] = None) -> list[str]:
+    """name/goalPattern of the task; ``failure(Task," ")`` when ``success`` is True."""
+    atoms = [f"name({TASK},{quote(task)})"]
+    if success:
+        atoms.append(f"failure({TASK},{quote(NO_FAILURE)})")
+    atoms.append(f"goalPattern({TASK},{quote(goal_pattern)})")
+    return atoms
+
+
+def property_atoms(properties: Iterable[tuple[str, str]], designator: str, prefix: str) -> list[str]:
+    """Three atoms per flattened property (listing 4.28)."""
+    atoms = []
+    for j, (key, value) in enumerate(properties):
+        obj = f"{prefix}_{j}"
+        atoms += [f"designatorProperty({obj},{designator})",
+                  f"propertyKey({obj},{quote(key)})",
+                  f"propertyValue({obj},{quote(value)})"]
+    return atoms
+
+
+def parameter_atoms(key: Optional[str], designator: Designator | list, index: int,
+                    with_task: bool = True) -> list[str]:
+    """A goal parameter: the designator object, its key and its properties.
+
+    ``designator`` is a :class:`Designator` or already flattened pairs.
+    """
+    obj = designator_object(index)
+    atoms = []
+    if with_task:
+        atoms += [f"goalParameter({obj},{TASK})", f"goalParameterKey({obj},{quote(key)})"]
+    pairs = designator.flatten() if isinstance(designator, Designator) else designator
+    return atoms + property_atoms(pairs, obj, f"Property{index}")
+
+
+def open_property_atoms(index: int, key: Optional[str] = None, name: str = OTHER_PROPERTY) -> list[str]:
+    """An extra property object of designator ``index`` whose key (and value) is asked for."""
+    atoms = [f"designatorProperty({name},{designator_object(index)})"]
+    if key is not None:
+        atoms.append(f"propertyKey({name},{quote(key)})")
+    return atoms

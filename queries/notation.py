@@ -1,0 +1,193 @@
+"""CRAM's designator notation: parse and print :class:`~memory_builder.designator.Designator`.
+
+Three spellings are read (thesis listings 2.4, 7.1-7.11 and the CLI):
+
+* the description form ``(an object (type mug) (at (a location (on "Cupboard"))))``;
+* the make-designator form ``:object '((:type :mug) (:at ,(make-designator :location '((:on "Cupboard")))))``
+  (``cram-designators::make-designator`` prefixes, quotes and commas are accepted);
+* a bare property list ``(:type :mug) (:at ((:on "Cupboard") (:name "kitchen_sink_block")))``,
+  whose kind is given by the caller (``default_kind``); a nested bare list takes
+  its kind from its key (``AT`` → location, ``OBJ`` → object, ...).
+
+Keys and symbols are upper-cased without their colon (``:type`` → ``TYPE``,
+``mug`` → ``MUG``), as the logs store them; strings keep their case.
+:func:`to_cram` prints the description form, symbols in lower case::
+
+    >>> d = parse_designator('(an object (type mug) (at (a location (on "Cupboard"))))')
+    >>> d.get("TYPE"), d.get("AT").get("ON")
+    ('MUG', 'Cupboard')
+    >>> to_cram(d)
+    '(an object (type mug) (at (a location (on "Cupboard"))))'
+"""
+from __future__ import annotations
+
+import re
+from typing import Optional, Union
+
+from memory_builder.designator import KINDS, Designator
+
+#: Kind of a nested designator written as a bare property list, by its key.
+KIND_BY_KEY = {"AT": "location", "LOC": "location", "LOCATION": "location", "TO": "location",
+               "FROM": "location", "OBJ": "object", "OBJECT": "object", "ACTION": "action",
+               "HANDLE": "object"}
+
+_SYMBOL = re.compile(r"[A-Z0-9][A-Z0-9+*/<>=.-]*")
+
+
+class DesignatorSyntaxError(ValueError):
+    """A designator text that cannot be parsed; the message shows where."""
+
+    def __init__(self, text: str, pos: int, message: str):
+        self.text, self.pos = text, pos
+        pointer = " " * pos + "^"
+        super().__init__(f"{message} at column {pos + 1}:\n  {text}\n  {pointer}")
+
+
+Sexp = Union[str, "_Str", list]
+
+
+class _Str(str):
+    """A string literal (as opposed to a symbol) in the token stream."""
+
+
+def _tokenize(text: str) -> list[tuple[object, int]]:
+    tokens, i, n = [], 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch.isspace() or ch in "',`":
+            i += 1
+        elif ch in "()":
+            tokens.append((ch, i))
+            i += 1
+        elif ch == '"':
+            j, buf = i + 1, []
+            while j < n and text[j] != '"':
+                if text[j] == "\\" and j + 1 < n:
+                    j += 1
+                buf.append(text[j])
+                j += 1
+            if j >= n:
+                raise DesignatorSyntaxError(text, i, "unterminated string")
+            tokens.append((_Str("".join(buf)), i))
+            i = j + 1
+        else:
+            j = i
+            while j < n and not text[j].isspace() and text[j] not in "()\"'":
+                j += 1
+            tokens.append((text[i:j], i))
+            i = j
+    return tokens
+
+
+def _read(text: str) -> list:
+    """All top-level s-expressions of ``text``, each item as ``(value, pos)``."""
+    tokens = _tokenize(text)
+    stack: list[list] = [[]]
+    opens: list[int] = []
+    for tok, pos in tokens:
+        if tok == "(" and not isinstance(tok, _Str):
+            stack.append([])
+            opens.append(pos)
+        elif tok == ")" and not isinstance(tok, _Str):
+            if len(stack) == 1:
+                raise DesignatorSyntaxError(text, pos, "unbalanced ')'")
+            done = stack.pop()
+            stack[-1].append((done, opens.pop()))
+        else:
+            stack[-1].append((tok, pos))
+    if len(stack) > 1:
+        raise DesignatorSyntaxError(text, opens[-1], "unclosed '('")
+    return stack[0]
+
+
+def _symbol(tok) -> str:
+    return tok.lstrip(":").split("::")[-1].upper()
+
+
+def _value(text: str, item, key: str):
+    tok, pos = item
+    if isinstance(tok, list):
+        return _designator_from(text, tok, pos, KIND_BY_KEY.get(key))
+    if isinstance(tok, _Str):
+        return str(tok)
+    return _symbol(tok)
+
+
+def _properties(text: str, items: list, kind: str) -> Designator:
+    props = []
+    for tok, pos in items:
+        if not isinstance(tok, list) or len(tok) < 2 or isinstance(tok[0][0], list):
+            raise DesignatorSyntaxError(text, pos, "expected a property '(key value)'")
+        key = _symbol(tok[0][0])
+        if len(tok) == 2:
+            props.append((key, _value(text, tok[1], key)))
+        elif _is_make_designator(tok[1:]):
+            props.append((key, _designator_from(text, tok[1:], tok[1][1], None)))
+        else:
+            raise DesignatorSyntaxError(text, tok[2][1], f"property {key} has more than one value")
+    return Designator(kind, tuple(props))
+
+
+def _is_make_designator(items: list) -> bool:
+    return bool(items) and not isinstance(items[0][0], list) and (
+        _symbol(items[0][0]) == "MAKE-DESIGNATOR" or _symbol(items[0][0]).lower() in KINDS)
+
+
+def _designator_from(text: str, items: list, pos: int, default_kind: Optional[str]) -> Designator:
+    """A designator from the items of one list (or of the whole text)."""
+    if not items:
+        raise DesignatorSyntaxError(text, pos, "empty designator")
+    head, head_pos = items[0]
+    if not isinstance(head, list):
+        word = _symbol(head)
+        if word == "MAKE-DESIGNATOR":
+            return _designator_from(text, items[1:], head_pos, default_kind)
+        if word in ("A", "AN"):
+            if len(items) < 2 or isinstance(items[1][0], list):
+                raise DesignatorSyntaxError(text, head_pos, "expected a kind after 'a'/'an'")
+            kind = _symbol(items[1][0]).lower()
+            if kind not in KINDS:
+                raise DesignatorSyntaxError(text, items[1][1], f"unknown designator kind {kind!r}")
+            return _properties(text, items[2:], kind)
+        kind = word.lower()
+        if head.startswith(":") and kind in KINDS:
+            rest = items[1:]
+            if len(rest) == 1 and isinstance(rest[0][0], list):
+                rest = rest[0][0]
+            return _properties(text, rest, kind)
+        raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
+    if len(items) == 1 and isinstance(head, list) and head and isinstance(head[0][0], list):
+        items = head  # ((:on "x") (:name "y")): one list of properties
+    if default_kind is None:
+        raise DesignatorSyntaxError(text, pos, "cannot tell the designator kind; write "
+                                               "'(a location ...)' or ':location ...'")
+    return _properties(text, items, default_kind)
+
+
+def parse_designator(text: str, default_kind: Optional[str] = None) -> Designator:
+    """Parse any of the three spellings; ``default_kind`` for a bare property list."""
+    if not text or not text.strip():
+        raise DesignatorSyntaxError(text or "", 0, "empty designator text")
+    items = _read(text)
+    if len(items) == 1 and isinstance(items[0][0], list) and items[0][0] and \
+            not isinstance(items[0][0][0][0], list):
+        first = _symbol(items[0][0][0][0])
+        if first in ("A", "AN", "MAKE-DESIGNATOR"):
+            return _designator_from(text, items[0][0], items[0][1], default_kind)
+    return _designator_from(text, items, 0, default_kind)
+
+
+def _print_value(value) -> str:
+    if isinstance(value, Designator):
+        return to_cram(value)
+    if _SYMBOL.fullmatch(value):
+        return value.lower()
+    escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{escaped}"'
+
+
+def to_cram(designator: Designator) -> str:
+    """The description form, e.g. ``(an object (type mug))``."""
+    article = "an" if designator.kind[0] in "aeiou" else "a"
+    props = "".join(f" ({key.lower()} {_print_value(value)})" for key, value in designator.properties)
+    return f"({article} {designator.kind}{props})"

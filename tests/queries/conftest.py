@@ -1,0 +1,21 @@
+"""Fixtures: memories learned from episodes the tests write (see query_episodes)."""
+from __future__ import annotations
+
+import pytest
+
+from memory_builder import learn
+from queries import RobotMemory
+from query_episodes import Experience, write_episode  # noqa: F401
+
+
+@pytest.fixture
+def learn_memory(tmp_path):
+    """learn_memory(experiences, name) -> RobotMemory over a freshly learned memory."""
+    counter = iter(range(1000))
+
+    def build(experiences: list[Experience], name: str = "memory", **options) -> RobotMemory:
+        episode = write_episode(tmp_path / f"episode-{next(counter)}", experiences)
+        learn([episode], tmp_path / name)
+        return RobotMemory(tmp_path / name, **options)
+
+    return build
