@@ -289,6 +289,35 @@ class Episode:
         return folder / owl_name
 
 
+@dataclass
+class Goal:
+    """One executed goal for :func:`write_goals`: context, pattern, parameters,
+    and the failure label if it failed (caught by a surrounding handler)."""
+
+    pattern: list
+    parameters: dict
+    failure: str | None = None
+    context: str = "GOAL-ACHIEVE"
+
+
+def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
+    """An episode of consecutive goals, each under a ``WITH-FAILURE-HANDLING``
+    that catches its failure (so that spec §5.6 attributes it to the goal)."""
+    ep = Episode(seed=seed)
+    t = 0.0
+    for goal in goals:
+        handler = ep.begin_task("WITH-FAILURE-HANDLING", start=t)
+        task = ep.begin_task(goal.context, start=t + 0.1, parent=handler,
+                             goal_pattern=goal.pattern, parameters=goal.parameters)
+        if goal.failure:
+            ep.fail(task, goal.failure, time=t + 0.5)
+            ep.catch(handler, task)
+        ep.end_task(task, end=t + 0.8, success=goal.failure is None)
+        ep.end_task(handler, end=t + 0.9)
+        t += 1.0
+    return ep.write(folder)
+
+
 def _atoms(pattern: Any) -> list[str]:
     if isinstance(pattern, (list, tuple)):
         return [atom for item in pattern for atom in _atoms(item)]

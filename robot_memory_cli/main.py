@@ -17,6 +17,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "robot_memory_cli.demo",
     "robot_memory_cli.gui",
     "memory_builder.cli",
+    "queries.cli",
     "sim_eval.cli",
 )
 

@@ -184,3 +184,28 @@ def test_other_methods_agree(walkthrough):
     assert dict(a.ranking).keys() == dict(b.ranking).keys()
     for value, p in a.ranking:
         assert p == pytest.approx(b.probability(value), abs=1e-9)
+
+
+def test_cli_json(walkthrough, capsys):
+    import json
+
+    from robot_memory_cli.main import main
+
+    mem = str(walkthrough.memory.directory)
+    assert main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
+                 "--parameter", '?OBJ=(:type :mug) (:at ((:on "Cupboard")))']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] == pytest.approx(1.0, abs=TOL) and out["failures"] == {}
+    assert main(["expect", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
+                 "--location", '(:on "Cupboard") (:name "pancake_table")']) == 0
+    ranking = json.loads(capsys.readouterr().out)["ranking"]
+    assert {r["value"] for r in ranking} == {"MUG", "PLATE"}
+    assert sum(r["probability"] for r in ranking) == pytest.approx(1.0, abs=TOL)
+    assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
+                 "--max", "2", "--parameter", "?OBJ=(:type :mug)"]) == 0
+    candidates = json.loads(capsys.readouterr().out)["candidates"]
+    assert candidates == [
+        '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
+        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))']
+    assert main(["complete", "--memory", mem, "--parameter", "?OBJ=(:type :mug"]) == 2
+    assert "unclosed" in capsys.readouterr().err

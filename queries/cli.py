@@ -1,0 +1,116 @@
+"""``robot-memory success|expect|complete``: the plan queries from the shell.
+
+Designators are written in CRAM notation; a bare property list such as
+``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless the
+parameter's name says otherwise (``?LOC...`` → location).  With ``--json``
+each command prints one JSON object on stdout, for scripts and for plans in
+other languages.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from memory_builder import MemoryFormatError, NotAMemoryError
+
+from .notation import DesignatorSyntaxError, parse_designator, to_cram
+from .robot_memory import QueryError, RobotMemory
+
+
+def _kind_for(parameter: str) -> str:
+    name = parameter.upper()
+    if "LOC" in name:
+        return "location"
+    if "ACTION" in name:
+        return "action"
+    return "object"
+
+
+def _parameters(specs: list[str]) -> dict:
+    out = {}
+    for spec in specs or []:
+        key, sep, text = spec.partition("=")
+        if not sep or not key:
+            raise QueryError(f"--parameter expects KEY=DESIGNATOR, got {spec!r}")
+        out[key] = parse_designator(text, default_kind=_kind_for(key))
+    return out
+
+
+def _emit(args, data: dict, text: str) -> None:
+    print(json.dumps(data, ensure_ascii=False) if args.json else text)
+
+
+def _success(args, memory: RobotMemory) -> None:
+    estimate = memory.success_probability(args.task, args.goal, _parameters(args.parameter))
+    lines = [f"P(success) = {estimate.success:.4f}"]
+    lines += [f"P({name}) = {p:.4f}" for name, p in estimate.failures.items()]
+    if not estimate.experience:
+        lines.append("(no experience with this task and these parameters)")
+    _emit(args, {"success": estimate.success, "failures": estimate.failures,
+                 "experience": estimate.experience}, "\n".join(lines))
+
+
+def _expect(args, memory: RobotMemory) -> None:
+    location = parse_designator(args.location, default_kind="location")
+    ranking = memory.expected_objects(location, args.task, args.goal,
+                                      property_key=args.property)
+    rows = [{"value": v, "probability": p} for v, p in ranking.ranking]
+    text = "\n".join(f"{r['probability']:.4f}  {r['value']}" for r in rows) or "(no experience)"
+    _emit(args, {"ranking": rows, "experience": ranking.experience}, text)
+
+
+def _complete(args, memory: RobotMemory) -> None:
+    params = _parameters(args.parameter)
+    if len(params) != 1:
+        raise QueryError("complete needs exactly one --parameter KEY=DESIGNATOR")
+    (key, designator), = params.items()
+    candidates = []
+    for candidate in memory.complete(designator, args.task, args.goal, key):
+        candidates.append(to_cram(candidate))
+        if len(candidates) >= args.max:
+            break
+    _emit(args, {"candidates": candidates}, "\n".join(candidates))
+
+
+def _handler(command):
+    def handle(args) -> int:
+        try:
+            memory = RobotMemory(args.memory, method=args.method)
+            command(args, memory)
+        except (NotAMemoryError, MemoryFormatError, QueryError, DesignatorSyntaxError) as exc:
+            print(f"robot-memory {args.command}: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    return handle
+
+
+def register(subparsers) -> None:
+    def common(parser, task_required: bool):
+        parser.add_argument("--memory", required=True, metavar="DIR", help="memory directory")
+        parser.add_argument("--task", required=task_required, help="task name, e.g. ACHIEVE")
+        parser.add_argument("--goal", required=task_required, metavar="PATTERN",
+                            help='goal pattern, e.g. "OBJECT-IN-HAND ?OBJ"')
+        parser.add_argument("--method", default="FastExact", help="pracmln inference method")
+        parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+    p = subparsers.add_parser("success", help="P(success) of a parametrised plan (listing 4.30)")
+    common(p, True)
+    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR", required=True,
+                   help="goal parameter in CRAM notation (repeatable)")
+    p.set_defaults(handler=_handler(_success))
+
+    p = subparsers.add_parser("expect", help="objects expected at a location (listing 4.29)")
+    common(p, False)
+    p.add_argument("--location", required=True, metavar="DESIGNATOR", help="location designator")
+    p.add_argument("--property", default="object.TYPE", metavar="KEY",
+                   help="flattened property to rank (default object.TYPE)")
+    p.set_defaults(handler=_handler(_expect))
+
+    p = subparsers.add_parser("complete", help="complete a designator (thesis section 6.3)")
+    common(p, False)
+    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR", required=True,
+                   help="the goal parameter to complete, in CRAM notation")
+    p.add_argument("--max", type=int, default=5, metavar="N", help="candidates to print")
+    p.set_defaults(handler=_handler(_complete))
+
