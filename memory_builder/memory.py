@@ -18,11 +18,9 @@ written to a temporary file in the same directory and renamed, memory.json last.
 """
 from __future__ import annotations
 
-import io
 import json
 import os
 import tempfile
-import zipfile
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -31,6 +29,7 @@ from typing import Any
 from filelock import FileLock
 
 from .errors import MemoryFormatError, NotAMemoryError
+from .project import project_bytes
 from .mln_design import (PREDICATES, TASKLESS_PREDICATES, TaskFormula, TasklessFormula,
                          task_database, task_formula, taskless_database, taskless_formula)
 from .weights import (ConstantCheck, choose_constant, log_world_count, log_world_count_taskless,
@@ -44,7 +43,6 @@ DB_FILE, TASKLESS_DB_FILE = "training.db", "training-taskless.db"
 PROJECT_FILE = "memory.pracmln"
 LOCK_FILE = ".lock"
 LOCK_TIMEOUT = 600.0
-_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
 @dataclass(frozen=True)
@@ -221,26 +219,6 @@ class Memory:
         blocks = [f"// count: {n}\n" + "\n".join(atoms) for _, atoms, n in self._rows(taskless)]
         return "\n---\n".join(blocks) + "\n"
 
-    def _project(self, texts: dict[str, str]) -> bytes:
-        common = {"grammar": "PRACGrammar", "logic": "FirstOrderLogic", "multicore": 0,
-                  "verbose": 0, "profile": 0, "ignore_unknown_preds": 0, "save": 0}
-        query = dict(common, mln=MLN_FILE, db=DB_FILE, emln="", use_emln=0, method="EnumerationAsk",
-                     queries="failure", params="", cw=0, cw_preds="", output_filename="results")
-        learn = dict(common, mln=MLN_FILE, db=DB_FILE, method="LL", params="", pattern="", qpreds="",
-                     epreds="", discr_preds=0, use_prior=0, prior_mean=0, prior_stdev=5,
-                     use_initial_weights=0, incremental=0, shuffle=0, ignore_zero_weight_formulas=0,
-                     output_filename="learnt.mln")
-        buffer = io.BytesIO()
-        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
-            entries = {"learn.conf": json.dumps(learn, indent=4), "query.conf": json.dumps(query, indent=4),
-                       f"mlns/{MLN_FILE}": texts[MLN_FILE], f"mlns/{TASKLESS_MLN_FILE}": texts[TASKLESS_MLN_FILE],
-                       f"dbs/{DB_FILE}": texts[DB_FILE], f"dbs/{TASKLESS_DB_FILE}": texts[TASKLESS_DB_FILE]}
-            for name, text in entries.items():
-                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                archive.writestr(info, text)
-        return buffer.getvalue()
-
     def to_json(self) -> dict[str, Any]:
         return {
             "format": FORMAT, "version": FORMAT_VERSION,
@@ -259,7 +237,7 @@ class Memory:
                  DB_FILE: self.db_text(), TASKLESS_DB_FILE: self.db_text(taskless=True)}
         for name, text in texts.items():
             write_atomic(self.directory / name, text.encode("utf-8"))
-        write_atomic(self.project_path, self._project(texts))
+        write_atomic(self.project_path, project_bytes(self, texts, MLN_FILE, DB_FILE))
         write_atomic(self.memory_path, (json.dumps(self.to_json(), indent=1, sort_keys=True) + "\n").encode("utf-8"))
 
     def load_mln(self, taskless: bool = False):

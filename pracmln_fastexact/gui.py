@@ -17,13 +17,10 @@ this module.  What it adds to ``pracmln.mlnquery.main()`` /
   start, notes section 7 item 7) -- is ignored with a :class:`SettingsWarning`;
   the GUI starts with fresh settings and overwrites the file when it next
   saves them;
-* a robot memory (a directory written by :mod:`memory_builder`) is opened as
-  its ``memory.pracmln`` project.  When that project lacks the ready evidence
-  database for a success query (``success-query.db``, thesis listing 4.30)
-  or the query preset (``failure`` with FastExact, PRACGrammar,
-  FirstOrderLogic), a completed *copy* is written to the user cache folder
-  (``appdirs.user_cache_dir('robot-memory')/gui/...``) and opened instead;
-  the memory itself is never modified;
+* a ``.pracmln`` project given by path is opened at start (a robot memory's
+  ``memory.pracmln`` holds the MLN, the training databases, a ready evidence
+  database for a success query and the query preset, see
+  :mod:`memory_builder.project`);
 * the query window shows the results of the last run below the Start button
   (pracmln itself prints them only to the console); the last inference object
   and its results are kept on the GUI object (:attr:`MemoryQueryGUI.last_result`).
@@ -32,8 +29,6 @@ Only pracmln's public classes are used; nothing in site-packages is edited.
 """
 from __future__ import annotations
 
-import hashlib
-import io
 import os
 import re
 import traceback
@@ -43,14 +38,8 @@ from pathlib import Path
 from typing import Optional
 
 import pracmln_fastexact  # noqa: F401  (compat layer + FastExact registration)
-from pracmln_fastexact import METHOD_ID
 
 SETTINGS_FILENAME = ".pracmln.conf"
-SUCCESS_DB = "success-query.db"
-#: The query preset of a memory's project (pracmln stores 0/1, never JSON booleans:
-#: project confs are read back with ``eval``, notes section 6).
-QUERY_PRESET = {"method": METHOD_ID, "queries": "failure", "db": SUCCESS_DB,
-                "grammar": "PRACGrammar", "logic": "FirstOrderLogic"}
 _GEOMETRY = re.compile(r"^\d+x\d+([+-]-?\d+[+-]-?\d+)?$|^[+-]-?\d+[+-]-?\d+$")
 #: settings keys of each GUI: (last directory, {directory: project name}, window geometry)
 _KEYS = {"query": ("prev_query_path", "prev_query_project", "window_loc_query"),
@@ -151,113 +140,6 @@ def load_settings(kind: str = "query", directory: Optional[str] = None, path: Op
     return conf
 
 
-# -- memories -----------------------------------------------------------------------------------
-
-def _quote(value: str) -> str:
-    """A PRACGrammar constant; memory_builder's quoting rule when available."""
-    try:
-        from memory_builder import quote
-    except ImportError:  # pragma: no cover - memory_builder is part of this project
-        return '"%s"' % value
-    return quote(value)
-
-
-def success_evidence(memory) -> str:
-    """The evidence of a success query (thesis listing 4.30) for ``memory``.
-
-    The task (name, goal pattern, goal parameter) is that of the memory's most
-    frequent formula, preferring tasks that have failed at least once and then
-    tasks that have a goal parameter; its designator gets the two properties
-    of that formula plus, greedily by count,
-    every property that occurs in a formula of the same task together with one
-    already chosen and has a key not yet used -- for the kitchen examples the
-    ``MUG`` on the ``Cupboard`` at the ``kitchen_sink_block`` of the listing.
-    ``failure`` is left out, so that it can be queried.
-    """
-    from memory_builder.mln_design import DESIGNATOR, NO_FAILURE, NO_PARAMETER, TASK
-
-    counts = memory.task_counts
-    if not counts:
-        raise GuiError(f"{memory.directory}: the memory has learned nothing yet")
-    failed = {(f.name, f.goal_pattern, f.parameter) for f in counts if f.failure != NO_FAILURE}
-    ranked = sorted(counts.items(), key=lambda kv: (
-        (kv[0].name, kv[0].goal_pattern, kv[0].parameter) not in failed,
-        kv[0].parameter == NO_PARAMETER, -kv[1], kv[0]))
-    top = ranked[0][0]
-    context = (top.name, top.goal_pattern, top.parameter)
-    chosen = list(top.properties)
-    added = True
-    while added:
-        added = False
-        for formula, _ in ranked:
-            if (formula.name, formula.goal_pattern, formula.parameter) != context:
-                continue
-            pair = list(formula.properties)
-            for known, other in ((pair[0], pair[1]), (pair[1], pair[0])):
-                if known in chosen and other[0] not in {k for k, _ in chosen}:
-                    chosen.append(other)
-                    added = True
-                    break
-            if added:
-                break
-    atoms = [f"name({TASK},{_quote(top.name)})",
-             f"goalPattern({TASK},{_quote(top.goal_pattern)})",
-             f"goalParameter({DESIGNATOR},{TASK})",
-             f"goalParameterKey({DESIGNATOR},{_quote(top.parameter)})"]
-    for i, (key, value) in enumerate(chosen):
-        atoms += [f"designatorProperty(Property{i},{DESIGNATOR})",
-                  f"propertyKey(Property{i},{_quote(key)})",
-                  f"propertyValue(Property{i},{_quote(value)})"]
-    header = ["// Evidence for a success query (thesis listing 4.30): query failure,",
-              f"// i.e. P(failure({TASK},?f) | this task and its goal parameter designator)."]
-    return "\n".join(header + atoms) + "\n"
-
-
-def _cache_dir() -> Path:
-    import appdirs
-
-    return Path(appdirs.user_cache_dir("robot-memory"))
-
-
-def memory_project(memory_dir) -> Path:
-    """The ``.pracmln`` project the GUIs open for the memory in ``memory_dir``.
-
-    The memory's own ``memory.pracmln`` if it already holds the success-query
-    evidence and preset; otherwise a completed copy in the user cache folder
-    (rebuilt at every call, so it follows the memory).
-    """
-    from memory_builder import Memory
-    from pracmln.utils.project import MLNProject
-
-    memory = Memory.open(memory_dir)  # NotAMemoryError / MemoryFormatError
-    source = Path(memory.project_path)
-    if not source.is_file():
-        raise GuiError(f"{memory_dir}: the memory has no {source.name}")
-    project = MLNProject.open(str(source))
-    preset = dict(QUERY_PRESET, mln=memory.mln_path.name)
-    complete = SUCCESS_DB in project.dbs and all(
-        project.queryconf.get(k) == v for k, v in preset.items())
-    if complete:
-        return source
-    if SUCCESS_DB not in project.dbs:
-        project.add_db(SUCCESS_DB, success_evidence(memory))
-    project.queryconf.update(preset)
-    # FastExact is exact: no sampling parameters, no multiprocessing.
-    project.queryconf.update({"multicore": 0, "params": "", "cw": 0,
-                              "use_emln": 0, "save": 0, "output_filename": "success-query.result"})
-    resolved = Path(memory_dir).resolve()
-    digest = hashlib.sha1(str(resolved).encode("utf-8")).hexdigest()[:12]
-    target_dir = _cache_dir() / "gui" / f"{resolved.name or 'memory'}-{digest}"
-    target_dir.mkdir(parents=True, exist_ok=True)
-    project.name = source.name
-    buffer = io.BytesIO()
-    project.tostream(buffer)
-    tmp = target_dir / (source.name + ".tmp")
-    tmp.write_bytes(buffer.getvalue())
-    os.replace(tmp, target_dir / source.name)
-    return target_dir / source.name
-
-
 # -- the GUIs -----------------------------------------------------------------------------------
 
 def _probability(p: float) -> str:
@@ -337,9 +219,11 @@ def _tk_root(master=None):
                        f"(set DISPLAY, or run it under Xvfb)") from exc
 
 
-def _prepare(kind: str, memory_dir, master):
-    """(root, settings, start directory) with the memory's project remembered for it."""
-    project = memory_project(memory_dir) if memory_dir is not None else None
+def _prepare(kind: str, project, master):
+    """(root, settings, start directory) with ``project`` remembered for it."""
+    project = Path(project).resolve() if project is not None else None
+    if project is not None and not project.is_file():
+        raise GuiError(f"{project}: no such pracmln project")
     directory = str(project.parent) if project is not None else None
     settings = load_settings(kind, directory=directory)
     if project is not None:
@@ -349,28 +233,28 @@ def _prepare(kind: str, memory_dir, master):
     return _tk_root(master), settings, directory
 
 
-def start_query_gui(memory_dir=None, master=None):
-    """Construct pracmln's query GUI (with results panel) and return it; the
-    caller runs ``gui.master.mainloop()`` (or pumps ``update()`` in tests)."""
-    root, settings, directory = _prepare("query", memory_dir, master)
+def start_query_gui(project=None, master=None):
+    """Construct pracmln's query GUI (with results panel) on a ``.pracmln``
+    project and return it; the caller runs ``gui.master.mainloop()`` (or
+    pumps ``update()`` in tests)."""
+    root, settings, directory = _prepare("query", project, master)
     return _query_gui_class()(root, settings, directory=directory)
 
 
-def start_learn_gui(memory_dir=None, master=None):
+def start_learn_gui(project=None, master=None):
     """Construct pracmln's learning GUI and return it (see :func:`start_query_gui`)."""
     from pracmln.mlnlearn import MLNLearnGUI
 
-    root, settings, directory = _prepare("learn", memory_dir, master)
+    root, settings, directory = _prepare("learn", project, master)
     return MLNLearnGUI(root, settings, directory=directory)
 
 
-def run(memory_dir=None, learn: bool = False) -> int:
-    """Start a GUI and run its main loop until the window is closed."""
-    gui = (start_learn_gui if learn else start_query_gui)(memory_dir)
+def run(project=None, learn: bool = False) -> int:
+    """Start a GUI on ``project`` and run its main loop until the window is closed."""
+    gui = (start_learn_gui if learn else start_query_gui)(project)
     gui.master.mainloop()
     return 0
 
 
-__all__ = ["GuiError", "SettingsWarning", "SUCCESS_DB", "QUERY_PRESET", "load_settings",
-           "memory_project", "run", "settings_path", "start_learn_gui", "start_query_gui",
-           "success_evidence"]
+__all__ = ["GuiError", "SettingsWarning", "load_settings", "run", "settings_path",
+           "start_learn_gui", "start_query_gui"]

@@ -2,16 +2,29 @@
 
 pracmln 1.2.4's GUIs do not start on Python 3.11 by themselves; this starts
 them with the compat layer applied and FastExact registered
-(:mod:`pracmln_fastexact.gui`).
+(:mod:`pracmln_fastexact.gui`), on the memory's ``memory.pracmln`` project
+(:mod:`memory_builder.project`).
 """
 from __future__ import annotations
 
 import argparse
 import sys
 import warnings
+from pathlib import Path
+from typing import Optional
+
+
+def memory_project(memory_dir) -> Optional[Path]:
+    """The ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory given)."""
+    if memory_dir is None:
+        return None
+    from memory_builder import Memory
+
+    return Memory.open(memory_dir).project_path
 
 
 def _gui(args: argparse.Namespace) -> int:
+    from memory_builder import MemoryFormatError, NotAMemoryError
     from pracmln_fastexact import gui
 
     with warnings.catch_warnings():
@@ -19,17 +32,15 @@ def _gui(args: argparse.Namespace) -> int:
         warnings.simplefilter("always", gui.SettingsWarning)
         warnings.showwarning = _print_warning
         try:
-            return gui.run(args.memory, learn=args.learn)
+            project = memory_project(args.memory)
+        except (NotAMemoryError, MemoryFormatError) as exc:
+            print(f"robot-memory gui: error: {exc}", file=sys.stderr)
+            return 2
+        try:
+            return gui.run(project, learn=args.learn)
         except gui.GuiError as exc:
             print(f"robot-memory gui: error: {exc}", file=sys.stderr)
             return 1
-        except Exception as exc:  # NotAMemoryError / MemoryFormatError from memory_builder
-            from memory_builder import MemoryFormatError, NotAMemoryError
-
-            if isinstance(exc, (NotAMemoryError, MemoryFormatError)):
-                print(f"robot-memory gui: error: {exc}", file=sys.stderr)
-                return 2
-            raise
 
 
 def _print_warning(message, category, filename, lineno, file=None, line=None):

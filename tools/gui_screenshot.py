@@ -51,7 +51,7 @@ def main(argv=None) -> int:
         try:
             os.environ["DISPLAY"] = display
             root = tkinter.Tk()
-            app = gui.start_query_gui(memory_dir, master=root)
+            app = gui.start_query_gui(Path(memory_dir) / "memory.pracmln", master=root)
             root.geometry(GEOMETRY)
             pump(root)
             choose(app.list_methods, METHOD_NAME)

@@ -18,6 +18,7 @@ from pracmln.mln.methods import InferenceMethods, LearningMethods
 from pracmln.utils.project import MLNProject, PRACMLNConfig
 from pracmln_fastexact import METHOD_ID, METHOD_NAME
 from pracmln_fastexact import gui
+from memory_builder.project import QUERY_PRESET, SUCCESS_DB, success_evidence
 
 START = ">> Start Inference <<"
 
@@ -30,7 +31,7 @@ def python_api_results(project_path: Path) -> dict[str, float]:
     """The success query of the GUI's project answered through the Python API."""
     project = MLNProject.open(str(project_path))
     mln = MLN.load(f"{project_path}:memory.mln", logic="FirstOrderLogic", grammar="PRACGrammar")
-    db = Database.load(mln, f"{project_path}:{gui.SUCCESS_DB}")
+    db = Database.load(mln, f"{project_path}:{SUCCESS_DB}")
     assert len(db) == 1
     assert project.queryconf["queries"] == "failure"
     return MLNQuery(mln=mln, db=db[0], method=METHOD_ID, queries="failure",
@@ -41,22 +42,22 @@ def python_api_results(project_path: Path) -> dict[str, float]:
 
 def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, memory_dir, xvfb):
     own_project = (memory_dir / "memory.pracmln").read_bytes()
-    app = gui.start_query_gui(memory_dir, master=root)
+    app = gui.start_query_gui(memory_dir / "memory.pracmln", master=root)
     root.geometry("1100x1400+0+0")
     pump(root)
 
     # the memory is loaded: MLN, evidence database and query preset
     assert app.mln_container.selected_file.get() == "memory.mln"
     assert editor_text(app.mln_container) == (memory_dir / "memory.mln").read_text().strip()
-    assert app.db_container.selected_file.get() == gui.SUCCESS_DB
+    assert app.db_container.selected_file.get() == SUCCESS_DB
     evidence = editor_text(app.db_container)
-    assert evidence == MLNProject.open(str(gui.memory_project(memory_dir))).dbs[gui.SUCCESS_DB].strip()
+    assert evidence == MLNProject.open(str((memory_dir / "memory.pracmln"))).dbs[SUCCESS_DB].strip()
     atoms = [line for line in evidence.splitlines() if not line.startswith("//")]
     for constant in ('"ACHIEVE"', '"OBJECT-IN-HAND ?OBJ"', '"?OBJ"', '"kitchen_sink_block"',
                      '"Cupboard"', '"MUG"'):
         assert any(constant in atom for atom in atoms), constant  # thesis listing 4.30
     assert not any(atom.startswith("failure(") for atom in atoms)
-    assert set(app.project.dbs) >= {"training.db", gui.SUCCESS_DB}
+    assert set(app.project.dbs) >= {"training.db", SUCCESS_DB}
     assert app.query.get() == "failure"
     assert app.selected_grammar.get() == "PRACGrammar"
     assert app.selected_logic.get() == "FirstOrderLogic"
@@ -80,7 +81,7 @@ def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, mem
     assert app.project.queryconf["method"] == METHOD_ID  # the run used FastExact
     assert type(app.last_result).__name__ == "FastExact"
     got = app.last_results
-    expected = python_api_results(gui.memory_project(memory_dir))
+    expected = python_api_results((memory_dir / "memory.pracmln"))
     assert set(got) == set(expected)
     assert len(got) == 3  # success and the two failures of the episodes
     for atom, p in expected.items():
@@ -105,7 +106,7 @@ def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, mem
 
 
 def test_query_gui_reports_a_failed_run_in_the_window(root, memory_dir):
-    app = gui.start_query_gui(memory_dir, master=root)
+    app = gui.start_query_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
     app.query.set("noSuchPredicate")
     find_button(app.frame, START).invoke()
@@ -116,43 +117,14 @@ def test_query_gui_reports_a_failed_run_in_the_window(root, memory_dir):
     assert root.state() == "normal"
 
 
-def _rewrite_project(memory: Path, complete: bool) -> None:
-    """Make the memory's own project lack (or hold) the success query and its preset."""
-    path = memory / "memory.pracmln"
-    project = MLNProject.open(str(path))
-    if complete:
-        project.add_db(gui.SUCCESS_DB, gui.success_evidence(Memory.open(memory)))
-        project.queryconf.update(dict(gui.QUERY_PRESET, mln="memory.mln"))
-    else:
-        project.dbs.pop(gui.SUCCESS_DB, None)
-        project.queryconf.update({"method": "EnumerationAsk", "db": "training.db"})
-    project.save(str(memory))
-
-
-def test_incomplete_project_is_completed_in_a_copy(memory_dir, tmp_path):
-    memory = tmp_path / "memory"
-    shutil.copytree(memory_dir, memory)
-    _rewrite_project(memory, complete=False)
-    before = (memory / "memory.pracmln").read_bytes()
-    opened = gui.memory_project(memory)
-    assert opened != memory / "memory.pracmln"
-    assert opened.name == "memory.pracmln"
-    assert opened.is_relative_to(tmp_path / "cache" / "robot-memory" / "gui")  # XDG_CACHE_HOME
-    project = MLNProject.open(str(opened))
-    for key, value in dict(gui.QUERY_PRESET, mln="memory.mln").items():
+def test_the_memory_project_is_ready_for_a_success_query(memory_dir):
+    """memory_builder writes the success-query evidence and the preset itself."""
+    project = MLNProject.open(str(memory_dir / "memory.pracmln"))
+    for key, value in dict(QUERY_PRESET, mln="memory.mln").items():
         assert project.queryconf[key] == value, key
-    assert project.dbs[gui.SUCCESS_DB] == gui.success_evidence(Memory.open(memory))
-    assert project.mlns["memory.mln"] == (memory / "memory.mln").read_text()
-    assert project.dbs["training.db"] == (memory / "training.db").read_text()
-    assert (memory / "memory.pracmln").read_bytes() == before  # the memory is not touched
-
-
-def test_complete_project_is_opened_in_place(memory_dir, tmp_path):
-    memory = tmp_path / "memory"
-    shutil.copytree(memory_dir, memory)
-    _rewrite_project(memory, complete=True)
-    assert gui.memory_project(memory) == memory / "memory.pracmln"
-    assert not (tmp_path / "cache").exists()
+    assert project.dbs[SUCCESS_DB] == success_evidence(Memory.open(memory_dir))
+    assert project.mlns["memory.mln"] == (memory_dir / "memory.mln").read_text()
+    assert project.dbs["training.db"] == (memory_dir / "training.db").read_text()
 
 
 # -- settings -----------------------------------------------------------------------------------
@@ -170,10 +142,10 @@ def test_settings_are_kept_where_pracmln_keeps_them(root, memory_dir, tmp_path, 
     assert path == Path(appdirs.user_data_dir("pracmln", "danielnyga")) / ".pracmln.conf"
     assert path == tmp_path / "xdg" / "pracmln" / ".pracmln.conf"  # XDG_DATA_HOME of conftest
     assert not path.exists()
-    app = gui.start_query_gui(memory_dir, master=root)
+    app = gui.start_query_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
     settings = json.loads(path.read_text())  # written by pracmln when it opened the project
-    project = gui.memory_project(memory_dir)
+    project = (memory_dir / "memory.pracmln")
     assert settings["prev_query_path"] == str(project.parent)
     assert settings["prev_query_project"] == {str(project.parent): "memory.pracmln"}
     app.quit()  # unmodified: pracmln writes the settings (with geometry) and closes
@@ -255,7 +227,7 @@ def test_broken_settings_do_not_stop_opening_a_memory(root, memory_dir):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\x00garbage")
     with pytest.warns(gui.SettingsWarning):
-        app = gui.start_query_gui(memory_dir, master=root)
+        app = gui.start_query_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
     assert editor_text(app.mln_container) == (memory_dir / "memory.mln").read_text().strip()
     assert app.selected_method.get() == METHOD_NAME
@@ -264,7 +236,7 @@ def test_broken_settings_do_not_stop_opening_a_memory(root, memory_dir):
 # -- the learning GUI ---------------------------------------------------------------------------
 
 def test_learn_gui_opens_the_memory(root, memory_dir):
-    app = gui.start_learn_gui(memory_dir, master=root)
+    app = gui.start_learn_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
     assert app.initialized
     assert "memory.pracmln" in root.title()
@@ -272,11 +244,11 @@ def test_learn_gui_opens_the_memory(root, memory_dir):
     assert editor_text(app.mln_container) == (memory_dir / "memory.mln").read_text().strip()
     assert app.db_container.selected_file.get() == "training.db"
     assert editor_text(app.db_container) == (memory_dir / "training.db").read_text().strip()
-    learn_conf = MLNProject.open(str(gui.memory_project(memory_dir))).learnconf
+    learn_conf = MLNProject.open(str((memory_dir / "memory.pracmln"))).learnconf
     assert app.selected_method.get() == LearningMethods.name(learn_conf["method"])
     assert app.selected_method.get() in menu_labels(app.list_methods)
     settings = json.loads(gui.settings_path().read_text())
-    assert settings["prev_learnwts_project"] == {str(gui.memory_project(memory_dir).parent):
+    assert settings["prev_learnwts_project"] == {str((memory_dir / "memory.pracmln").parent):
                                                  "memory.pracmln"}
 
 

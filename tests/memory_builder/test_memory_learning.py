@@ -145,9 +145,10 @@ def test_project_archive_opens_in_pracmln(pool, tmp_path):
             assert settings_["grammar"] == "PRACGrammar" and settings_["multicore"] == 0
     assert {"mlns/memory.mln", "mlns/memory-taskless.mln", "dbs/training.db", "dbs/training-taskless.db"} <= names
     project = MLNProject.open(str(memory.project_path))
-    mln = project.loadmln("query")  # query.conf names memory.mln and training.db
+    mln = project.loadmln("query")  # query.conf names memory.mln and the success query
     assert len(mln.formulas) == memory.formula_count
-    assert len(project.loaddb(mln, "query")) == memory.formula_count
+    assert len(project.loaddb(mln, "query")) == 1  # success-query.db: one evidence database
+    assert len(project.loaddb(mln, "learn")) == memory.formula_count  # learn.conf: training.db
     assert len(project.loadmln("learn", "memory-taskless.mln").formulas) == memory.taskless_formula_count
     via_path = MLN.load(f"{memory.project_path}:memory.mln", logic="FirstOrderLogic", grammar="PRACGrammar")
     assert len(Database.load(via_path, f"{memory.project_path}:training.db")) == memory.formula_count
