@@ -76,8 +76,12 @@ def combination_estimate(graph: nx.Graph, cap: float = 1e12) -> float:
     return total
 
 
-def _factor(space: WorldSpace, term: Term, v: int) -> int:
-    return space.count(v, term.get(v))
+def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables) -> int:
+    """Worlds of ``merged`` given the ``count`` of ``term`` it refines on ``variables``
+    (exact: each variable's factor divides the product)."""
+    for v in variables:
+        count = count // space.count(v, term.get(v)) * space.count(v, merged.get(v))
+    return count
 
 
 def consistent_combinations(space: WorldSpace, formulas: Sequence[WeightedTerm],
@@ -98,9 +102,7 @@ def consistent_combinations(space: WorldSpace, formulas: Sequence[WeightedTerm],
             merged = space.conjoin(term, extra)
             if merged is None:
                 continue
-            new_count = count
-            for v in extra:
-                new_count = new_count // _factor(space, term, v) * _factor(space, merged, v)
+            new_count = _recount(space, count, term, merged, extra)
             if new_count == 0:
                 continue
             new_combo = combo + (j,)
@@ -148,12 +150,8 @@ def count_with(space: WorldSpace, term: Term, count: int, query: Sequence[Term])
     total = 0
     for q in query:
         merged = space.conjoin(term, q)
-        if merged is None:
-            continue
-        n = count
-        for v in q:
-            n = n // _factor(space, term, v) * _factor(space, merged, v)
-        total += n
+        if merged is not None:
+            total += _recount(space, count, term, merged, q)
     return total
 
 

@@ -8,12 +8,10 @@
   object designators (which carry the dummy property there);
 * **naive** completion test -- the test object designator (no location) is
   completed with the rows of table 7.2 in table order until a displacement
-  succeeds; the CSV has the number of tries.
-
-The MLN completion test and the theoretical test need the ``queries``
-package; they plug in as further :data:`Strategy` functions (one call per
-object, the :class:`~sim_eval.plans.Plans` at hand) -- a completer that
-proposes designators one after another fits :func:`try_in_turn`.
+  succeeds; the CSV has the number of tries;
+* **mln** completion test and **theory** (the theoretical test) -- they ask
+  the learned memory (:mod:`sim_eval.evaluation`); the theoretical test runs
+  no plans, so its kitchens have no world and no log.
 
 Every phase writes ``OUT/<phase>/<kitchen>/`` (the episode's ``log.owl`` and
 designator files, then ``results.csv``) and finally ``OUT/<phase>.csv``.  A
@@ -25,10 +23,11 @@ that was interrupted after learning changes nothing.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
 
 from tqdm import tqdm
 
@@ -42,10 +41,13 @@ from sim_eval.tables import TARGET_LOCATION_NAME, TARGET_LOCATION_TYPE, THESIS_T
 from sim_eval.world import KitchenWorld
 
 RESULTS = "results.csv"
-PHASES = ("training", "informed", "naive")
+PHASES = ("training", "informed", "naive", "mln", "theory")
+#: Phases that only infer: their strategies get no :class:`Plans` (``None``).
+INFERENCE_PHASES = frozenset({"theory"})
+MEMORY = "memory"
 
 #: One object's test: run plans for it, return its CSV row (without the kitchen columns).
-Strategy = Callable[[Plans, SampledObject, Tables], dict[str, Any]]
+Strategy = Callable[[Optional[Plans], SampledObject, Tables], dict[str, Any]]
 #: Learn episode folders into a memory directory (``memory_builder.learn``).
 Learner = Callable[[Sequence[Path], Path], Any]
 
@@ -99,33 +101,51 @@ def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any
             **_outcome_columns(outcome)}
 
 
+def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
+    """The naive completion: the test designator with each row of table 7.2, in table order."""
+    test = obj.test_designator(tables)
+    return (test.with_property("AT", location_designator(loc.name, tables)) for loc in tables.locations)
+
+
 def naive(plans: Plans, obj: SampledObject, tables: Tables) -> dict[str, Any]:
     """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
-    test = obj.test_designator(tables)
-    return try_in_turn(plans, (test.with_property("AT", location_designator(loc.name, tables))
-                               for loc in tables.locations))
+    return try_in_turn(plans, naive_candidates(obj, tables))
 
 
 STRATEGIES: dict[str, Strategy] = {"training": informed, "informed": informed, "naive": naive}
 
 
-def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Episode,
+def strategy_for(phase: str, out: Path) -> Strategy:
+    """The strategy of ``phase``; the memory's are made on first use, after the training."""
+    if phase in STRATEGIES:
+        return STRATEGIES[phase]
+    from sim_eval.evaluation import MEMORY_STRATEGIES  # it builds on this module
+
+    make = functools.cache(lambda: MEMORY_STRATEGIES[phase](out / MEMORY))
+    return lambda plans, obj, tables: make()(plans, obj, tables)
+
+
+def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
+    return {"kitchen": kitchen.name, "object": obj.index, "type": obj.type,
+            "location": obj.location, "x": obj.position[0], "y": obj.position[1],
+            "z": obj.position[2]}
+
+
+def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Optional[Episode],
                 tables: Tables = THESIS_TABLES) -> list[dict[str, Any]]:
-    """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn."""
-    world = KitchenWorld()
+    """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn;
+    without an ``episode`` no world is spawned and the strategy gets no plans."""
+    world = KitchenWorld() if episode is not None else None
     try:
-        world.spawn(kitchen.objects)
-        plans = Plans(Robot(world), episode, SimClock(), tables)
-        rows = []
-        for obj in kitchen.objects:
-            row = {"kitchen": kitchen.name, "object": obj.index, "type": obj.type,
-                   "location": obj.location, "x": obj.position[0], "y": obj.position[1],
-                   "z": obj.position[2]}
-            row.update(strategy(plans, obj, tables))
-            rows.append(row)
-        return rows
+        plans = None
+        if world is not None:
+            world.spawn(kitchen.objects)
+            plans = Plans(Robot(world), episode, SimClock(), tables)
+        return [{**_object_columns(kitchen, obj), **strategy(plans, obj, tables)}
+                for obj in kitchen.objects]
     finally:
-        world.close()
+        if world is not None:
+            world.close()
 
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
@@ -152,18 +172,21 @@ def episode_seed(config: Config, phase: str, index: int) -> int:
 def run_phase(out: Path, phase: str, kitchens: Sequence[Kitchen], config: Config,
               strategy: Strategy, learner: Learner | None = None, tables: Tables = THESIS_TABLES,
               progress: bool = False) -> list[dict[str, Any]]:
-    """Run one phase over ``kitchens``, skipping finished ones; returns all rows."""
+    """Run one phase over ``kitchens``, skipping finished ones; returns all rows.
+    Phases in :data:`INFERENCE_PHASES` run no plans and write no log."""
     rows: list[dict[str, Any]] = []
     for index, kitchen in enumerate(tqdm(kitchens, desc=phase, unit="kitchen", disable=not progress)):
         folder = out / phase / kitchen.name
         if (folder / RESULTS).exists():
             rows += read_csv(folder / RESULTS)
             continue
-        episode = Episode(seed=episode_seed(config, phase, index), experiment=f"sim_eval {phase} {kitchen.name}")
+        episode = None if phase in INFERENCE_PHASES else Episode(
+            seed=episode_seed(config, phase, index), experiment=f"sim_eval {phase} {kitchen.name}")
         kitchen_rows = run_kitchen(kitchen, strategy, episode, tables)
-        episode.write(folder)
+        if episode is not None:
+            episode.write(folder)
         if learner is not None:
-            learner([folder], out / "memory")
+            learner([folder], out / MEMORY)
         write_csv(folder / RESULTS, kitchen_rows)
         rows += kitchen_rows
     write_csv(out / f"{phase}.csv", rows)
@@ -198,6 +221,6 @@ def run(out: Path, config: Config = Config(), phases: Sequence[str] = PHASES,
     results = {}
     for phase in phases:
         subset = [k for k in kitchens if k.test == (phase != "training")]
-        results[phase] = run_phase(out, phase, subset, config, STRATEGIES[phase],
+        results[phase] = run_phase(out, phase, subset, config, strategy_for(phase, out),
                                    learner if phase == "training" else None, tables, progress)
     return results
