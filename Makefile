@@ -18,6 +18,7 @@ $(STAMP): setup.cfg pyproject.toml tools/install_pracmln.sh
 
 demo: $(STAMP)
 	$(BIN)/python -m robot_memory_cli.demo
+	$(BIN)/robot-memory sim run --out out/sim-demo --train 3 --test 1 --quiet
 
 test: $(STAMP)
 	bash tools/ensure_xvfb.sh

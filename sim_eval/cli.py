@@ -1,32 +1,58 @@
-"""``robot-memory sim run``: the simulated evaluation of thesis section 7.1 (see :mod:`sim_eval.protocol`)."""
+"""``robot-memory sim run`` and ``sim report``: the simulated evaluation of thesis section 7.1
+(see :mod:`sim_eval.protocol`, :mod:`sim_eval.report`)."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from sim_eval.protocol import PHASES, Config, run
+from sim_eval.report import report
+from sim_eval.timing import DEFAULT_TIMEOUT, table_7_4
+
+#: The column counted per phase where it is not ``success``, and what it counts.
+SUCCESS = {"theory": ("mln_success", "MLN completions in theory hit the training location")}
 
 
 def run_command(args: argparse.Namespace) -> int:
+    out = Path(args.out)
     config = Config(n_train=args.train, n_test=args.test, n_objects=args.objects, seed=args.seed)
-    results = run(Path(args.out), config, progress=not args.quiet)
+    results = run(out, config, progress=not args.quiet)
     for phase in PHASES:
         rows = results[phase]
-        ok = sum(int(r["success"]) for r in rows)
+        column, what = SUCCESS.get(phase, ("success", "displacements succeeded"))
+        ok = sum(int(r[column]) for r in rows)
         share = f"{100 * ok / len(rows):.0f}%" if rows else "-"
-        print(f"{phase:<9} {ok:>4}/{len(rows):<4} displacements succeeded ({share})  -> {Path(args.out) / (phase + '.csv')}")
+        print(f"{phase:<9} {ok:>4}/{len(rows):<4} {what} ({share})  -> {out / (phase + '.csv')}")
+    table_7_4(out, args.timeout, progress=not args.quiet)
+    print("\n" + report(out))
+    return 0
+
+
+def report_command(args: argparse.Namespace) -> int:
+    try:
+        print(report(Path(args.out)))
+    except FileNotFoundError as exc:
+        print(f"robot-memory sim report: {exc.filename} is missing; run `robot-memory sim run` first",
+              file=sys.stderr)
+        return 1
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     sim = subparsers.add_parser("sim", help="the simulated kitchen evaluation (thesis 7.1)")
     commands = sim.add_subparsers(dest="sim_command", metavar="SUBCOMMAND")
-    parser = commands.add_parser("run", help="run or resume training and tests in a pybullet kitchen")
+    parser = commands.add_parser("run", help="run or resume training, tests, statistics and timing")
     parser.add_argument("--out", required=True, help="output folder (resumed if it holds a run)")
     parser.add_argument("--train", type=int, default=20, help="training kitchens (default 20)")
     parser.add_argument("--test", type=int, default=5, help="test kitchens (default 5)")
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the kitchen sampler (default 0)")
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT,
+                        help=f"seconds one table 7.4 completion may take (default {DEFAULT_TIMEOUT:g})")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_command)
+    parser = commands.add_parser("report", help="print table 7.3 (and 7.4) of a run from its CSVs")
+    parser.add_argument("out", metavar="DIR", help="the folder of a run")
+    parser.set_defaults(handler=report_command)
     sim.set_defaults(handler=lambda args: sim.print_help() or 0)

@@ -21,8 +21,11 @@ drawers keep the base away from the nearby part of the island counter top.
 from __future__ import annotations
 
 import math
+import os
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import pybullet
 import pybullet_data
@@ -172,11 +175,26 @@ class SimObject:
         return (x, y, z + self.height / 2)
 
 
+@contextmanager
+def native_stdout_silenced() -> Iterator[None]:
+    """Drop what C code writes to file descriptor 1 (pybullet prints ``argv[0]=`` on connecting)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class KitchenWorld:
     """A pybullet DIRECT-mode physics client holding the kitchen and its objects."""
 
     def __init__(self) -> None:
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        with native_stdout_silenced():
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.client.setAdditionalSearchPath(pybullet_data.getDataPath())
         self.client.setTimeStep(TIME_STEP)
         self.client.setGravity(0, 0, -9.81)

@@ -1,7 +1,6 @@
-"""A small run of the protocol: every CSV, the learned memory, resuming, the CLI."""
+"""A small run of the protocol: every CSV, the learned memory, resuming (the CLI: test_evaluation)."""
 import pytest
 
-from robot_memory_cli.main import main
 from sim_eval import protocol
 from sim_eval.protocol import Config, read_csv, run
 
@@ -57,10 +56,3 @@ def test_interrupted_run_resumes(tmp_path, monkeypatch):
     assert calls == ["train-00", "train-01", "train-01"]
     assert len(read_csv(tmp_path / "training.csv")) == 4
 
-
-def test_cli_sim_run(tmp_path, capsys):
-    assert main(["sim", "run", "--out", str(tmp_path), "--train", "1", "--test", "1",
-                 "--objects", "2", "--quiet"]) == 0
-    printed = capsys.readouterr().out
-    assert "training" in printed and "naive" in printed
-    assert (tmp_path / "naive.csv").exists()
