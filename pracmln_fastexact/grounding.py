@@ -29,6 +29,7 @@ grounding factory, so other pracmln code can use it like
 """
 from __future__ import annotations
 
+import weakref
 from collections import defaultdict
 from typing import Iterator, Optional
 
@@ -68,6 +69,12 @@ class _NegatedExists:
 
     def __init__(self, variables, literal: _Pattern, condition):
         self.variables, self.literal, self.condition = set(variables), literal, condition
+
+
+#: formula -> (patterns, equalities, negated existentials, free variables with domain
+#: names); a formula's structure does not change with the evidence, so it is
+#: analysed once (a memory's MLN answers many queries).
+_STRUCTURE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class ConjunctionGrounder:
@@ -160,18 +167,31 @@ class ConjunctionGrounder:
 
     # -- grounding -------------------------------------------------------------------------
 
+    def structure(self, formula):
+        """The formula's literal patterns, equalities, negated existentials and
+        free variables (with domain names), or None if it is constantly false."""
+        try:
+            return _STRUCTURE[formula]
+        except KeyError:
+            pass
+        parts = self._parts(formula)
+        if parts is not None:
+            patterns, equalities, negexists = parts
+            isvar = self.logic.isvar
+            bound_later = {a for p in patterns for a in p.args if isvar(a)}
+            free = [(v, dom) for v, dom in formula.vardoms().items()
+                    if v not in bound_later and not any(v in ne.variables for ne in negexists)]
+            parts = (patterns, equalities, negexists, free)
+        _STRUCTURE[formula] = parts
+        return parts
+
     def groundings(self, formula) -> Iterator[GroundConjunction]:
         """Ground conjunctions of ``formula`` not falsified by the evidence."""
-        parts = self._parts(formula)
-        if parts is None:
+        structure = self.structure(formula)
+        if structure is None:
             return
-        patterns, equalities, negexists = parts
-        isvar = self.logic.isvar
-        bound_later = {a for p in patterns for a in p.args if isvar(a)}
-        free = []
-        for v, dom in formula.vardoms().items():
-            if v not in bound_later and not any(v in ne.variables for ne in negexists):
-                free.append((v, self.mrf.domains.get(dom, [])))
+        patterns, equalities, negexists, free = structure
+        free = [(v, self.mrf.domains.get(dom, [])) for v, dom in free]
         yield from self._join(patterns, equalities, negexists, free, {}, [])
 
     def _join(self, patterns, equalities, negexists, free, binding, chosen):

@@ -166,7 +166,7 @@ class GroundProblem:
                 continue
             weight = float(weight)
             if weight == 0:
-                grounder._parts(formula)  # still reject non-conjunctive formulas
+                grounder.structure(formula)  # still reject non-conjunctive formulas
                 continue
             for literals in grounder.groundings(formula):
                 term = self.space.term(literals)
@@ -256,6 +256,7 @@ class GroundProblem:
             "fallback": False,
             "components": len(routes),
             "ground_formulas": len(self.formulas),
+            "compatible_groundings": self.compatible_groundings,
             "combinations": combos,
             "log_partition": log_z,
         }

@@ -27,6 +27,7 @@ from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PROPERTY
 from pracmln.mln.database import parse_db
 from pracmln.mln.errors import NoSuchPredicateError
 from pracmln.mln.methods import InferenceMethods
+from pracmln_fastexact import NotConjunctiveError
 from pracmln_fastexact.inference import GroundProblem
 
 from . import evidence as ev
@@ -129,12 +130,18 @@ class RobotMemory:
         try:
             db = parse_db(mln, "\n".join(evidence) + "\n")[0]
             mrf = mln.ground(db)
-            experience = GroundProblem(mrf, []).compatible_groundings > 0
             inference = self._method(mrf, queries, **self.params).run()
+            stats = getattr(inference, "stats", None) or {}
+            compatible = stats.get("compatible_groundings")
+            if compatible is None:  # another method: ground the evidence's formulas once more
+                try:
+                    compatible = GroundProblem(mrf, []).compatible_groundings
+                except NotConjunctiveError:  # not countable: assume the memory knows something
+                    compatible = 1
         except NoSuchPredicateError as exc:
             known = ", ".join(p.name for p in mln.predicates)
             raise QueryError(f"{exc}; the memory's predicates are {known}") from exc
-        return Answer(dict(inference.results), experience)
+        return Answer(dict(inference.results), compatible > 0)
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
