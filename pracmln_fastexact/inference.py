@@ -15,7 +15,8 @@ without enumerating worlds:
 3. Beyond the thesis, ground formulas that share no variable (no ground atom
    and no functional block) are independent: the problem factors into
    components, ``Z = prod_c Z_c * (worlds of untouched variables)``, and a
-   query only needs its own component.
+   query only needs its own component; a component too large to sum is
+   conditioned on its most shared variable (:mod:`.components`).
 4. Each component is summed either by combining formulas (section 5.1.2-5.1.4,
    :mod:`.combination`) or by enumerating value classes
    (:mod:`.enumeration`), whichever a quick estimate says is cheaper
@@ -45,15 +46,13 @@ from pracmln.mln.constants import ALL, HARD
 from pracmln.mln.errors import SatisfiabilityException
 from pracmln.mln.inference.infer import Inference
 
-from . import combination, enumeration
+from . import components, enumeration
 from .grounding import ConjunctionGrounder, NotConjunctiveError
 from .worldspace import Term, UnsupportedEvidence, WorldSpace
 
 logger = logging.getLogger(__name__)
 
 ROUTES = ("auto", "combinations", "enumeration")
-#: Below this estimated cost the class enumeration runs without looking further.
-CHEAP_ENUMERATION = 2e5
 
 
 class FastExact(Inference):
@@ -183,105 +182,29 @@ class GroundProblem:
         terms = [self.space.term(d) for d in _dnf(query)]
         return self.space.disjoint_terms([t for t in terms if t is not None])
 
-    # -- step 3: components -------------------------------------------------------------
-
-    def _components(self):
-        parent: dict[int, int] = {}
-
-        def find(v):
-            while parent.setdefault(v, v) != v:
-                parent[v] = parent[parent[v]]
-                v = parent[v]
-            return v
-
-        def link(variables):
-            variables = list(variables)
-            for v in variables:
-                find(v)
-            for v in variables[1:]:
-                parent[find(v)] = find(variables[0])
-
-        for _, term in self.formulas:
-            link(term)
-        for _, terms in self.queries:
-            link({v for t in terms for v in t})
-        groups: dict[int, dict] = {}
-        for v in list(parent):
-            groups.setdefault(find(v), {"variables": [], "formulas": [], "queries": []})
-            groups[find(v)]["variables"].append(v)
-        for weight, term in self.formulas:
-            groups[find(next(iter(term)))]["formulas"].append((weight, term))
-        return groups, find
-
-    # -- step 4: sums -------------------------------------------------------------------------
+    # -- steps 3 and 4: components, conditioning and sums --------------------------------
 
     def solve(self, route: str) -> dict:
-        groups, find = self._components()
-        results: dict[str, float] = {}
-        for qi, (name, terms) in enumerate(self.queries):
-            variables = {v for t in terms for v in t}
-            if not variables:
-                results[name] = 1.0 if {} in terms else 0.0
-            else:
-                groups[find(next(iter(variables)))]["queries"].append(qi)
-        routes, combos = [], 0
-        log_z = self.log_offset
-        touched = set()
-        for group in groups.values():
-            variables = sorted(group["variables"])
-            touched.update(variables)
-            query_terms = [self.queries[qi][1] for qi in group["queries"]]
-            if not group["formulas"]:
-                log_c = self.space.log_total_worlds(variables)
-                nums = [_log_count(self.space, variables, q) for q in query_terms]
-                used, size = "combinations", 1
-            else:
-                used, (log_c, nums, size) = self._sum_component(
-                    route, group["formulas"], variables, query_terms)
-                routes.append(used)
-                combos += size if used == "combinations" else 0
-            log_z += log_c
-            for qi, log_num in zip(group["queries"], nums):
-                results[self.queries[qi][0]] = (
-                    0.0 if log_num == -math.inf else min(1.0, math.exp(log_num - log_c)))
-            if log_c == -math.inf:
-                raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the "
-                                              "evidence and the hard formulas")
-        rest = [v for v in range(len(self.space.kinds)) if v not in touched]
-        log_z += self.space.log_total_worlds(rest)
-        log_z = float(log_z)
-        kinds = set(routes) or {"combinations"}
+        tally = components.Tally()
+        query_terms = [terms for _, terms in self.queries]
+        log_z, nums = components.solve(self.space, self.formulas, range(len(self.space.kinds)),
+                                       query_terms, route, tally)
+        if log_z == -math.inf:
+            raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the "
+                                          "evidence and the hard formulas")
+        kinds = set(tally.routes) or {"combinations" if route == "auto" else route}
         self.stats = {
             "route": kinds.pop() if len(kinds) == 1 else "mixed",
             "fallback": False,
-            "components": len(routes),
+            "components": len(tally.routes),
+            "conditioned": tally.conditioned,
             "ground_formulas": len(self.formulas),
             "compatible_groundings": self.compatible_groundings,
-            "combinations": combos,
-            "log_partition": log_z,
+            "combinations": tally.combinations,
+            "log_partition": float(self.log_offset + log_z),
         }
-        return {name: results[name] for name, _ in self.queries}
-
-    def _sum_component(self, route, formulas, variables, queries):
-        space = self.space
-        enum_cost: Optional[float] = None
-        if route in ("auto", "enumeration"):
-            enum_cost = enumeration.class_enumeration_cost(space, formulas, variables, queries)
-        if route == "enumeration" or (route == "auto" and enum_cost <= CHEAP_ENUMERATION):
-            return "enumeration", enumeration.log_sums_by_classes(space, formulas, variables, queries)
-        graph = combination.compatibility_graph(space, formulas)
-        if route == "auto":
-            states = enum_cost / (len(formulas) + len(queries) + 1)
-            combo_cost = combination.combination_estimate(graph) * (len(queries) + 1)
-            if states <= enumeration.MAX_STATES and enum_cost < combo_cost:
-                return "enumeration", enumeration.log_sums_by_classes(
-                    space, formulas, variables, queries)
-        return "combinations", combination.log_sums(space, formulas, variables, queries, graph)
-
-
-def _log_count(space: WorldSpace, variables, terms) -> float:
-    n = sum(space.count_term(t, variables) for t in terms)
-    return math.log(n) if n else -math.inf
+        return {name: (0.0 if num == -math.inf else min(1.0, math.exp(num - log_z)))
+                for (name, _), num in zip(self.queries, nums)}
 
 
 def _conjunction_literals(gf) -> Optional[list[tuple[int, bool]]]:

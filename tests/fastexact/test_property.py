@@ -29,10 +29,6 @@ from oracle import OracleUnsatisfiable, oracle
 
 MAX_WORLDS = 1 << 13          # keeps the oracle and EnumerationAsk fast
 MAX_ENUM_WORK = 150_000       # worlds x ground formulas for an EnumerationAsk run
-# route='combinations' enumerates up to 2^n combinations of n compatible ground
-# formulas (thesis section 5.2); beyond this many (all groundings, before FastExact's
-# pruning) the case is checked on route='auto' instead
-MAX_COMBINATION_FORMULAS = 14
 
 
 @dataclass
@@ -198,11 +194,9 @@ def test_fastexact_equals_exact_enumeration(route, case):
         except SatisfiabilityException:
             return
         raise AssertionError('FastExact answered an unsatisfiable case: %r' % (inf.results,))
-    if route == 'combinations' and ref.ground_formulas > MAX_COMBINATION_FORMULAS:
-        route = 'auto'       # forced combinations are exponential in the ground formulas
     inf = query(mln, db, case.queries, route=route)
     assert_same(inf.results, ref.probs, what='FastExact vs oracle')
-    if route != 'auto' and inf.stats['components'] > 0:
+    if route != 'auto':
         assert inf.stats['route'] == route, inf.stats
     lz = inf.stats['log_partition']
     assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)

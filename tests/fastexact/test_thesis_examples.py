@@ -459,3 +459,19 @@ def test_hard_formula_violated_by_evidence():
     db = make_db(mln, 'd0 = {C}\np0(C)\n')
     with pytest.raises(SatisfiabilityException):
         query(mln, db, 'p0,p1')
+
+
+@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
+def test_hub_atom_is_conditioned_not_enumerated(route):
+    """``1.0 p(?x) ^ q(C0)`` over 40 constants: every ground formula shares
+    q(C0), so combinations (2^40) and class enumeration (2^41 states) are both
+    exponential; conditioning on q(C0) splits the rest into 40 independent
+    components.  P(q(C0)) = (1+e)^n / ((1+e)^n + 2^n)."""
+    n = 40
+    mln = make_mln('p(d)\nq(e)\n1.0 p(?x) ^ q("C0")\n')
+    db = make_db(mln, 'd = {%s}\ne = {"C0"}\n' % ', '.join('"X%d"' % i for i in range(n)))
+    inf = query(mln, db, 'q', route=route)
+    expected = (1 + math.e) ** n / ((1 + math.e) ** n + 2 ** n)
+    assert inf.results['q("C0")'] == pytest.approx(expected, abs=1e-12)
+    assert inf.stats['conditioned'] >= 1 and inf.stats['route'] == (
+        'enumeration' if route == 'auto' else route)

@@ -1,0 +1,191 @@
+"""Independent components and conditioning: how FastExact splits its sums.
+
+Beyond the thesis (chapter 5 combines every ground formula with every other):
+
+* ground formulas that share no variable (no ground atom and no functional
+  block) are independent, so ``Z`` is the product of the components' sums
+  and of the world counts of untouched variables, and a query needs only its
+  own component;
+* a component too large for either summation route -- many formulas all
+  sharing one atom, say ``p(?x) ^ q(C)`` over a big domain, where combinations
+  and class enumeration are both exponential -- is *conditioned* on its most
+  shared variable: for each class of that variable's values (values no
+  formula tells apart form one class) the formulas are simplified, the rest
+  splits into components again, and the class sums are added, weighted by
+  the class size.  This is exact and recursive.
+
+Each leaf component is summed by :mod:`.combination` or :mod:`.enumeration`,
+whichever a quick estimate says is cheaper (``route='auto'``).
+
+    >>> from pracmln_fastexact.worldspace import WorldSpace
+    >>> space = WorldSpace.from_blocks([("binary", 1)] * 4, [None] * 4)
+    >>> hub = [(1.0, {0: (True, 1), v: (True, 1)}) for v in (1, 2, 3)]
+    >>> log_z, _ = solve(space, hub, [0, 1, 2, 3], [], "auto", Tally())
+    >>> round(log_z, 6) == round(math.log((1 + math.e) ** 3 + 2 ** 3), 6)
+    True
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+from . import combination, enumeration
+from .worldspace import Term, WorldSpace
+
+#: Class enumerations cheaper than this run without estimating anything else.
+CHEAP_ENUMERATION = 2e5
+#: More combinations than this are not enumerated; the component is conditioned.
+COMBINATION_BUDGET = 2e5
+#: Components with more ground formulas than this get no compatibility graph
+#: just for an estimate.
+GRAPH_LIMIT = 400
+
+
+@dataclass
+class Tally:
+    """What the solver did, for ``FastExact.stats``."""
+
+    routes: list = field(default_factory=list)
+    combinations: int = 0
+    conditioned: int = 0
+
+
+def _logsumexp(values) -> float:
+    values = [v for v in values if v != -math.inf]
+    if not values:
+        return -math.inf
+    top = max(values)
+    return top + math.log(math.fsum(math.exp(v - top) for v in values))
+
+
+def split(formulas, queries) -> list[tuple[list[int], list[int], list[int]]]:
+    """Components as (variables, formula indices, query indices).
+
+    Queries join the component of their variables (a query over several
+    components merges them); queries without variables belong to none.
+    """
+    parent: dict[int, int] = {}
+
+    def find(v):
+        while parent.setdefault(v, v) != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    def link(variables):
+        variables = list(variables)
+        for v in variables[1:]:
+            parent[find(v)] = find(variables[0])
+        if variables:
+            find(variables[0])
+
+    for _, term in formulas:
+        link(term)
+    query_vars = [{v for t in q for v in t} for q in queries]
+    for variables in query_vars:
+        link(variables)
+    groups: dict[int, tuple[list, list, list]] = {}
+    for v in parent:
+        groups.setdefault(find(v), ([], [], []))[0].append(v)
+    for i, (_, term) in enumerate(formulas):
+        groups[find(next(iter(term)))][1].append(i)
+    for i, variables in enumerate(query_vars):
+        if variables:
+            groups[find(next(iter(variables)))][2].append(i)
+    return list(groups.values())
+
+
+def solve(space: WorldSpace, formulas: Sequence, variables: Sequence[int],
+          queries: Sequence[Sequence[Term]], route: str, tally: Tally):
+    """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none)."""
+    comps = split(formulas, queries)
+    touched = {v for vs, _, _ in comps for v in vs}
+    log_z = space.log_total_worlds([v for v in variables if v not in touched])
+    local = {}
+    for vs, fis, qis in comps:
+        comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs),
+                                             [queries[i] for i in qis], route, tally)
+        log_z += comp_z
+        for qi, num in zip(qis, comp_nums):
+            local[qi] = (comp_z, num)
+    nums = []
+    for qi, q in enumerate(queries):
+        if qi in local:
+            comp_z, num = local[qi]
+            nums.append(-math.inf if num == -math.inf else log_z - comp_z + num)
+        else:  # no variables: the query is decided
+            nums.append(log_z if {} in q else -math.inf)
+    return log_z, nums
+
+
+def _solve_component(space, formulas, variables, queries, route, tally):
+    if not formulas:
+        nums = []
+        for q in queries:
+            n = sum(space.count_term(t, variables) for t in q)
+            nums.append(math.log(n) if n else -math.inf)
+        return space.log_total_worlds(variables), nums
+    enum_cost = enumeration.class_enumeration_cost(space, formulas, variables, queries)
+    states = enum_cost / (len(formulas) + len(queries) + 1)
+    if route != "combinations" and states <= enumeration.MAX_STATES and (
+            route == "enumeration" or enum_cost <= CHEAP_ENUMERATION):
+        return _leaf(space, formulas, variables, queries, "enumeration", tally)
+    if route != "enumeration" and (route == "combinations" or len(formulas) <= GRAPH_LIMIT):
+        graph = combination.compatibility_graph(space, formulas)
+        combos = combination.combination_estimate(graph, cap=1e13)
+        if combos <= COMBINATION_BUDGET:
+            if route == "auto" and states <= enumeration.MAX_STATES and \
+                    enum_cost < combos * (len(queries) + 1):
+                return _leaf(space, formulas, variables, queries, "enumeration", tally)
+            return _leaf(space, formulas, variables, queries, "combinations", tally, graph)
+    if route == "auto" and states <= enumeration.MAX_STATES:
+        return _leaf(space, formulas, variables, queries, "enumeration", tally)
+    return _condition(space, formulas, variables, queries, route, tally)
+
+
+def _leaf(space, formulas, variables, queries, used, tally, graph=None):
+    tally.routes.append(used)
+    if used == "enumeration":
+        log_z, nums, _ = enumeration.log_sums_by_classes(space, formulas, variables, queries)
+    else:
+        log_z, nums, size = combination.log_sums(space, formulas, variables, queries, graph)
+        tally.combinations += size
+    return log_z, nums
+
+
+def _satisfies(code: int, c) -> bool:
+    return code == c[1] if c[0] else code not in c[1]
+
+
+def _condition(space, formulas, variables, queries, route, tally):
+    """Sum over the value classes of the most shared variable (see module doc)."""
+    tally.conditioned += 1
+    uses: dict[int, int] = {}
+    for _, term in formulas:
+        for v in term:
+            uses[v] = uses.get(v, 0) + 1
+    hub = max(uses, key=lambda v: (uses[v], -len(space.allowed[v]), -v))
+    (reps, sizes), = enumeration.value_classes(space, formulas, [hub], queries)
+    rest = [v for v in variables if v != hub]
+    class_z, class_nums = [], [[] for _ in queries]
+    for code, size in zip(reps, sizes):
+        offset, sub = math.log(size), []
+        for weight, term in formulas:
+            if hub not in term:
+                sub.append((weight, term))
+            elif _satisfies(code, term[hub]):
+                reduced = {v: c for v, c in term.items() if v != hub}
+                if reduced:
+                    sub.append((weight, reduced))
+                else:
+                    offset += weight
+        if offset == -math.inf:
+            continue  # a forbidden conjunction holds in every world of this class
+        sub_queries = [[{v: c for v, c in t.items() if v != hub}
+                        for t in q if hub not in t or _satisfies(code, t[hub])] for q in queries]
+        log_z, nums = solve(space, sub, rest, sub_queries, route, tally)
+        class_z.append(offset + log_z)
+        for i, num in enumerate(nums):
+            class_nums[i].append(offset + num)
+    return _logsumexp(class_z), [_logsumexp(n) for n in class_nums]
