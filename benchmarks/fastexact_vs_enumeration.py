@@ -40,6 +40,8 @@ import tempfile
 import time
 import zipfile
 
+from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
@@ -57,15 +59,7 @@ EXAMPLE_SLOWDOWN = 1.5  # pracmln examples: FastExact <= 1.5 x EnumerationAsk
 
 # --------------------------------------------------------------------------- final design (section 4.6)
 
-PREDICATES = '''name(task,taskName!)
-failure(task,failureName!)
-goalPattern(task,goalPattern!)
-goalParameter(designator,task!)
-goalParameterKey(designator,goalParameter!)
-designatorProperty(designatorProperty,designator?)
-propertyKey(designatorProperty,designatorPropertyKey!)
-propertyValue(designatorProperty,designatorPropertyValue!)
-'''
+PREDICATES = "\n".join(FINAL_DESIGN) + "\n"  # listing 4.25
 TYPE, ON, NAME = 'object.TYPE', 'object.AT::location.ON', 'object.AT::location.NAME'
 
 # table 7.1: object type -> location types

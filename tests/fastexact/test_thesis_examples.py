@@ -16,6 +16,7 @@ import pracmln_fastexact
 from pracmln import MLN, Database
 from pracmln.utils import locs
 
+from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
 from fe_support import TOL, assert_same, close, enumeration_ask, make_db, make_mln, query
 from oracle import oracle
 
@@ -252,16 +253,7 @@ def test_tweety_matches_enumeration_ask():
 
 # --------------------------------------------------------------------------- large weights (final design)
 
-FINAL_DESIGN_PREDICATES = '''
-name(task,taskName!)
-failure(task,failureName!)
-goalPattern(task,goalPattern!)
-goalParameter(designator,task!)
-goalParameterKey(designator,goalParameter!)
-designatorProperty(designatorProperty,designator?)
-propertyKey(designatorProperty,designatorPropertyKey!)
-propertyValue(designatorProperty,designatorPropertyValue!)
-'''
+FINAL_DESIGN_PREDICATES = "\n".join(FINAL_DESIGN) + "\n"  # listing 4.25
 
 # training designators (type, location type, location name), tables 7.1/7.2; the
 # first one twice, so its formulas have count 2
