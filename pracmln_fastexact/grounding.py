@@ -178,9 +178,14 @@ class ConjunctionGrounder:
         if parts is not None:
             patterns, equalities, negexists = parts
             isvar = self.logic.isvar
-            bound_later = {a for p in patterns for a in p.args if isvar(a)}
-            free = [(v, dom) for v, dom in formula.vardoms().items()
-                    if v not in bound_later and not any(v in ne.variables for ne in negexists)]
+            bound = {a for p in patterns for a in p.args if isvar(a)}
+            loose = {a for eq in equalities for a in eq.args if isvar(a)}
+            for ne in negexists:
+                loose.update(a for a in ne.literal.args if isvar(a) and a not in ne.variables)
+            loose -= bound
+            # only variables of equalities and negated existentials can be left
+            # unbound by the literals; pracmln's vardoms() is slow, so ask it only then
+            free = [(v, dom) for v, dom in formula.vardoms().items() if v in loose] if loose else []
             parts = (patterns, equalities, negexists, free)
         _STRUCTURE[formula] = parts
         return parts

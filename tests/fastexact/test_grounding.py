@@ -97,3 +97,16 @@ def test_soft_disjunction_is_rejected_with_its_name():
     mln, db, mrf = make(["a(x)", "b(x)", "1.5 a(?x) v b(?x)"], "x = {X}\n")
     with pytest.raises(NotConjunctiveError, match=r"a\(\?x\) v b\(\?x\)"):
         MLNQuery(mln=mln, db=db, method="FastExact", queries="a", multicore=False).run()
+
+
+def test_negated_existential_over_an_unbound_variable_grounds_per_value():
+    """``!(EXIST ?k (q(?d,?k)))`` with ?d in no other literal is one ground
+    formula per value of ?d (implicit universal quantification), not one."""
+    lines = ["q(designator, key)", "p(designator)",
+             '2.0 !(EXIST ?k (q(?d, ?k)))', '0.5 p(?d)']
+    evidence = 'designator = {D1, D2}\nkey = {"K"}\n'
+    mln, db, _ = make(lines, evidence)
+    fast = MLNQuery(mln=mln, db=db, method="FastExact", queries="q", multicore=False).run()
+    exact = MLNQuery(mln=mln, db=db, method="EnumerationAsk", queries="q", multicore=False).run()
+    for key in exact.results:
+        assert fast.results[key] == pytest.approx(float(exact.results[key]), abs=1e-9)
