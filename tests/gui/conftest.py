@@ -32,10 +32,9 @@ def xvfb():
 
 
 @pytest.fixture(autouse=True)
-def _display_and_cache(xvfb, tmp_path, monkeypatch):
-    """Every GUI test talks to the private Xvfb; the GUI's project copies go to a tmp cache."""
+def _display(xvfb, monkeypatch):
+    """Every GUI test talks to the private Xvfb."""
     monkeypatch.setenv("DISPLAY", xvfb)
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
 
 
 @pytest.fixture
