@@ -8,7 +8,6 @@ other languages.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 

@@ -14,7 +14,6 @@ the memory has nothing to say and the distribution is uniform.
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -223,7 +222,3 @@ def only_variable(goal_pattern: Optional[str]) -> str:
         raise QueryError(f"goal pattern {goal_pattern!r} has {len(variables)} variables; "
                          "name the parameter explicitly")
     return variables[0]
-
-
-def probability_is_negligible(p: float) -> bool:
-    return p <= 0.0 or math.isnan(p)

@@ -1,5 +1,4 @@
 """Shared fixtures.  Importing pracmln_fastexact applies the compat layer."""
-import os
 import random
 
 import pytest

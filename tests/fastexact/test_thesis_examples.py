@@ -17,7 +17,7 @@ from pracmln import MLN, Database
 from pracmln.utils import locs
 
 from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
-from fe_support import TOL, assert_same, close, enumeration_ask, make_db, make_mln, query
+from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
 from oracle import oracle
 
 STATS_KEYS = {'route', 'components', 'ground_formulas', 'combinations', 'log_partition'}

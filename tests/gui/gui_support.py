@@ -141,7 +141,7 @@ def find_button(widget, text: str):
     return None
 
 
-def screenshot(window, display: str, path: Path) -> "Image":
+def screenshot(window, display: str, path: Path):
     """Save the area of ``window`` on X display ``display`` as a PNG; the image."""
     from PIL import ImageGrab
 
