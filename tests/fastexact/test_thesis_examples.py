@@ -467,3 +467,14 @@ def test_hub_atom_is_conditioned_not_enumerated(route):
     assert inf.results['q("C0")'] == pytest.approx(expected, abs=1e-12)
     assert inf.stats['conditioned'] >= 1 and inf.stats['route'] == (
         'enumeration' if route == 'auto' else route)
+
+
+def test_soft_evidence_is_refused_clearly():
+    """A degree of truth under FirstOrderLogic cannot be counted (pracmln's own
+    EnumerationAsk fails on it too); FastExact says so and names the value."""
+    from pracmln_fastexact.worldspace import UnsupportedEvidence
+
+    mln = make_mln('a(d)\nb(d)\n1.5 a(?x) ^ b(?x)\n')
+    db = make_db(mln, 'd = {"X"}\n0.7 a("X")\n')
+    with pytest.raises(UnsupportedEvidence, match="0.7"):
+        query(mln, db, 'b')
