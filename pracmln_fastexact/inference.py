@@ -37,6 +37,8 @@ Example::
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import logging
 import math
 from typing import Optional
@@ -77,6 +79,10 @@ class FastExact(Inference):
         return bool(self._params.get("fallback", False))
 
     def _run(self) -> dict:
+        with objects_frozen():
+            return self._answer()
+
+    def _answer(self) -> dict:
         try:
             problem = GroundProblem(self.mrf, self.queries)
         except (NotConjunctiveError, UnsupportedEvidence):
@@ -205,6 +211,26 @@ class GroundProblem:
         }
         return {name: (0.0 if num == -math.inf else min(1.0, math.exp(num - log_z)))
                 for (name, _), num in zip(self.queries, nums)}
+
+
+@contextlib.contextmanager
+def objects_frozen():
+    """Keep Python's cyclic garbage collector off the objects that exist already.
+
+    Grounding allocates many small objects, which triggers full collections;
+    each one would traverse pracmln's whole object graph (an MLN of thousands
+    of formulas), costing several times the inference itself.  ``gc.freeze``
+    parks the existing objects for the duration; nothing is freed late.  Not
+    done when the program uses ``gc.freeze`` itself or has the collector off.
+    """
+    freeze = gc.isenabled() and gc.get_freeze_count() == 0
+    if freeze:
+        gc.freeze()
+    try:
+        yield
+    finally:
+        if freeze:
+            gc.unfreeze()
 
 
 def _conjunction_literals(gf) -> Optional[list[tuple[int, bool]]]:
