@@ -80,9 +80,11 @@ class TaskFormula(NamedTuple):
     properties: TasklessFormula
 
 
-def _property_atoms(pair: TasklessFormula, objects: tuple[str, str], designator: str) -> list[str]:
+def property_atoms(properties, objects, designator: str) -> list[str]:
+    """Three atoms per (key, value) property, the i-th on property object
+    ``objects[i]`` of ``designator`` (listing 4.28)."""
     atoms = []
-    for obj, (key, value) in zip(objects, pair):
+    for obj, (key, value) in zip(objects, properties):
         atoms += [f"designatorProperty({obj},{designator})",
                   f"propertyKey({obj},{quote(key)})",
                   f"propertyValue({obj},{quote(value)})"]
@@ -100,19 +102,19 @@ def _task_atoms(f: TaskFormula, task: str, designator: str) -> list[str]:
 def task_formula(f: TaskFormula) -> str:
     """The formula text (without weight) of listing 4.26."""
     return " ^ ".join(_task_atoms(f, "?t", "?d")
-                      + _property_atoms(f.properties, ("?p0", "?p1"), "?d"))
+                      + property_atoms(f.properties, ("?p0", "?p1"), "?d"))
 
 
 def task_database(f: TaskFormula) -> list[str]:
     """The training database of listing 4.28, one ground atom per line."""
-    return _task_atoms(f, TASK, DESIGNATOR) + _property_atoms(f.properties, PROPERTIES, DESIGNATOR)
+    return _task_atoms(f, TASK, DESIGNATOR) + property_atoms(f.properties, PROPERTIES, DESIGNATOR)
 
 
 def taskless_formula(f: TasklessFormula) -> str:
     """The task-less formula (thesis 6.2, footnote 4)."""
-    return " ^ ".join(_property_atoms(f, ("?p0", "?p1"), "?d"))
+    return " ^ ".join(property_atoms(f, ("?p0", "?p1"), "?d"))
 
 
 def taskless_database(f: TasklessFormula) -> list[str]:
     """The task-less training database."""
-    return _property_atoms(f, PROPERTIES, DESIGNATOR)
+    return property_atoms(f, PROPERTIES, DESIGNATOR)

@@ -15,7 +15,7 @@ import json
 import zipfile
 
 from .escaping import quote
-from .mln_design import DESIGNATOR, NO_FAILURE, NO_PARAMETER, TASK
+from .mln_design import DESIGNATOR, NO_FAILURE, NO_PARAMETER, TASK, property_atoms
 
 SUCCESS_DB = "success-query.db"
 #: The query preset of a memory's project.
@@ -64,10 +64,7 @@ def success_evidence(memory) -> str:
              f"goalPattern({TASK},{quote(top.goal_pattern)})",
              f"goalParameter({DESIGNATOR},{TASK})",
              f"goalParameterKey({DESIGNATOR},{quote(top.parameter)})"]
-    for i, (key, value) in enumerate(chosen):
-        atoms += [f"designatorProperty(Property{i},{DESIGNATOR})",
-                  f"propertyKey(Property{i},{quote(key)})",
-                  f"propertyValue(Property{i},{quote(value)})"]
+    atoms += property_atoms(chosen, [f"Property{i}" for i in range(len(chosen))], DESIGNATOR)
     header = ["// Evidence for a success query (thesis listing 4.30): query failure,",
               f"// i.e. P(failure({TASK},?f) | this task and its goal parameter designator)."]
     return "\n".join(header + atoms) + "\n"

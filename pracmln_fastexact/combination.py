@@ -39,6 +39,7 @@ from typing import Optional, Sequence
 
 import networkx as nx
 import numpy as np
+from scipy.special import logsumexp
 
 from .worldspace import Term, WorldSpace
 
@@ -176,9 +177,5 @@ def log_sums(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Seq
 
 def _logsumexp_counts(counts: np.ndarray, logw: np.ndarray) -> float:
     """ln sum_i counts[i] * exp(logw[i]) for non-negative integer counts."""
-    terms = [math.log(int(n)) + w for n, w in zip(counts, logw)
-             if n > 0 and w != -math.inf]
-    if not terms:
-        return -math.inf
-    top = max(terms)
-    return top + math.log(math.fsum(math.exp(t - top) for t in terms))
+    terms = [math.log(int(n)) + w for n, w in zip(counts, logw) if n > 0 and w != -math.inf]
+    return float(logsumexp(terms)) if terms else -math.inf

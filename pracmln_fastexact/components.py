@@ -30,6 +30,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from scipy.special import logsumexp
+
 from . import combination, enumeration
 from .worldspace import Term, WorldSpace
 
@@ -51,12 +53,8 @@ class Tally:
     conditioned: int = 0
 
 
-def _logsumexp(values) -> float:
-    values = [v for v in values if v != -math.inf]
-    if not values:
-        return -math.inf
-    top = max(values)
-    return top + math.log(math.fsum(math.exp(v - top) for v in values))
+def _lse(values: list) -> float:
+    return float(logsumexp(values)) if values else -math.inf
 
 
 def split(formulas, queries) -> list[tuple[list[int], list[int], list[int]]]:
@@ -188,4 +186,4 @@ def _condition(space, formulas, variables, queries, route, tally):
         class_z.append(offset + log_z)
         for i, num in enumerate(nums):
             class_nums[i].append(offset + num)
-    return _logsumexp(class_z), [_logsumexp(n) for n in class_nums]
+    return _lse(class_z), [_lse(n) for n in class_nums]

@@ -21,6 +21,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from scipy.special import logsumexp
 
 from .worldspace import Term, WorldSpace
 
@@ -95,21 +96,14 @@ def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
         view[i] = len(sizes)
         logmult = logmult + np.log(np.array(sizes, dtype=float)).reshape(view)
     total = np.where(forbidden, -np.inf, logw + logmult)
-    log_z = _logsumexp(total)
+    log_z = float(logsumexp(total))
     numerators = []
     for query in queries:
         mask = np.zeros(shape, dtype=bool)
         for term in query:
             mask |= _satisfied(space, term, axes, reps)
-        numerators.append(_logsumexp(np.where(mask, total, -np.inf)))
+        numerators.append(float(logsumexp(np.where(mask, total, -np.inf))))
     return log_z, numerators, int(np.prod(shape))
-
-
-def _logsumexp(values: np.ndarray) -> float:
-    top = np.max(values)
-    if top == -np.inf:
-        return -math.inf
-    return float(top + np.log(np.sum(np.exp(values - top))))
 
 
 def log_enumeration_ask(inference) -> tuple[dict, float, int]:
@@ -152,8 +146,8 @@ def log_enumeration_ask(inference) -> tuple[dict, float, int]:
     if not log_world:
         raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence "
                                       "and the hard formulas")
-    log_z = _logsumexp(np.array(log_world))
+    log_z = float(logsumexp(log_world))
     results = {}
     for q, values in zip(queries, log_query):
-        results[str(q)] = (math.exp(_logsumexp(np.array(values)) - log_z) if values else 0.0)
+        results[str(q)] = (math.exp(logsumexp(values) - log_z) if values else 0.0)
     return results, log_z, worlds

@@ -25,6 +25,7 @@ from typing import Iterable, Optional
 
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote
+from memory_builder import mln_design
 from memory_builder.mln_design import NO_FAILURE
 
 TASK = "Task"
@@ -46,14 +47,10 @@ def task_atoms(task: str, goal_pattern: str, success: Optional[bool] = None) -> 
 
 
 def property_atoms(properties: Iterable[tuple[str, str]], designator: str, prefix: str) -> list[str]:
-    """Three atoms per flattened property (listing 4.28)."""
-    atoms = []
-    for j, (key, value) in enumerate(properties):
-        obj = f"{prefix}_{j}"
-        atoms += [f"designatorProperty({obj},{designator})",
-                  f"propertyKey({obj},{quote(key)})",
-                  f"propertyValue({obj},{quote(value)})"]
-    return atoms
+    """Three atoms per flattened property (listing 4.28), on objects ``prefix_j``."""
+    properties = list(properties)
+    return mln_design.property_atoms(properties, [f"{prefix}_{j}" for j in range(len(properties))],
+                                     designator)
 
 
 def parameter_atoms(key: Optional[str], designator: Designator | list, index: int,
