@@ -24,7 +24,10 @@ C10    mpmath is a hard dependency (checked with a clear message).
 C11    ``colorize`` printing ``{''}`` with colored >= 2.
 =====  ===============================================================
 
-Also: WCSPInference fails with a clear message when toulbar2 is absent.
+Also: WCSPInference fails with a clear message when toulbar2 is absent, and
+``MLN.materialize`` -- run before every query -- makes one formula copy
+instead of three for MLNs without templates (:mod:`.materialize`, about 10x at
+5,000 formulas).
 
 Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
 """
@@ -354,6 +357,16 @@ def _patch_wcsp() -> None:
     APPLIED.append("wcsp")
 
 
+def _patch_materialize() -> None:
+    from pracmln.mln.base import MLN
+
+    from . import materialize
+
+    if MLN.materialize is not materialize.materialize:
+        materialize.install()
+    APPLIED.append("materialize")
+
+
 def _quiet_pracmln_import():
     """pracmln logs a toulbar2 error at import when the solver is missing; we
     report that ourselves, on use, so keep the import silent."""
@@ -394,6 +407,7 @@ def apply() -> None:
     _patch_gibbs()
     _patch_colorize()
     _patch_wcsp()
+    _patch_materialize()
 
 
 apply()

@@ -135,10 +135,10 @@ class ConjunctionGrounder:
         stack = [formula]
         while stack:
             f = stack.pop()
-            if isinstance(f, Logic.Conjunction):
-                stack.extend(reversed(f.children))
-            elif isinstance(f, Logic.Lit):
+            if isinstance(f, Logic.Lit):    # the common case first
                 patterns.append(_Pattern(f.predname, f.args, not f.negated))
+            elif isinstance(f, Logic.Conjunction):
+                stack.extend(reversed(f.children))
             elif isinstance(f, Logic.GroundLit):
                 patterns.append(_Pattern(f.gndatom.predname, f.gndatom.args, not f.negated))
             elif isinstance(f, Logic.Equality):
@@ -178,7 +178,7 @@ class ConjunctionGrounder:
         if parts is not None:
             patterns, equalities, negexists = parts
             isvar = self.logic.isvar
-            bound = {a for p in patterns for a in p.args if isvar(a)}
+            bound = {a for a in {a for p in patterns for a in p.args} if isvar(a)}
             loose = {a for eq in equalities for a in eq.args if isvar(a)}
             for ne in negexists:
                 loose.update(a for a in ne.literal.args if isvar(a) and a not in ne.variables)
@@ -190,8 +190,24 @@ class ConjunctionGrounder:
         _STRUCTURE[formula] = parts
         return parts
 
+    def _falsified(self, formula) -> bool:
+        """Whether ``formula`` is a conjunction of literals one of which no
+        ground atom can satisfy under the evidence -- checked literal by
+        literal, before (and instead of) analysing the whole formula: in a
+        memory most formulas are about other tasks and fail on their first
+        literal, ``name(?t,"OTHER-TASK")``."""
+        if not isinstance(formula, Logic.Conjunction):
+            return False
+        children = formula.children
+        if not all(isinstance(child, Logic.Lit) for child in children):
+            return False
+        return any(not self.candidates(_Pattern(c.predname, c.args, not c.negated), {})
+                   for c in children)
+
     def groundings(self, formula) -> Iterator[GroundConjunction]:
         """Ground conjunctions of ``formula`` not falsified by the evidence."""
+        if formula not in _STRUCTURE and self._falsified(formula):
+            return
         structure = self.structure(formula)
         if structure is None:
             return

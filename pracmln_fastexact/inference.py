@@ -26,8 +26,13 @@ without enumerating worlds:
    700 and more and domains of 10^9+ worlds neither overflow nor lose worlds.
 
 MLNs that are not conjunctive (or have fuzzy evidence) raise
-:class:`NotConjunctiveError` naming the formula, or, with ``fallback=True``,
-are answered by a log-space enumeration of all worlds.
+:class:`NotConjunctiveError` naming the formula.  With ``fallback=True``, beyond
+the thesis, a non-conjunctive soft formula is grounded by pracmln and each
+ground formula split into pairwise disjoint DNF conjunctions of the same
+weight (exact, as at most one of them holds in a world; ``stats['fallback']``
+and ``stats['split_formulas']`` say so); what still cannot be counted
+(fuzzy truth values, soft evidence) is answered by a log-space enumeration of
+all worlds.
 
 Example::
 
@@ -41,7 +46,7 @@ import contextlib
 import gc
 import logging
 import math
-from typing import Optional
+from typing import Iterator, Optional
 
 from pracmln.logic.common import Logic
 from pracmln.mln.constants import ALL, HARD
@@ -62,8 +67,9 @@ class FastExact(Inference):
 
     Parameters (besides pracmln's ``cw``, ``cw_preds``, ``verbose``):
     ``route`` -- ``'auto'`` (default), ``'combinations'`` or ``'enumeration'``;
-    ``fallback`` -- answer non-conjunctive MLNs by log-space enumeration
-    instead of raising :class:`NotConjunctiveError` (default False).
+    ``fallback`` -- answer non-conjunctive MLNs (disjoint DNF of the soft
+    formulas, else log-space enumeration) instead of raising
+    :class:`NotConjunctiveError` (default False).
     """
 
     def __init__(self, mrf, queries=ALL, **params):
@@ -84,7 +90,7 @@ class FastExact(Inference):
 
     def _answer(self) -> dict:
         try:
-            problem = GroundProblem(self.mrf, self.queries)
+            problem = GroundProblem(self.mrf, self.queries, split_soft=self.fallback)
         except (NotConjunctiveError, UnsupportedEvidence):
             if not self.fallback:
                 raise
@@ -111,10 +117,13 @@ class FastExact(Inference):
 class GroundProblem:
     """One query job: the world space, ground formulas, queries, components."""
 
-    def __init__(self, mrf, queries):
+    def __init__(self, mrf, queries, split_soft: bool = False):
         self.mrf = mrf
         self.space = WorldSpace.from_mrf(mrf)
         self.log_offset = 0.0
+        #: split non-conjunctive soft formulas into disjoint DNF terms (else: refuse them)
+        self.split_soft = split_soft
+        self.split_formulas = 0
         #: soft ground formulas the evidence does not make false (incl. decided true)
         self.compatible_groundings = 0
         forbidden = self._apply_hard_formulas()
@@ -171,18 +180,43 @@ class GroundProblem:
                 continue
             weight = float(weight)
             if weight == 0:
-                grounder.structure(formula)  # still reject non-conjunctive formulas
+                if not self.split_soft:
+                    grounder.structure(formula)  # still reject non-conjunctive formulas
                 continue
-            for literals in grounder.groundings(formula):
-                term = self.space.term(literals)
-                if term is None:
-                    continue
+            for term in self._soft_terms(grounder, formula):
                 self.compatible_groundings += 1
                 if term:
                     out.append((weight, term))
                 else:
                     self.log_offset += weight
         return out
+
+    def _soft_terms(self, grounder: ConjunctionGrounder, formula) -> Iterator[Term]:
+        """Terms of the ground conjunctions of a soft formula the evidence allows;
+        with ``split_soft``, a non-conjunctive formula's groundings as pairwise
+        disjoint DNF terms: at most one term of a ground formula holds in any
+        world, so ``w * [g] = sum of w * [term]`` exactly."""
+        try:
+            groundings = list(grounder.groundings(formula))
+        except NotConjunctiveError:
+            if not self.split_soft:
+                raise
+            self.split_formulas += 1
+            yield from self._disjoint_groundings(formula)
+            return
+        for literals in groundings:
+            term = self.space.term(literals)
+            if term is not None:
+                yield term
+
+    def _disjoint_groundings(self, formula) -> Iterator[Term]:
+        space = self.space
+        for gf in formula.itergroundings(self.mrf, simplify=True):
+            terms = (space.term(d) for d in _dnf(gf))
+            for term in space.disjoint_terms([t for t in terms if t is not None]):
+                term = space.simplify(term)
+                if term is not None:
+                    yield term
 
     def _query_terms(self, query) -> list[Term]:
         terms = [self.space.term(d) for d in _dnf(query)]
@@ -201,7 +235,8 @@ class GroundProblem:
         kinds = set(tally.routes) or {"combinations" if route == "auto" else route}
         self.stats = {
             "route": kinds.pop() if len(kinds) == 1 else "mixed",
-            "fallback": False,
+            "fallback": self.split_formulas > 0,
+            "split_formulas": self.split_formulas,
             "components": len(tally.routes),
             "conditioned": tally.conditioned,
             "ground_formulas": len(self.formulas),

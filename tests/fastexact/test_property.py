@@ -47,8 +47,14 @@ weights = st.one_of(
     st.sampled_from([-5.0, 0.0, 1.0, 800.0]))
 
 
+SOFT_CONNECTIVES = ('%s v %s', '%s => %s', '!(%s ^ %s)', '%s <=> %s')
+
+
 @st.composite
-def cases(draw) -> Case:
+def cases(draw, soft_connectives: bool = False) -> Case:
+    """A random MLN, evidence and queries; with ``soft_connectives`` a soft
+    formula of two literals is sometimes a disjunction, implication,
+    negated conjunction or equivalence (FastExact's ``fallback=True``)."""
     ndoms = draw(st.integers(1, 2))
     doms = {'d%d' % i: ['"c%d%d"' % (i, j) for j in range(draw(st.integers(1, 3)))] for i in range(ndoms)}
     preds = []                # (name, argdoms, kind, functional position)
@@ -75,12 +81,16 @@ def cases(draw) -> Case:
         lits = [literal(pool) for _ in range(draw(st.integers(1, 3)))]
         hard = draw(st.integers(0, 9)) == 0
         disjunction = hard and len(lits) > 1 and draw(st.booleans())
-        if disjunction:
+        connective = (soft_connectives and not hard and len(lits) > 1 and draw(st.booleans())
+                      and draw(st.sampled_from(SOFT_CONNECTIVES)))
+        if disjunction or connective:
             lits = lits[:2]
         used.update(n for n, _ in lits)
         body = [t for _, t in lits]
         if disjunction:
             formulas.append('%s.' % ' v '.join(body))
+        elif connective:
+            formulas.append('%s %s' % (repr(draw(weights)), connective % tuple(body)))
         elif hard:
             formulas.append('%s.' % ' ^ '.join(body))
         else:
@@ -204,6 +214,32 @@ def test_fastexact_equals_exact_enumeration(route, case):
         enum = enumeration_ask(mln, db, case.queries)
         assert all(math.isfinite(p) for p in enum.values()), enum
         assert_same(inf.results, enum, what='FastExact vs EnumerationAsk')
+
+
+@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
+@settings(max_examples=100, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                 HealthCheck.function_scoped_fixture])
+@given(case=cases(soft_connectives=True))
+def test_fallback_splits_soft_formulas_exactly(route, case):
+    """With fallback=True, non-conjunctive soft formulas are split into disjoint
+    DNF conjunctions: still equal to the oracle on every route."""
+    mln = make_mln(case.mln_text)
+    db = make_db(mln, case.db_text)
+    try:
+        ref = oracle(mln, db, case.queries)
+    except UNSAT:
+        with pytest.raises(SatisfiabilityException):
+            query(mln, db, case.queries, route=route, fallback=True)
+        return
+    inf = query(mln, db, case.queries, route=route, fallback=True)
+    assert_same(inf.results, ref.probs, what='FastExact (split) vs oracle')
+    lz = inf.stats['log_partition']
+    assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)
+    soft_connective = [line for line in case.mln_text.splitlines() if not line.endswith('.')
+                       and any(c in line for c in (' v ', ' => ', '!(', ' <=> '))
+                       and float(line.split(' ')[0]) != 0]
+    assert inf.stats.get('split_formulas', 0) == len(soft_connective), (inf.stats, soft_connective)
 
 
 def test_generator_covers_the_space():

@@ -430,15 +430,19 @@ def test_soft_disjunction_raises_not_conjunctive():
     assert 'a(' in msg and 'b(' in msg and ' v ' in msg, msg
 
 
-def test_soft_disjunction_with_fallback_is_exact():
-    """fallback=True answers the non-conjunctive part by exact enumeration."""
+@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
+def test_soft_disjunction_with_fallback_is_exact(route):
+    """fallback=True splits each ground ``a v b`` into the disjoint conjunctions
+    ``a`` and ``!a ^ b`` of weight 1.5 and answers exactly on any route."""
     mln = make_mln(SOFT_DISJUNCTION)
     db = make_db(mln, 'dom = {X, Y}\nc(Y)\n')
     ref = oracle(mln, db, 'a,b,c')
-    inf = query(mln, db, 'a,b,c', fallback=True)
+    inf = query(mln, db, 'a,b,c', fallback=True, route=route)
     assert_same(inf.results, ref.probs)
     assert_same(inf.results, enumeration_ask(mln, db, 'a,b,c'))
-    assert check_stats(inf, ref.log_partition)['route'] in ('enumeration', 'mixed')
+    stats = check_stats(inf, ref.log_partition)
+    assert stats['fallback'] and stats['split_formulas'] == 1, stats
+    assert stats['ground_formulas'] == 2 * 2 + 2, stats   # a v b split in two, for X and Y; a ^ c
 
 
 def test_hard_formula_violated_by_evidence():

@@ -1,0 +1,178 @@
+"""Cheaper materialisation steps of pracmln: ``MLN.materialize`` for MLNs
+without formula templates and ``MRF._materialize_weights`` for numeric weights.
+
+pracmln's ``MLNQuery.run()`` calls ``MLN.materialize(db)`` before every
+inference, whatever the method.  pracmln 1.2.4 builds the materialised MLN by
+copying the MLN, copying that copy, throwing the second copy's formulas away
+and re-creating every formula as a "template variant": three formula copies,
+each literal re-validated through several predicate lookups, where an MLN
+without templates (no ``+?x`` variables, no ``*`` literals) needs one plain
+copy.  On the final-design memories of thesis section 4.6 that is most of a
+query's time (about 2 s of 2.6 s at 5,000 formulas), for EnumerationAsk and
+FastExact alike.
+
+:func:`materialize` returns the same MLN as pracmln's -- same predicates,
+domains, formulas in the same order with the same indices, weights, fixed
+weights and (empty) unique template variables -- from a single copy in which
+formulas made of literals, (in)equalities, conjunctions, disjunctions,
+negations and implications are cloned directly, with the garbage collector
+paused.  Other MLNs -- with templates, existentials, or a predicate whose domain
+is unknown (pracmln's code for that case calls ``MLN.rmf``, which does not
+exist) -- go to pracmln's original unchanged.
+
+Every ground MRF then evaluates each formula's weight text with ``eval`` and
+two regular expressions (``MRF._materialize_weights``), 25 microseconds a
+formula; :func:`materialize_weights` converts plain numbers (``40.5``,
+``-1e-3``, floats) with ``float`` -- the same value -- and leaves every other
+weight (``log(0.9)``, ``$w``, ``domSize(x)``) to pracmln's code.
+
+Example::
+
+    >>> import pracmln_fastexact              # installs this patch
+    >>> from pracmln import MLN
+    >>> mln = MLN(grammar='StandardGrammar')
+    >>> mln << 'p(x)'
+    >>> mln << '1.5 p(A) ^ !p(B)'
+    >>> m = mln.materialize()
+    >>> m is mln, [str(f) for f in m.formulas], m.weights, m._materialized
+    (False, ['p(A) ^ !p(B)'], [1.5], True)
+"""
+from __future__ import annotations
+
+import copy
+import gc
+import re
+from typing import Any, Callable, Optional
+
+from pracmln.logic.common import Logic
+from pracmln.mln.base import MLN
+from pracmln.mln.constants import HARD
+from pracmln.mln.mrf import MRF
+from pracmln.mln.util import mergedom
+
+ORIGINAL = MLN.materialize
+
+# node types whose whole state is _mln, _idx and _children (literals and equalities:
+# _negated, _args and the literals' _predname)
+_CONNECTIVES = (Logic.Conjunction, Logic.Disjunction, Logic.Negation, Logic.Implication,
+                Logic.Biimplication)
+
+
+class _Unsupported(Exception):
+    """A formula template, or a formula type this module does not clone:
+    leave the MLN to pracmln's materialize."""
+
+
+def _clone(node: Any, mln: MLN, idx: int | None, used: set[str]) -> Any:
+    """What ``node.copy(mln=mln, idx=idx)`` returns, without re-validating each
+    literal; collects the predicate names into ``used``."""
+    state = node.__dict__.copy()
+    state["_mln"], state["_idx"] = mln, idx
+    if isinstance(node, (Logic.Lit, Logic.Equality)):
+        args = state["_args"] = list(state["_args"])
+        if state["_negated"] == 2:
+            raise _Unsupported("template")
+        for arg in args:
+            if arg[:1] == "+":
+                raise _Unsupported("template")
+        if "_predname" in state:
+            used.add(state["_predname"])
+    elif isinstance(node, _CONNECTIVES):
+        state["_children"] = [_clone(child, mln, None, used) for child in state["_children"]]
+    else:   # existentials, truth constants, literal groups
+        raise _Unsupported(type(node).__name__)
+    clone = object.__new__(type(node))
+    clone.__dict__ = state
+    return clone
+
+
+def copy_mln(self: MLN) -> tuple[MLN, set[str]]:
+    """``MLN.copy`` for a template-free MLN, and the predicates its formulas use.
+
+    Raises ``_Unsupported`` for a template or a formula with other node types."""
+    mln_ = MLN(logic=self.logic.__class__.__name__, grammar=self.logic.grammar.__class__.__name__)
+    for pred in self.iterpreds():
+        mln_.predicate(copy.copy(pred))
+    mln_.domain_decls = list(self.domain_decls)
+    used: set[str] = set()
+    mln_._formulas = [_clone(f, mln_, i, used) for i, f in enumerate(self._formulas)]
+    mln_.weights = list(self.weights)
+    mln_.fixweights = list(self.fixweights)
+    # pracmln's template expansion re-adds each formula without unique template variables
+    mln_._unique_templvars = [[] for _ in self._formulas]
+    mln_.domains = dict(self.domains)
+    mln_.vars = dict(self.vars)
+    mln_._probreqs = list(self.probreqs)
+    mln_.fuzzypreds = list(self.fuzzypreds)
+    return mln_, used
+
+
+def materialize(self: MLN, *dbs: Any) -> MLN:
+    """``MLN.materialize`` with one formula copy for template-free MLNs."""
+    fulldomain = mergedom(self.domains, *[db.domains for db in dbs])
+    if any(dom not in fulldomain for pred in self.iterpreds() for dom in pred.argdoms):
+        return ORIGINAL(self, *dbs)
+    paused = gc.isenabled()
+    gc.disable()    # the copy allocates a few objects per literal, none of them garbage
+    try:
+        mln_, used = copy_mln(self)
+    except _Unsupported:
+        return ORIGINAL(self, *dbs)
+    finally:
+        if paused:
+            gc.enable()
+    for name in [name for name in mln_._predicates if name not in used]:
+        del mln_._predicates[name]
+    mln_._materialized = True
+    return mln_
+
+
+ORIGINAL_WEIGHTS = MRF._materialize_weights
+
+# a Python number literal that float() reads as eval() does (no leading zeros
+# in integers: eval rejects "012")
+_NUMBER = re.compile(r"[+-]?(?:(?:\d+\.\d*|\.\d+|\d+(?=[eE]))(?:[eE][+-]?\d+)?|0|[1-9]\d*)\Z")
+
+
+def _plain_number(weight: Any) -> Optional[float]:
+    if type(weight) is float:
+        return weight
+    if type(weight) is int:
+        return float(weight)
+    if type(weight) is str and _NUMBER.match(weight):
+        # an integer literal evaluates to an int first: "-0" is 0.0, not -0.0
+        return float(weight) if any(c in weight for c in ".eE") else float(int(weight))
+    return None
+
+
+def materialize_weights(self: MRF, verbose: bool = False) -> None:
+    """``MRF._materialize_weights`` with plain numbers converted directly."""
+    rest = []
+    for formula in self.formulas:
+        weight = formula.weight
+        if weight is None or weight == HARD:
+            continue
+        value = _plain_number(weight)
+        if value is None:
+            rest.append(formula)
+        else:
+            formula.weight = value
+    if rest:    # expressions: pracmln's evaluation, on these formulas only
+        formulas, self.formulas = self.formulas, rest
+        try:
+            ORIGINAL_WEIGHTS(self, verbose)
+        finally:
+            self.formulas = formulas
+
+
+def install() -> Callable[[], None]:
+    """Install :func:`materialize` and :func:`materialize_weights` in pracmln;
+    return an undo function."""
+    MLN.materialize = materialize
+    MRF._materialize_weights = materialize_weights
+
+    def undo() -> None:
+        MLN.materialize = ORIGINAL
+        MRF._materialize_weights = ORIGINAL_WEIGHTS
+
+    return undo

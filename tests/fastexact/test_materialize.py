@@ -1,0 +1,165 @@
+"""pracmln_fastexact.materialize: the one-copy ``MLN.materialize`` gives the
+same MLN as pracmln's own, on pracmln's examples, on a final-design memory and
+on generated MLNs with and without formula templates."""
+from __future__ import annotations
+
+import os
+import zipfile
+
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import pracmln_fastexact  # noqa: F401  (installs the patch)
+from pracmln import MLN, Database
+from pracmln.logic.common import Logic
+from pracmln.mln.database import parse_db
+from pracmln.utils import locs
+from pracmln_fastexact import materialize as fast
+
+from test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
+
+
+def describe(mln: MLN) -> dict:
+    """Everything a materialised MLN holds, comparable across copies (for each
+    formula node: its type, its state, and whether it belongs to ``mln``)."""
+
+    def value(v):
+        if isinstance(v, Logic.Formula):
+            return node(v)
+        if isinstance(v, (list, tuple)):
+            return [value(x) for x in v]
+        return v
+
+    def node(n):
+        state = sorted((k, value(v)) for k, v in vars(n).items() if k != '_mln')
+        return type(n).__qualname__, n.mln is mln, state
+
+    return dict(
+        predicates=[(type(p).__qualname__, str(p), p.name, list(p.argdoms)) for p in mln.iterpreds()],
+        domains={k: list(v) for k, v in mln.domains.items()},
+        domain_decls=list(mln.domain_decls),
+        formulas=[(f.idx, str(f), node(f)) for f in mln.formulas],
+        weights=list(mln.weights), fixweights=list(mln.fixweights),
+        unique_templvars=list(mln._unique_templvars), vars=dict(mln.vars),
+        probreqs=[str(p) for p in mln.probreqs], fuzzypreds=list(mln.fuzzypreds),
+        materialized=mln._materialized)
+
+
+def assert_same_materialization(mln: MLN, *dbs: Database) -> MLN:
+    expected = fast.ORIGINAL(mln, *dbs)
+    got = mln.materialize(*dbs)
+    assert got is not mln
+    assert describe(got) == describe(expected)
+    return got
+
+
+def example_projects():
+    """Each pracmln example project with the MLN and database its query.conf names
+    (vegetarians' names a database it does not hold: its first one)."""
+    for name in sorted(os.listdir(locs.examples)):
+        path = os.path.join(locs.examples, name, name + '.pracmln')
+        if os.path.exists(path):
+            with zipfile.ZipFile(path) as z:
+                conf = eval(z.read('query.conf').decode())   # pracmln reads it with eval, too
+                dbs = sorted(m[4:] for m in z.namelist() if m.startswith('dbs/'))
+            db = conf['db'] if conf['db'] in dbs else dbs[0]
+            yield pytest.param(path, conf, db, id=name)
+
+
+def test_the_patch_is_installed():
+    assert MLN.materialize is fast.materialize
+
+
+@pytest.mark.parametrize('path,conf,dbname', list(example_projects()))
+def test_pracmln_examples(path, conf, dbname):
+    grammar, logic = conf.get('grammar', 'PRACGrammar'), conf.get('logic', 'FirstOrderLogic')
+    mln = MLN.load('%s:%s' % (path, conf['mln']), grammar=grammar, logic=logic)
+    dbs = Database.load(mln, '%s:%s' % (path, dbname))
+    assert_same_materialization(mln, dbs[0])
+
+
+def test_final_design_memory_takes_the_fast_path(monkeypatch):
+    mln = final_design_mln(40.0)
+    db = parse_db(mln, LISTING_4_31_EVIDENCE)[0]
+    before = describe(mln)
+    expected = describe(fast.ORIGINAL(mln, db))
+
+    def not_called(*args):
+        raise AssertionError('fell back to pracmln')
+
+    monkeypatch.setattr(fast, 'ORIGINAL', not_called)
+    got = mln.materialize(db)
+    assert describe(got) == expected
+    assert describe(mln) == before            # the source MLN is untouched
+    got.weight(0, 99.0)                       # and independent of the copy
+    got.formulas[0].children[0].args[0] = '?changed'
+    assert describe(mln) == before
+
+
+def test_templates_go_to_pracmln(monkeypatch):
+    mln = MLN(grammar='StandardGrammar')
+    mln << 'p(dom)'
+    mln << 'q(dom,dom)'
+    mln << '1.0 p(+x) ^ q(x,A)'
+    mln << '2.0 *p(x) v q(B,x)'
+    db = parse_db(mln, 'p(C)\n')[0]
+    calls = []
+    original = fast.ORIGINAL
+    monkeypatch.setattr(fast, 'ORIGINAL', lambda *a: calls.append(1) or original(*a))
+    got = mln.materialize(db)
+    assert calls == [1]
+    assert len(got.formulas) == 3 + 2    # one variant per value of x, two for the '*'
+    assert describe(got) == describe(original(mln, db))
+
+
+# --------------------------------------------------------------------------- generated MLNs
+
+ARGS = {'p': 1, 'q': 2, 'r': 1}
+
+
+@st.composite
+def literals(draw, templates):
+    pred = draw(st.sampled_from(sorted(ARGS)))
+    terms = ['x', 'y', 'A', 'B'] + (['+x', '+y'] if templates else [])
+    args = [draw(st.sampled_from(terms)) for _ in range(ARGS[pred])]
+    sign = draw(st.sampled_from(['', '!'] + (['*'] if templates else [])))
+    return sign + '%s(%s)' % (pred, ','.join(args))
+
+
+def formulas(other_nodes: bool):
+    """Formulas of literals and connectives (materialised by the fast path) or,
+    with ``other_nodes``, also templates, existentials and equalities (left
+    to pracmln)."""
+    leaf = literals(other_nodes)
+    if other_nodes:
+        leaf = st.one_of(leaf, st.sampled_from(['(q(x,y) ^ !(x = y))', '(q(x,A) ^ (x = y))']))
+    wrap = ['!(%s)'] + (['EXIST y (q(x,y) ^ %s)'] if other_nodes else [])
+    return st.recursive(leaf, lambda sub: st.one_of(
+        st.tuples(sub, st.sampled_from([' ^ ', ' v ', ' => ', ' <=> ']), sub).map(
+            lambda t: '(%s%s%s)' % t),
+        *[sub.map(lambda f, w=w: w % f) for w in wrap]), max_leaves=4)
+
+
+@st.composite
+def weighted_formulas(draw):
+    strategy = formulas(other_nodes=draw(st.booleans()))
+    return draw(st.lists(st.tuples(strategy, st.sampled_from(['1.5', '-0.7', 'log(2)', 'hard'])),
+                         min_size=1, max_size=4))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, database=None)
+@given(weighted_formulas(), st.lists(st.sampled_from(['p(A)', '!q(A,B)', 'r(C)', 'q(B,D)']), max_size=3))
+def test_generated_mlns(weighted, evidence):
+    mln = MLN(grammar='StandardGrammar')
+    mln << 'p(dom)'
+    mln << 'q(dom,dom)'
+    mln << 'r(dom)'
+    try:
+        for formula, weight in weighted:
+            mln << (formula + '.' if weight == 'hard' else '%s %s' % (weight, formula))
+        db = parse_db(mln, '\n'.join(evidence) + '\n')[0]
+        fast.ORIGINAL(mln, db)
+    except Exception:
+        assume(False)        # not a valid MLN for pracmln itself
+    assert_same_materialization(mln, db)
