@@ -2,9 +2,10 @@
 
     .venv/bin/python benchmarks/learning.py [--tasks-per-episode 60] [--sizes 10,100,1000]
 
-1. Tasks learned per second: generated episodes (log_writer) are read and
-   turned into formula counts (OWL parse, task tree, join, normalisation,
-   counting); target >= 2,000 tasks/s.
+1. Tasks learned per second: ``learn()`` of generated episodes (log_writer)
+   into a new memory -- OWL parse, task tree, join, normalisation, counting,
+   writing the memory -- with one process (the baseline) and with one worker
+   per core; target >= 2,000 tasks/s.
 2. The cost of adding one episode to memories of 10, 100 and 1,000 episodes,
    split into the in-memory update (``Memory.add_episode``; target:
    independent of the memory size) and regenerating the files (``save``).
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from rdflib import Graph  # noqa: E402
 
 from memory_builder.designator import Designator  # noqa: E402
-from memory_builder.learn import DocumentCache, EpisodeSource, read_episode  # noqa: E402
+from memory_builder.learn import DocumentCache, EpisodeSource, default_jobs, learn, read_episode  # noqa: E402
 from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
 from memory_builder.memory import EpisodeRecord, Memory  # noqa: E402
 
@@ -81,15 +82,22 @@ def main() -> None:
         root = Path(tmp)
         owls = [make_episode(i, args.tasks_per_episode).write(root / f"episode-{i}", json_file=False)
                 for i in range(args.episodes)]
+        owl_tasks = args.episodes * args.tasks_per_episode
+        print(f"throughput: learn() of {args.episodes} episodes, {owl_tasks} OWL tasks, into a new memory")
+        rates = {}
+        for jobs in (1, default_jobs()):
+            start = time.perf_counter()
+            summary = learn(owls, root / f"throughput-{jobs}", jobs=jobs)
+            elapsed = time.perf_counter() - start
+            rates[jobs] = owl_tasks / elapsed
+            print(f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s "
+                  f"({summary.tasks / elapsed:,.0f} kept tasks/s; {summary.tasks} kept after the filter)"
+                  + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else ""))
+        best = max(rates.values())
+        print(f"  target >= 2,000 OWL tasks/s: {'met' if best >= 2000 else 'MISSED'} ({best:,.0f})")
         cache = DocumentCache()
-        start = time.perf_counter()
         results = [read_episode(EpisodeSource(owl, owl.parent / "logged_designators.bson"), cache=cache)
                    for owl in owls]
-        elapsed = time.perf_counter() - start
-        owl_tasks = args.episodes * args.tasks_per_episode
-        kept = sum(r.record.tasks for r in results)
-        print(f"throughput: {args.episodes} episodes, {owl_tasks} OWL tasks ({kept} kept after the filter) "
-              f"in {elapsed:.2f} s = {owl_tasks / elapsed:,.0f} OWL tasks/s, {kept / elapsed:,.0f} kept tasks/s")
 
         start = time.perf_counter()
         for owl in owls:

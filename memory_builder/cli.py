@@ -18,7 +18,7 @@ def _learn(args: argparse.Namespace) -> int:
             summary = learn(args.episodes, args.memory, constant=args.constant,
                             keep_goal_perform=args.keep_goal_perform,
                             on_error="abort" if args.abort_on_error else "skip",
-                            progress=sys.stderr.isatty())
+                            progress=sys.stderr.isatty(), jobs=args.jobs)
         except (LogError, NotAMemoryError, MemoryFormatError, ValueError) as exc:
             print(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
@@ -60,6 +60,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="keep GOAL-PERFORM tasks (thesis table 7.4)")
     p.add_argument("--abort-on-error", action="store_true",
                    help="abort (memory unchanged) instead of skipping unreadable episodes")
+    p.add_argument("--jobs", type=int, metavar="N",
+                   help="worker processes reading episodes (default: one per core)")
     p.add_argument("-v", "--verbose", action="store_true", help="print every reader warning")
     p.set_defaults(handler=_learn)
     p = subparsers.add_parser("info", help="summarise a memory")

@@ -15,6 +15,9 @@ class LogError(ValueError):
         self.path, self.element, self.problem = str(path), element, problem
         super().__init__(f"{self.path}: {element}: {problem}")
 
+    def __reduce__(self):  # survives pickling (episodes are read in worker processes)
+        return type(self), (self.path, self.element, self.problem)
+
 
 class NotAMemoryError(FileNotFoundError):
     """The directory does not exist or holds no memory (no ``memory.json``)."""

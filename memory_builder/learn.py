@@ -5,14 +5,20 @@ episode is read OWL -> task tree -> drop task contexts -> join designators ->
 normalise values -> count formula keys; all episodes are read before the
 memory is locked, and the memory is only written when every requested
 episode has been read (or skipped with a warning, ``on_error="skip"``), so
-bad input never changes a memory.
+bad input never changes a memory.  Many episodes are read by worker
+processes, one per core (rdflib's RDF/XML parser is most of the time); the
+memory is updated in the order the episodes were given, so the result does
+not depend on the number of workers.
 """
 from __future__ import annotations
 
 import hashlib
+import multiprocessing
+import os
 import warnings
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +34,7 @@ from .training import count_formulas
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
 PROGRESS_THRESHOLD = 10
+PARALLEL_THRESHOLD = 8   # episodes; fewer are read in this process
 
 
 class EpisodeSkipped(UserWarning):
@@ -153,28 +160,71 @@ def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
     return EpisodeResult(record, task_counts, taskless_counts, log.warnings)
 
 
+def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -> EpisodeResult | LogError:
+    try:
+        return read_episode(source, cache=cache, **options)
+    except LogError as exc:
+        return exc
+
+
+_WORKER_CACHE: DocumentCache | None = None
+
+
+def _read_in_worker(source: EpisodeSource, options: dict) -> EpisodeResult | LogError:
+    global _WORKER_CACHE
+    if _WORKER_CACHE is None:
+        _WORKER_CACHE = DocumentCache()
+    return _read_or_error(source, options, _WORKER_CACHE)
+
+
+def default_jobs() -> int:
+    """The cores this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def read_episodes(sources: list[EpisodeSource], options: dict,
+                  jobs: int | None = None) -> Iterator[EpisodeResult | LogError]:
+    """Each source's result (or its :class:`LogError`), in the order given;
+    read by ``jobs`` worker processes (default: one per core) when there are
+    at least ``PARALLEL_THRESHOLD`` episodes."""
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs <= 1 or len(sources) < PARALLEL_THRESHOLD or "fork" not in multiprocessing.get_all_start_methods():
+        cache = DocumentCache()
+        for source in sources:
+            yield _read_or_error(source, options, cache)
+        return
+    # fork: the workers start at once (spawning would re-import rdflib and pracmln in each)
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        chunk = max(1, len(sources) // (jobs * 4))
+        yield from pool.map(_read_in_worker, sources, [options] * len(sources), chunksize=chunk)
+
+
 def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, constant: float | None = None,
                   keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
-                  contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS) -> LearnSummary:
-    """Learn explicit sources (designators given per episode, or a MongoDB URI)."""
+                  contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
+                  jobs: int | None = None) -> LearnSummary:
+    """Learn explicit sources (designators given per episode, or a MongoDB URI);
+    ``jobs`` worker processes read them (default: one per core)."""
     if on_error not in ("skip", "abort"):
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
     if constant is not None and not constant > 0:
         raise ValueError(f"the constant c must be positive, not {constant!r}")
     summary = LearnSummary(str(memory_dir))
-    cache = DocumentCache()
     results = []
-    bar = tqdm(sources, desc="learning", unit="episode",
+    options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts}
+    read = read_episodes(sources, options, jobs)
+    bar = tqdm(zip(sources, read), total=len(sources), desc="learning", unit="episode",
                disable=not progress or len(sources) < PROGRESS_THRESHOLD)
-    for source in bar:
-        try:
-            results.append(read_episode(source, keep_goal_perform=keep_goal_perform,
-                                        contexts=contexts, cache=cache))
-        except LogError as exc:
+    for source, result in bar:
+        if isinstance(result, LogError):
             if on_error == "abort":
-                raise
-            summary.failed.append((str(source.owl), str(exc)))
-            warnings.warn(f"skipped episode: {exc}", EpisodeSkipped, stacklevel=2)
+                read.close()
+                raise result
+            summary.failed.append((str(source.owl), str(result)))
+            warnings.warn(f"skipped episode: {result}", EpisodeSkipped, stacklevel=2)
+        else:
+            results.append(result)
     with Memory.lock(memory_dir):
         memory = Memory.open_or_create(memory_dir)
         changed = not memory.memory_path.exists()
@@ -205,8 +255,10 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
 
 
 def learn(paths: Iterable[str | Path], memory_dir: str | Path, *, constant: float | None = None,
-          keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False) -> LearnSummary:
+          keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
+          jobs: int | None = None) -> LearnSummary:
     """Learn OWL files, episode folders or directories of them into ``memory_dir``
     (created if needed); designators are read from the files next to each OWL file."""
     return learn_sources(find_episodes(paths), memory_dir, constant=constant,
-                         keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress)
+                         keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress,
+                         jobs=jobs)

@@ -25,9 +25,9 @@ C11    ``colorize`` printing ``{''}`` with colored >= 2.
 =====  ===============================================================
 
 Also: WCSPInference fails with a clear message when toulbar2 is absent, and
-``MLN.materialize`` -- run before every query -- makes one formula copy
-instead of three for MLNs without templates (:mod:`.materialize`, about 10x at
-5,000 formulas).
+:mod:`.speedups` replaces three of pracmln's hot spots on every query
+(materialising the MLN and its weights, re-asserting evidence) by exact,
+faster versions.
 
 Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
 """
@@ -357,14 +357,14 @@ def _patch_wcsp() -> None:
     APPLIED.append("wcsp")
 
 
-def _patch_materialize() -> None:
+def _install_speedups() -> None:
     from pracmln.mln.base import MLN
 
-    from . import materialize
+    from . import speedups
 
-    if MLN.materialize is not materialize.materialize:
-        materialize.install()
-    APPLIED.append("materialize")
+    if MLN.materialize is not speedups.materialize:
+        speedups.install()
+    APPLIED.append("speedups")
 
 
 def _quiet_pracmln_import():
@@ -407,7 +407,7 @@ def apply() -> None:
     _patch_gibbs()
     _patch_colorize()
     _patch_wcsp()
-    _patch_materialize()
+    _install_speedups()
 
 
 apply()

@@ -75,6 +75,8 @@ class _NegatedExists:
 #: names); a formula's structure does not change with the evidence, so it is
 #: analysed once (a memory's MLN answers many queries).
 _STRUCTURE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+#: formula -> the literal that last falsified it (a memory's queries share most evidence)
+_FALSIFIER: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class ConjunctionGrounder:
@@ -117,7 +119,7 @@ class ConjunctionGrounder:
 
     def candidates(self, pattern: _Pattern, binding: dict) -> list[tuple[int, tuple]]:
         """Atoms that can satisfy ``pattern`` under ``binding`` and the evidence."""
-        args = tuple(binding.get(a, a) for a in pattern.args)
+        args = tuple(binding.get(a, a) for a in pattern.args) if binding else pattern.args
         key = (pattern.predname, args, pattern.positive)
         cached = self._candidates.get(key)
         if cached is None:
@@ -196,13 +198,20 @@ class ConjunctionGrounder:
         literal, before (and instead of) analysing the whole formula: in a
         memory most formulas are about other tasks and fail on their first
         literal, ``name(?t,"OTHER-TASK")``."""
+        known = _FALSIFIER.get(formula)
+        if known is not None and not self.candidates(known, {}):
+            return True     # the literal that falsified it under the previous evidence
         if not isinstance(formula, Logic.Conjunction):
             return False
         children = formula.children
         if not all(isinstance(child, Logic.Lit) for child in children):
             return False
-        return any(not self.candidates(_Pattern(c.predname, c.args, not c.negated), {})
-                   for c in children)
+        for child in children:
+            pattern = _Pattern(child.predname, child.args, not child.negated)
+            if not self.candidates(pattern, {}):
+                _FALSIFIER[formula] = pattern
+                return True
+        return False
 
     def groundings(self, formula) -> Iterator[GroundConjunction]:
         """Ground conjunctions of ``formula`` not falsified by the evidence."""

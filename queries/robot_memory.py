@@ -23,7 +23,7 @@ from memory_builder import Memory
 from memory_builder.designator import Designator
 from memory_builder.escaping import unquote
 from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PROPERTY
-from pracmln.mln.database import parse_db
+from pracmln import Database
 from pracmln.mln.errors import NoSuchPredicateError
 from pracmln.mln.methods import InferenceMethods
 from pracmln_fastexact import NotConjunctiveError
@@ -108,6 +108,7 @@ class RobotMemory:
         self.method = method
         self.params = {"multicore": False, "verbose": False, **params}
         self._mlns: dict[bool, object] = {}
+        self._literals: dict[str, tuple] = {}
 
     # -- inference --------------------------------------------------------------------
 
@@ -115,11 +116,22 @@ class RobotMemory:
         """The memory's MLN, materialised once (it has no template formulas, so
         every query's domains come from its evidence alone)."""
         if taskless not in self._mlns:
-            from pracmln import Database
-
             mln = self.memory.load_mln(taskless=taskless)
             self._mlns[taskless] = mln.materialize(Database(mln))
         return self._mlns[taskless]
+
+    def _evidence_db(self, mln, evidence: Sequence[str]) -> Database:
+        """A pracmln database of evidence atoms; each distinct atom text is parsed
+        once per memory (a completion asks many queries with the same atoms)."""
+        db = Database(mln)
+        logic = mln.logic
+        for atom in evidence:
+            literal = self._literals.get(atom)
+            if literal is None:
+                literal = self._literals[atom] = logic.parse_literal(atom)
+            true, predname, args = literal
+            db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
+        return db
 
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str,
               taskless: bool = False) -> Answer:
@@ -127,7 +139,7 @@ class RobotMemory:
         mln = self._mln(taskless)
         queries = [queries] if isinstance(queries, str) else list(queries)
         try:
-            db = parse_db(mln, "\n".join(evidence) + "\n")[0]
+            db = self._evidence_db(mln, evidence)
             mrf = mln.ground(db)
             inference = self._method(mrf, queries, **self.params).run()
             stats = getattr(inference, "stats", None) or {}

@@ -2,6 +2,7 @@
 locking and the CLI (issue 4 items 4, 6-9)."""
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import subprocess
@@ -226,3 +227,34 @@ def test_cli_keep_goal_perform_needs_a_new_memory(pool, tmp_path, capsys):
     assert snapshot(tmp_path / "mem") == before
     assert main(["learn", str(pool[1]), "--memory", str(tmp_path / "m2"), "--keep-goal-perform"]) == 0
     assert any(f.name == "PERFORM" for f in Memory.open(tmp_path / "m2").task_counts)
+
+
+def test_worker_processes_learn_the_same_memory(pool, tmp_path, monkeypatch):
+    """Reading episodes in worker processes (one per core, --jobs) changes
+    nothing: same memory as one process, bad episodes reported or aborting
+    the same way, the memory updated in the given order."""
+    learn_module = importlib.import_module("memory_builder.learn")  # the package exports learn()
+
+    episodes = pool + [generated_episode(50 + i, obj="BOWL", place="Sink").write(tmp_path / f"more{i}")
+                       for i in range(learn_module.PARALLEL_THRESHOLD)]
+    pools = []
+    real_pool = learn_module.ProcessPoolExecutor
+    monkeypatch.setattr(learn_module, "ProcessPoolExecutor",
+                        lambda *a, **k: pools.append(k["max_workers"]) or real_pool(*a, **k))
+    learn(episodes, tmp_path / "one", jobs=1)
+    learn(episodes, tmp_path / "two", jobs=2)
+    assert pools == [2]
+    one, two = snapshot(tmp_path / "one"), snapshot(tmp_path / "two")
+    assert one == two
+
+    bad = generated_episode(98).write(tmp_path / "bad")
+    bad.write_text(bad.read_text()[:-40])
+    mixed = episodes[:5] + [bad] + episodes[5:]
+    before = snapshot(tmp_path / "two")
+    with pytest.raises(LogError) as info:
+        learn(mixed, tmp_path / "two", jobs=2, on_error="abort")
+    assert str(bad) in str(info.value) and snapshot(tmp_path / "two") == before
+    with pytest.warns(EpisodeSkipped):
+        summary = learn(mixed, tmp_path / "three", jobs=2)
+    assert [s for s, _ in summary.failed] == [str(bad)]
+    assert summary.learned == [str(e) for e in episodes]

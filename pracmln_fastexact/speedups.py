@@ -1,5 +1,8 @@
-"""Cheaper materialisation steps of pracmln: ``MLN.materialize`` for MLNs
-without formula templates and ``MRF._materialize_weights`` for numeric weights.
+"""Exact, faster versions of three pracmln hot spots that every query runs.
+
+``MLN.materialize`` for MLNs without formula templates,
+``MRF._materialize_weights`` for numeric weights, and ``MRF.set_evidence`` when
+the evidence it is given already holds.
 
 pracmln's ``MLNQuery.run()`` calls ``MLN.materialize(db)`` before every
 inference, whatever the method.  pracmln 1.2.4 builds the materialised MLN by
@@ -26,6 +29,14 @@ formula; :func:`materialize_weights` converts plain numbers (``40.5``,
 ``-1e-3``, floats) with ``float`` -- the same value -- and leaves every other
 weight (``log(0.9)``, ``$w``, ``domSize(x)``) to pracmln's code.
 
+``Inference.__init__`` finally re-asserts the value of every variable the
+evidence determines, through ``MRF.set_evidence``, which enumerates all values
+of the variable for each of its atoms -- quadratic in the size of a
+functional block (a memory's ``propertyValue`` block has one atom per value
+seen).  :func:`set_evidence` returns at once when every atom it is given
+already has that truth value and each of their variables holds one complete,
+valid value: then pracmln's version changes nothing and raises nothing.
+
 Example::
 
     >>> import pracmln_fastexact              # installs this patch
@@ -45,9 +56,11 @@ import re
 from typing import Any, Callable, Optional
 
 from pracmln.logic.common import Logic
+from pracmln.logic.fuzzy import FuzzyLogic
 from pracmln.mln.base import MLN
 from pracmln.mln.constants import HARD
 from pracmln.mln.mrf import MRF
+from pracmln.mln.mrfvars import BinaryVariable, MutexVariable, SoftMutexVariable
 from pracmln.mln.util import mergedom
 
 ORIGINAL = MLN.materialize
@@ -165,14 +178,49 @@ def materialize_weights(self: MRF, verbose: bool = False) -> None:
             self.formulas = formulas
 
 
+ORIGINAL_SET_EVIDENCE = MRF.set_evidence
+
+
+def _holds(mrf: MRF, variable: Any) -> bool:
+    """The variable's atoms all have evidence and form one valid value."""
+    values = [mrf._evidence[atom.idx] for atom in variable.gndatoms]
+    if None in values or any(v not in (0, 1) for v in values):
+        return False
+    if type(variable) is BinaryVariable:
+        return True
+    if type(variable) is MutexVariable:
+        return sum(values) == 1
+    if type(variable) is SoftMutexVariable:
+        return sum(values) <= 1
+    return False
+
+
+def set_evidence(self: MRF, atomvalues: dict, erase: bool = False, cw: bool = False) -> None:
+    """``MRF.set_evidence``, returning at once when the evidence already holds."""
+    if not erase and not cw and not isinstance(self.mln.logic, FuzzyLogic):
+        holds = True
+        for key, value in atomvalues.items():
+            if value in (True, False):      # pracmln normalises the caller's dict, too
+                atomvalues[key] = value = int(value)
+            atom = self.gndatom(key)
+            if atom is None or self._evidence[atom.idx] != value or not _holds(self, self.variable(atom)):
+                holds = False
+                break
+        if holds:
+            return
+    ORIGINAL_SET_EVIDENCE(self, atomvalues, erase, cw)
+
+
 def install() -> Callable[[], None]:
-    """Install :func:`materialize` and :func:`materialize_weights` in pracmln;
-    return an undo function."""
+    """Install :func:`materialize`, :func:`materialize_weights` and
+    :func:`set_evidence` in pracmln; return an undo function."""
     MLN.materialize = materialize
     MRF._materialize_weights = materialize_weights
+    MRF.set_evidence = set_evidence
 
     def undo() -> None:
         MLN.materialize = ORIGINAL
         MRF._materialize_weights = ORIGINAL_WEIGHTS
+        MRF.set_evidence = ORIGINAL_SET_EVIDENCE
 
     return undo

@@ -15,7 +15,7 @@ from pracmln import MLN, Database
 from pracmln.logic.common import Logic
 from pracmln.mln.database import parse_db
 from pracmln.utils import locs
-from pracmln_fastexact import materialize as fast
+from pracmln_fastexact import speedups as fast
 
 from test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
 
@@ -163,3 +163,82 @@ def test_generated_mlns(weighted, evidence):
     except Exception:
         assume(False)        # not a valid MLN for pracmln itself
     assert_same_materialization(mln, db)
+
+
+# --------------------------------------------------------------------------- formula weights
+
+def outcome(fn):
+    try:
+        return 'ok', fn()
+    except Exception as e:            # the same failure, too
+        return 'error', type(e).__name__
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False, width=64).map(repr),
+    st.integers(-10 ** 20, 10 ** 20).map(str),
+    st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.6e' % w),
+    st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.10f' % w),
+    st.sampled_from(['-0', '+0', '0.0', '-0.0', '007.5', '012', '00', '.5', '5.', '1_000', '+1e-3',
+                     'log(0.9)', '-log(2)', 'inf', '-inf', '1.5e', ' 1.5', '$w', 'domSize(dom)']),
+    st.floats(-800, 800, allow_nan=False)))
+def test_weights_as_pracmln_evaluates_them(weight):
+    """Each weight, as text or number, gets the value (or the error) that
+    pracmln's eval-based ``_materialize_weights`` gives it."""
+    mln = MLN(grammar='StandardGrammar')
+    mln << 'p(dom)'
+    mln << '$w = 1.25'
+    mln << '1.0 p(A)'
+    db = parse_db(mln, 'p(B)\n')[0]
+
+    def weights(fn):
+        mrf = mln.materialize(db).ground(db)
+        mrf.mln.weights[0] = weight
+        fn(mrf)
+        return repr(mrf.formulas[0].weight)
+
+    assert outcome(lambda: weights(fast.materialize_weights)) == \
+        outcome(lambda: weights(fast.ORIGINAL_WEIGHTS))
+
+
+# --------------------------------------------------------------------------- evidence
+
+SET_EVIDENCE_MLN = 'p(dom)\nf(dom,val!)\ns(dom,val?)\n1.0 p(?x) ^ f(?x,?v) ^ s(?x,?v)\n'
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.lists(st.sampled_from(['p(A)', '!p(A)', 'f(A,U)', '!f(A,U)', '!f(A,V)', 'f(B,V)',
+                                 's(A,U)', '!s(A,U)', '!s(A,V)', 's(B,W)', '!s(B,W)']),
+                max_size=5, unique=True),
+       st.data())
+def test_set_evidence_as_pracmln(evidence, data):
+    """Setting evidence the MRF may or may not hold already -- whole variable
+    values (as ``Inference`` re-asserts them) or single atoms, true, false,
+    booleans or contradicting -- leaves the same evidence, or raises the same
+    error, as pracmln's ``set_evidence``."""
+    mln = MLN(grammar='PRACGrammar')
+    mln << SET_EVIDENCE_MLN
+    db = parse_db(mln, 'dom = {A, B}\nval = {U, V, W}\n' + '\n'.join(evidence) + '\n')[0]
+    try:
+        mrf = mln.materialize(db).ground(db)
+    except Exception:
+        assume(False)                # contradictory evidence: pracmln refuses the database
+    start = list(mrf._evidence)
+    variable = data.draw(st.sampled_from(mrf.variables))
+    whole = data.draw(st.booleans())
+    if whole:
+        values = [v for _, v in variable.itervalues(mrf.evidence)]
+        assume(values)
+        atomvalues = variable.value2dict(data.draw(st.sampled_from(values)))
+    else:
+        atom = data.draw(st.sampled_from(variable.gndatoms))
+        atomvalues = {str(atom): data.draw(st.sampled_from([0, 1, True, False]))}
+
+    def run(fn):
+        mrf._evidence = list(start)
+        given = dict(atomvalues)
+        result = outcome(lambda: fn(mrf, given))
+        return result, list(mrf._evidence), given
+
+    assert run(fast.set_evidence) == run(fast.ORIGINAL_SET_EVIDENCE)
