@@ -8,7 +8,8 @@ thesis section 7.1: 20 kitchens of 10 objects, seed 0) is run once into
 of the thesis's performance test (section 7.1.3): an object designator with
 only ``(type ...)`` completed for ``ACHIEVE``/``LOC ?OBJ ?LOC`` up to the
 first complete candidate.  Each method runs in its own process on the same
-memory and designator; the memory is loaded before the clock starts.
+memory and designator, ``--repeat`` times (the best counts; the first, with
+cold caches, is shown too); the memory is loaded before the clock starts.
 Targets: 0.3 s or less per completion with FastExact, at least 20x faster
 than EnumerationAsk (the thesis: 3 s vs 8 s).
 """
@@ -38,7 +39,7 @@ def worker(memory_dir: str, method: str, repeat: int) -> None:
         start = time.perf_counter()
         result = next(memory.complete(designator, TASK, GOAL, PARAMETER))
         times.append(time.perf_counter() - start)
-    print(json.dumps({"seconds": min(times), "candidate": to_cram(result)}))
+    print(json.dumps({"seconds": min(times), "first": times[0], "candidate": to_cram(result)}))
 
 
 def measure(memory_dir: Path, method: str, repeat: int, timeout: float) -> dict:
@@ -80,10 +81,13 @@ def main() -> int:
     print(f"memory {memory_dir}: {formulas} formulas; completing {DESIGNATOR} "
           f"for {TASK} ({GOAL}) {PARAMETER}")
     fast = measure(memory_dir, "FastExact", args.repeat, args.timeout)
-    enum = measure(memory_dir, "EnumerationAsk", 1, args.timeout)
+    enum = measure(memory_dir, "EnumerationAsk", args.repeat, args.timeout)
+    print(f"  best of {args.repeat} completions in one process (the first one in brackets: "
+          f"FastExact's per-formula caches are cold)")
     for name, r in (("FastExact", fast), ("EnumerationAsk", enum)):
-        shown = f"{r['seconds']:.3f} s" if r["seconds"] is not None else r["note"]
-        print(f"  {name:<15} {shown:>14}   {r.get('candidate', '')}")
+        shown = (f"{r['seconds']:.3f} s ({r['first']:.3f} s)" if r["seconds"] is not None
+                 else r["note"])
+        print(f"  {name:<15} {shown:>22}   {r.get('candidate', '')}")
     if fast["seconds"] is not None:
         verdict = "met" if fast["seconds"] <= 0.3 else "MISSED"
         print(f"  target FastExact <= 0.3 s: {verdict}")

@@ -1,11 +1,12 @@
 """Learning speed of memory_builder (issue 4 item 10); run on demand:
 
-    .venv/bin/python benchmarks/learning.py [--tasks-per-episode 60] [--sizes 10,100,1000]
+    .venv/bin/python benchmarks/learning.py [--episodes 100] [--tasks-per-episode 60] [--sizes 10,100,1000]
 
 1. Tasks learned per second: ``learn()`` of generated episodes (log_writer)
    into a new memory -- OWL parse, task tree, join, normalisation, counting,
    writing the memory -- with one process (the baseline) and with one worker
-   per core; target >= 2,000 tasks/s.
+   per core; target >= 2,000 tasks/s.  rdflib's RDF/XML parser alone caps
+   one process near 1,400 tasks/s, so the target needs two cores.
 2. The cost of adding one episode to memories of 10, 100 and 1,000 episodes,
    split into the in-memory update (``Memory.add_episode``; target:
    independent of the memory size) and regenerating the files (``save``).
@@ -74,7 +75,9 @@ def make_episode(seed: int, tasks: int) -> Episode:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks-per-episode", type=int, default=60)
-    parser.add_argument("--episodes", type=int, default=20, help="episodes for the throughput run")
+    parser.add_argument("--episodes", type=int, default=100,
+                        help="episodes for the throughput run (100: a few seconds, so that starting "
+                             "the worker processes and writing the memory are amortised)")
     parser.add_argument("--sizes", default="10,100,1000")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]

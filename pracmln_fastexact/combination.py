@@ -39,8 +39,8 @@ from typing import Optional, Sequence
 
 import networkx as nx
 import numpy as np
-from scipy.special import logsumexp
 
+from .logspace import log_sum
 from .worldspace import Term, WorldSpace
 
 #: A ground formula of a component: (weight, term); weight -inf forbids its worlds.
@@ -178,4 +178,4 @@ def log_sums(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Seq
 def _logsumexp_counts(counts: np.ndarray, logw: np.ndarray) -> float:
     """ln sum_i counts[i] * exp(logw[i]) for non-negative integer counts."""
     terms = [math.log(int(n)) + w for n, w in zip(counts, logw) if n > 0 and w != -math.inf]
-    return float(logsumexp(terms)) if terms else -math.inf
+    return log_sum(terms)

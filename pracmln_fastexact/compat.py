@@ -25,7 +25,7 @@ C11    ``colorize`` printing ``{''}`` with colored >= 2.
 =====  ===============================================================
 
 Also: WCSPInference fails with a clear message when toulbar2 is absent, and
-:mod:`.speedups` replaces three of pracmln's hot spots on every query
+:mod:`.speedups` replaces four of pracmln's hot spots on every query
 (materialising the MLN and its weights, re-asserting evidence) by exact,
 faster versions.
 

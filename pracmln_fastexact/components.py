@@ -30,9 +30,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from scipy.special import logsumexp
 
 from . import combination, enumeration
+from .logspace import log_sum
 from .worldspace import Term, WorldSpace
 
 #: Class enumerations cheaper than this run without estimating anything else.
@@ -51,10 +51,6 @@ class Tally:
     routes: list = field(default_factory=list)
     combinations: int = 0
     conditioned: int = 0
-
-
-def _lse(values: list) -> float:
-    return float(logsumexp(values)) if values else -math.inf
 
 
 def split(formulas, queries) -> list[tuple[list[int], list[int], list[int]]]:
@@ -186,4 +182,4 @@ def _condition(space, formulas, variables, queries, route, tally):
         class_z.append(offset + log_z)
         for i, num in enumerate(nums):
             class_nums[i].append(offset + num)
-    return _lse(class_z), [_lse(n) for n in class_nums]
+    return log_sum(class_z), [log_sum(n) for n in class_nums]

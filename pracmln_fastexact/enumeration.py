@@ -21,8 +21,8 @@ import math
 from typing import Sequence
 
 import numpy as np
-from scipy.special import logsumexp
 
+from .logspace import log_sum
 from .worldspace import Term, WorldSpace
 
 #: Above this many class combinations the class enumeration is not attempted.
@@ -96,13 +96,13 @@ def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
         view[i] = len(sizes)
         logmult = logmult + np.log(np.array(sizes, dtype=float)).reshape(view)
     total = np.where(forbidden, -np.inf, logw + logmult)
-    log_z = float(logsumexp(total))
+    log_z = log_sum(total)
     numerators = []
     for query in queries:
         mask = np.zeros(shape, dtype=bool)
         for term in query:
             mask |= _satisfied(space, term, axes, reps)
-        numerators.append(float(logsumexp(np.where(mask, total, -np.inf))))
+        numerators.append(log_sum(np.where(mask, total, -np.inf)))
     return log_z, numerators, int(np.prod(shape))
 
 
@@ -146,8 +146,8 @@ def log_enumeration_ask(inference) -> tuple[dict, float, int]:
     if not log_world:
         raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence "
                                       "and the hard formulas")
-    log_z = float(logsumexp(log_world))
+    log_z = log_sum(log_world)
     results = {}
     for q, values in zip(queries, log_query):
-        results[str(q)] = (math.exp(logsumexp(values) - log_z) if values else 0.0)
+        results[str(q)] = (math.exp(log_sum(values) - log_z) if values else 0.0)
     return results, log_z, worlds

@@ -1,8 +1,8 @@
-"""Exact, faster versions of three pracmln hot spots that every query runs.
+"""Exact, faster versions of pracmln hot spots that every query runs.
 
 ``MLN.materialize`` for MLNs without formula templates,
-``MRF._materialize_weights`` for numeric weights, and ``MRF.set_evidence`` when
-the evidence it is given already holds.
+``MRF._materialize_weights`` for numeric weights, ``MRF.set_evidence`` when
+the evidence it is given already holds, and ``MRF.evidence_dicti``.
 
 pracmln's ``MLNQuery.run()`` calls ``MLN.materialize(db)`` before every
 inference, whatever the method.  pracmln 1.2.4 builds the materialised MLN by
@@ -36,6 +36,9 @@ functional block (a memory's ``propertyValue`` block has one atom per value
 seen).  :func:`set_evidence` returns at once when every atom it is given
 already has that truth value and each of their variables holds one complete,
 valid value: then pracmln's version changes nothing and raises nothing.
+The same loop asks ``MRF.evidence_dicti()`` for a fresh dictionary of all
+atoms' evidence once per variable; :func:`evidence_dicti` builds the same
+dictionary in C (``dict(enumerate(...))``) instead of a Python loop.
 
 Example::
 
@@ -211,16 +214,27 @@ def set_evidence(self: MRF, atomvalues: dict, erase: bool = False, cw: bool = Fa
     ORIGINAL_SET_EVIDENCE(self, atomvalues, erase, cw)
 
 
+ORIGINAL_EVIDENCE_DICTI = MRF.evidence_dicti
+
+
+def evidence_dicti(self: MRF) -> dict:
+    """``MRF.evidence_dicti``: a new dict atom index -> evidence (None included)."""
+    return dict(enumerate(self._evidence))
+
+
 def install() -> Callable[[], None]:
-    """Install :func:`materialize`, :func:`materialize_weights` and
-    :func:`set_evidence` in pracmln; return an undo function."""
+    """Install :func:`materialize`, :func:`materialize_weights`,
+    :func:`set_evidence` and :func:`evidence_dicti` in pracmln; return an undo
+    function."""
     MLN.materialize = materialize
     MRF._materialize_weights = materialize_weights
     MRF.set_evidence = set_evidence
+    MRF.evidence_dicti = evidence_dicti
 
     def undo() -> None:
         MLN.materialize = ORIGINAL
         MRF._materialize_weights = ORIGINAL_WEIGHTS
         MRF.set_evidence = ORIGINAL_SET_EVIDENCE
+        MRF.evidence_dicti = ORIGINAL_EVIDENCE_DICTI
 
     return undo

@@ -100,3 +100,4 @@ def test_pairwise_compatible_but_jointly_inconsistent():
     exact = combination.world_table(space, formulas, [0])
     # each world (value) makes exactly two of the three formulas true
     assert exact == {(): 0, (0,): 0, (1,): 0, (2,): 0, (0, 1): 1, (0, 2): 1, (1, 2): 1}
+

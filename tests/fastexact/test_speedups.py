@@ -242,3 +242,6 @@ def test_set_evidence_as_pracmln(evidence, data):
         return result, list(mrf._evidence), given
 
     assert run(fast.set_evidence) == run(fast.ORIGINAL_SET_EVIDENCE)
+    mrf._evidence = list(start)
+    copy = fast.evidence_dicti(mrf)
+    assert copy == fast.ORIGINAL_EVIDENCE_DICTI(mrf) and copy is not fast.evidence_dicti(mrf)
