@@ -24,7 +24,12 @@ Each method runs in its own subprocess (``--worker``) on the same .mln/.db
 files, written to a temporary folder, single core, with a timeout per run and
 an address-space limit (a run that exceeds either is reported, not fatal).
 The time is that of ``MLNQuery(...).run()`` (materialising, grounding and
-inference), without Python start-up and file parsing.
+inference), without Python start-up and file parsing.  Both methods run with
+``pracmln_fastexact`` imported -- the compatibility layer pracmln needs on
+Python 3.11, including :mod:`pracmln_fastexact.speedups`, which makes
+pracmln's materialisation and evidence handling faster for both;
+``--pracmln-speedups off`` measures with pracmln's own versions of those
+steps instead.
 """
 from __future__ import annotations
 
@@ -216,6 +221,9 @@ def worker(method, casefile):
     sys.path.insert(0, ROOT)
     import numpy as np
     import pracmln_fastexact  # noqa: F401  (compat layer, registers FastExact)
+    from pracmln_fastexact import speedups
+    if os.environ.get('FE_BENCH_SPEEDUPS') == 'off':
+        speedups.uninstall()
     from pracmln import MLN, MLNQuery
     from pracmln.mln.database import parse_db
     with open(casefile) as f:
@@ -323,12 +331,15 @@ def main(argv=None):
     ap.add_argument('--fe-timeout', type=float, default=None, help='seconds per FastExact run (300; quick 60)')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--json', default=None, help='also write all measurements to this file')
+    ap.add_argument('--pracmln-speedups', choices=('on', 'off'), default='on',
+                    help="pracmln_fastexact.speedups for both methods (default on)")
     ap.add_argument('--worker', nargs=2, metavar=('METHOD', 'CASEFILE'), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         return worker(*args.worker)
     sys.path.insert(0, ROOT)
     import pracmln_fastexact  # noqa: F401
+    os.environ['FE_BENCH_SPEEDUPS'] = args.pracmln_speedups
     enum_timeout = args.enum_timeout or (60 if args.quick else 300)
     fe_timeout = args.fe_timeout or (60 if args.quick else 300)
     sizes = [50, 150] if args.quick else [50, 150, 500, 1500, 5000]
@@ -340,8 +351,9 @@ def main(argv=None):
             cases = [c for c in cases if re.search(args.cases, c['name'])]
         header = ('case', 'EnumAsk s', 'FastExact s', 'ratio', 'run() EA/FE s', 'route', 'max|diff|',
                   'thesis EA/FE s', 'target', 'verdict')
-        print('FastExact vs EnumerationAsk -- %d cases, timeouts EA %gs / FE %gs, single core each, seed %d'
-              % (len(cases), enum_timeout, fe_timeout, args.seed), flush=True)
+        print('FastExact vs EnumerationAsk -- %d cases, timeouts EA %gs / FE %gs, single core each, seed %d, '
+              'pracmln speed-ups %s' % (len(cases), enum_timeout, fe_timeout, args.seed, args.pracmln_speedups),
+              flush=True)
         for case in cases:
             fe = run_worker('FastExact', case, tmp, fe_timeout)
             en = run_worker('EnumerationAsk', case, tmp, enum_timeout)

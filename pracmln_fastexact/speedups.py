@@ -56,7 +56,7 @@ from __future__ import annotations
 import copy
 import gc
 import re
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 from pracmln.logic.common import Logic
 from pracmln.logic.fuzzy import FuzzyLogic
@@ -222,19 +222,18 @@ def evidence_dicti(self: MRF) -> dict:
     return dict(enumerate(self._evidence))
 
 
-def install() -> Callable[[], None]:
+def install() -> None:
     """Install :func:`materialize`, :func:`materialize_weights`,
-    :func:`set_evidence` and :func:`evidence_dicti` in pracmln; return an undo
-    function."""
+    :func:`set_evidence` and :func:`evidence_dicti` in pracmln."""
     MLN.materialize = materialize
     MRF._materialize_weights = materialize_weights
     MRF.set_evidence = set_evidence
     MRF.evidence_dicti = evidence_dicti
 
-    def undo() -> None:
-        MLN.materialize = ORIGINAL
-        MRF._materialize_weights = ORIGINAL_WEIGHTS
-        MRF.set_evidence = ORIGINAL_SET_EVIDENCE
-        MRF.evidence_dicti = ORIGINAL_EVIDENCE_DICTI
 
-    return undo
+def uninstall() -> None:
+    """Restore pracmln's own versions (``benchmarks/`` compare with them)."""
+    MLN.materialize = ORIGINAL
+    MRF._materialize_weights = ORIGINAL_WEIGHTS
+    MRF.set_evidence = ORIGINAL_SET_EVIDENCE
+    MRF.evidence_dicti = ORIGINAL_EVIDENCE_DICTI
