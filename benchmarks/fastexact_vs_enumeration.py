@@ -16,9 +16,9 @@ Cases
       or three open property values;
   (b) every example shipped with pracmln (``pracmln.utils.locs.examples``),
       run with its project's query.conf (mln, db, queries, grammar, logic, cw,
-      cw_preds); FastExact gets ``fallback=True`` so that non-conjunctive
-      formulas are answered by its exact enumeration fallback (the route
-      column says which).
+      cw_preds); FastExact gets ``fallback=True``: non-conjunctive soft
+      formulas are split into disjoint DNF conjunctions (the stats line says
+      how many), anything else it cannot count is enumerated.
 
 Each method runs in its own subprocess (``--worker``) on the same .mln/.db
 files, written to a temporary folder, single core, with a timeout per run and
@@ -389,9 +389,9 @@ def main(argv=None):
     for row, fe, en, case in rows:
         if 'stats' in fe:
             s = fe['stats']
-            print('  %-28s components=%s ground_formulas=%s combinations=%s ln Z=%s'
+            print('  %-28s components=%s ground_formulas=%s combinations=%s split_formulas=%s ln Z=%s'
                   % (case['name'], s.get('components'), s.get('ground_formulas'), s.get('combinations'),
-                     s.get('log_partition')))
+                     s.get('split_formulas', 0), s.get('log_partition')))
     if args.json:
         with open(args.json, 'w') as f:
             json.dump([{'case': c['name'], 'fastexact': {k: v for k, v in fe.items() if k != 'results'},
