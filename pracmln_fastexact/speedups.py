@@ -133,10 +133,12 @@ def materialize(self: MLN, *dbs: Any) -> MLN:
     try:
         mln_, used = copy_mln(self)
     except _Unsupported:
-        return ORIGINAL(self, *dbs)
+        mln_ = None
     finally:
         if paused:
             gc.enable()
+    if mln_ is None:
+        return ORIGINAL(self, *dbs)
     for name in [name for name in mln_._predicates if name not in used]:
         del mln_._predicates[name]
     mln_._materialized = True
