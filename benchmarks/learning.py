@@ -5,8 +5,8 @@
 1. Tasks learned per second: ``learn()`` of generated episodes (log_writer)
    into a new memory -- OWL parse, task tree, join, normalisation, counting,
    writing the memory -- with one process (the baseline) and with one worker
-   per core; target >= 2,000 tasks/s.  rdflib's RDF/XML parser alone caps
-   one process near 1,400 tasks/s, so the target needs two cores.
+   per core; target >= 2,000 tasks/s.  rdflib's RDF/XML parser is most of
+   a task's time; its share is printed.
 2. The cost of adding one episode to memories of 10, 100 and 1,000 episodes,
    split into the in-memory update (``Memory.add_episode``; target:
    independent of the memory size) and regenerating the files (``save``).
@@ -22,8 +22,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from rdflib import Graph  # noqa: E402
 
+from memory_builder import owl_reader  # noqa: E402
 from memory_builder.designator import Designator  # noqa: E402
 from memory_builder.learn import DocumentCache, EpisodeSource, default_jobs, learn, read_episode  # noqa: E402
 from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
@@ -104,10 +104,10 @@ def main() -> None:
 
         start = time.perf_counter()
         for owl in owls:
-            Graph().parse(str(owl), format="xml")
+            owl_reader._parse(owl)
         parse = time.perf_counter() - start
-        print(f"  of which rdflib's RDF/XML parser alone: {parse:.2f} s "
-              f"(ceiling {owl_tasks / parse:,.0f} OWL tasks/s)")
+        print(f"  rdflib's RDF/XML parser alone, one process: {parse:.2f} s "
+              f"(ceiling {owl_tasks / parse:,.0f} OWL tasks/s per process)")
 
         print("adding one episode to a memory of N episodes (median of 5):")
         for size in sizes:

@@ -114,16 +114,33 @@ def repair_xml(text: str) -> str:
     return text
 
 
+class _Triples(Graph):
+    """rdflib's parse target, keeping the triples in a list: :func:`read_owl`
+    walks them once, so the indexed store rdflib fills by default (about a
+    tenth of the parse) is not needed."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.collected: list[tuple] = []
+
+    def add(self, triple):  # the parser's only write
+        self.collected.append(triple)
+        return self
+
+    def __iter__(self):
+        return iter(dict.fromkeys(self.collected))  # a graph is a set of triples
+
+
 def _parse(path: Path) -> tuple[Graph, bool]:
     try:
-        return Graph().parse(str(path), format="xml"), False
+        return _Triples().parse(str(path), format="xml"), False
     except Exception as first:  # rdflib raises SAX, rdflib and value errors alike
         try:
             text = path.read_text(encoding="utf-8", errors="replace")
         except OSError as exc:
             raise LogError(path, "file", f"cannot read ({exc})") from exc
         try:
-            return Graph().parse(data=repair_xml(text), format="xml",
+            return _Triples().parse(data=repair_xml(text), format="xml",
                                  publicID="http://knowrob.org/kb/cram_log.owl"), True
         except Exception:
             where = first.getLineNumber() if hasattr(first, "getLineNumber") else None
@@ -146,11 +163,12 @@ def read_owl(path: str | Path) -> OwlLog:
     tasks: dict[str, RawTask] = {}
     by_subject: dict[str, list[tuple[str | None, URIRef, object]]] = {}
     classes: dict[str, set[str]] = {}
+    rdf_type = RDF.type
     for s, p, o in graph:
         if not isinstance(s, URIRef):
             continue
         name = local_name(str(s))
-        if p == RDF.type:
+        if p == rdf_type:
             if isinstance(o, URIRef) and local_name(str(o)) not in IGNORED_CLASSES:
                 classes.setdefault(name, set()).add(local_name(str(o)))
             continue

@@ -91,6 +91,33 @@ def test_order_follows_next_action_not_names(tmp_path):
         "CRAMPerform_z9Y8x7W6v5U4t3S2", "CRAMPerform_a1B2c3D4e5F6g7H8"]
 
 
+@pytest.mark.parametrize("text", [
+    owl_1_9(), owl_1_9(OLD, "owl:namedIndividual"), owl_1_9(link_namespace="knowrob"),
+    owl_1_9(label="#<MANIPULATION-POSE-UNREACHABLE {1004A2B3C3}> & more"),     # repaired
+    None])                                                                        # generated
+def test_parse_keeps_exactly_rdflibs_triples(tmp_path, text):
+    """read_owl parses into a plain triple list (no indexed store): the same
+    triples rdflib's own Graph holds, each once."""
+    from rdflib import Graph
+
+    from memory_builder.owl_reader import _parse, repair_xml
+
+    if text is None:
+        path = generated_episode(3).write(tmp_path / "ep")
+    else:
+        path = tmp_path / "log.owl"
+        path.write_text(text, encoding="utf-8")
+    graph, repaired = _parse(path)
+    try:
+        expected = Graph().parse(str(path), format="xml")
+    except Exception:
+        assert repaired
+        expected = Graph().parse(data=repair_xml(path.read_text()), format="xml",
+                                 publicID="http://knowrob.org/kb/cram_log.owl")
+    triples = list(graph)
+    assert len(triples) == len(set(triples)) == len(expected) and set(triples) == set(expected)
+
+
 def test_unescaped_literal_is_repaired(tmp_path):  # Q4
     text = owl_1_9(label="#<MANIPULATION-POSE-UNREACHABLE {1004A2B3C3}> & more")
     log, roots = _tree(tmp_path, text)
