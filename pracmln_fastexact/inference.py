@@ -95,9 +95,9 @@ class FastExact(Inference):
             if not self.fallback:
                 raise
             results, log_z, worlds = enumeration.log_enumeration_ask(self)
-            self.stats = {"route": "enumeration", "fallback": True, "components": 1,
-                          "ground_formulas": 0, "combinations": 0, "worlds": worlds,
-                          "log_partition": log_z}
+            self.stats = {"route": "enumeration", "fallback": True, "split_formulas": 0,
+                          "components": 1, "ground_formulas": 0, "combinations": 0,
+                          "worlds": worlds, "log_partition": log_z}
             self._report()
             return results
         results = problem.solve(self.route)
