@@ -358,12 +358,9 @@ def _patch_wcsp() -> None:
 
 
 def _install_speedups() -> None:
-    from pracmln.mln.base import MLN
-
     from . import speedups
 
-    if MLN.materialize is not speedups.materialize:
-        speedups.install()
+    speedups.install()
     APPLIED.append("speedups")
 
 

@@ -197,7 +197,8 @@ class ConjunctionGrounder:
         ground atom can satisfy under the evidence -- checked literal by
         literal, before (and instead of) analysing the whole formula: in a
         memory most formulas are about other tasks and fail on their first
-        literal, ``name(?t,"OTHER-TASK")``."""
+        literal, ``name(?t,"OTHER-TASK")``.  A conjunction that passes has its
+        structure recorded on the way."""
         known = _FALSIFIER.get(formula)
         if known is not None and not self.candidates(known, {}):
             return True     # the literal that falsified it under the previous evidence
@@ -206,11 +207,15 @@ class ConjunctionGrounder:
         children = formula.children
         if not all(isinstance(child, Logic.Lit) for child in children):
             return False
+        patterns = []
         for child in children:
             pattern = _Pattern(child.predname, child.args, not child.negated)
             if not self.candidates(pattern, {}):
                 _FALSIFIER[formula] = pattern
                 return True
+            patterns.append(pattern)
+        # what structure() finds for a conjunction of literals: all its variables are bound
+        _STRUCTURE[formula] = (patterns, [], [], [])
         return False
 
     def groundings(self, formula) -> Iterator[GroundConjunction]:

@@ -135,7 +135,7 @@ class GroundProblem:
                                               "violated by every world the evidence allows")
             if term is not None:
                 self.formulas.append((-math.inf, term))
-        self.queries = [(str(q), self._query_terms(q)) for q in queries]
+        self.queries = [(str(q), self._disjoint_terms(q)) for q in queries]
 
     # -- step 1: evidence and hard formulas ------------------------------------------
 
@@ -202,24 +202,18 @@ class GroundProblem:
             if not self.split_soft:
                 raise
             self.split_formulas += 1
-            yield from self._disjoint_groundings(formula)
+            for gf in formula.itergroundings(self.mrf, simplify=True):
+                yield from self._disjoint_terms(gf)
             return
         for literals in groundings:
             term = self.space.term(literals)
             if term is not None:
                 yield term
 
-    def _disjoint_groundings(self, formula) -> Iterator[Term]:
-        space = self.space
-        for gf in formula.itergroundings(self.mrf, simplify=True):
-            terms = (space.term(d) for d in _dnf(gf))
-            for term in space.disjoint_terms([t for t in terms if t is not None]):
-                term = space.simplify(term)
-                if term is not None:
-                    yield term
-
-    def _query_terms(self, query) -> list[Term]:
-        terms = [self.space.term(d) for d in _dnf(query)]
+    def _disjoint_terms(self, formula) -> list[Term]:
+        """A ground formula (a query, a split soft grounding) as pairwise disjoint
+        DNF terms under the evidence."""
+        terms = [self.space.term(d) for d in _dnf(formula)]
         return self.space.disjoint_terms([t for t in terms if t is not None])
 
     # -- steps 3 and 4: components, conditioning and sums --------------------------------
