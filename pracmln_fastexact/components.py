@@ -4,8 +4,9 @@ Beyond the thesis (chapter 5 combines every ground formula with every other):
 
 * ground formulas that share no variable (no ground atom and no functional
   block) are independent, so ``Z`` is the product of the components' sums
-  and of the world counts of untouched variables, and a query needs only its
-  own component;
+  and of the world counts of untouched variables; a query term's numerator
+  is the product of each component's numerator for the term's constraints on
+  it, so queries spanning components never merge them;
 * a component too large for either summation route -- many formulas all
   sharing one atom, say ``p(?x) ^ q(C)`` over a big domain, where combinations
   and class enumeration are both exponential -- is *conditioned* on its most
@@ -53,12 +54,8 @@ class Tally:
     conditioned: int = 0
 
 
-def split(formulas, queries) -> list[tuple[list[int], list[int], list[int]]]:
-    """Components as (variables, formula indices, query indices).
-
-    Queries join the component of their variables (a query over several
-    components merges them); queries without variables belong to none.
-    """
+def split(formulas) -> list[tuple[list[int], list[int]]]:
+    """Components of the formulas as (variables, formula indices)."""
     parent: dict[int, int] = {}
 
     def find(v):
@@ -67,59 +64,78 @@ def split(formulas, queries) -> list[tuple[list[int], list[int], list[int]]]:
             v = parent[v]
         return v
 
-    def link(variables):
-        variables = list(variables)
-        for v in variables[1:]:
-            parent[find(v)] = find(variables[0])
-        if variables:
-            find(variables[0])
-
     for _, term in formulas:
-        link(term)
-    query_vars = [{v for t in q for v in t} for q in queries]
-    for variables in query_vars:
-        link(variables)
-    groups: dict[int, tuple[list, list, list]] = {}
+        variables = iter(term)
+        root = find(next(variables))
+        for v in variables:
+            other = find(v)
+            if other != root:
+                parent[other] = root
+    groups: dict[int, tuple[list, list]] = {}
     for v in parent:
-        groups.setdefault(find(v), ([], [], []))[0].append(v)
+        groups.setdefault(find(v), ([], []))[0].append(v)
     for i, (_, term) in enumerate(formulas):
         groups[find(next(iter(term)))][1].append(i)
-    for i, variables in enumerate(query_vars):
-        if variables:
-            groups[find(next(iter(variables)))][2].append(i)
     return list(groups.values())
 
 
 def solve(space: WorldSpace, formulas: Sequence, variables: Sequence[int],
           queries: Sequence[Sequence[Term]], route: str, tally: Tally):
-    """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none)."""
-    comps = split(formulas, queries)
-    touched = {v for vs, _, _ in comps for v in vs}
+    """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none).
+
+    A query is a list of pairwise disjoint terms.  Its numerator is the sum
+    over its terms, and a term's numerator is a product over the components:
+    in each component, the numerator of the term's constraints on its
+    variables; on an untouched variable, the fraction of its values the term
+    allows.  So queries never join components.
+    """
+    comps = split(formulas)
+    component_of = {v: ci for ci, (vs, _) in enumerate(comps) for v in vs}
+    touched = set(component_of)
     log_z = space.log_total_worlds([v for v in variables if v not in touched])
-    local = {}
-    for vs, fis, qis in comps:
+    # each query term as (log fraction on untouched variables, [(component, sub-term index)])
+    sub_terms: list[dict] = [{} for _ in comps]
+    plans = []
+    for query in queries:
+        plan = []
+        for term in query:
+            untouched, parts = 0.0, {}
+            for v, c in term.items():
+                ci = component_of.get(v)
+                if ci is None:
+                    n = space.count(v, c)
+                    untouched = -math.inf if n == 0 else untouched + math.log(n / len(space.allowed[v]))
+                else:
+                    parts.setdefault(ci, {})[v] = c
+            refs = []
+            for ci, part in parts.items():
+                key = frozenset(part.items())
+                refs.append((ci, sub_terms[ci].setdefault(key, (len(sub_terms[ci]), part))[0]))
+            plan.append((untouched, refs))
+        plans.append(plan)
+    shares = []   # per component: (ln Z_c, [ln numerator of each sub-term])
+    for ci, (vs, fis) in enumerate(comps):
+        parts = [[part] for _, part in sub_terms[ci].values()]
         comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs),
-                                             [queries[i] for i in qis], route, tally)
+                                             parts, route, tally)
         log_z += comp_z
-        for qi, num in zip(qis, comp_nums):
-            local[qi] = (comp_z, num)
+        shares.append((comp_z, comp_nums))
+    if log_z == -math.inf:
+        return log_z, [-math.inf] * len(queries)
     nums = []
-    for qi, q in enumerate(queries):
-        if qi in local:
-            comp_z, num = local[qi]
-            nums.append(-math.inf if num == -math.inf else log_z - comp_z + num)
-        else:  # no variables: the query is decided
-            nums.append(log_z if {} in q else -math.inf)
+    for plan in plans:
+        values = []
+        for untouched, refs in plan:
+            value = log_z + untouched
+            for ci, k in refs:
+                comp_z, comp_nums = shares[ci]
+                value += comp_nums[k] - comp_z
+            values.append(value)
+        nums.append(log_sum(values))
     return log_z, nums
 
 
 def _solve_component(space, formulas, variables, queries, route, tally):
-    if not formulas:
-        nums = []
-        for q in queries:
-            n = sum(space.count_term(t, variables) for t in q)
-            nums.append(math.log(n) if n else -math.inf)
-        return space.log_total_worlds(variables), nums
     enum_cost = enumeration.class_enumeration_cost(space, formulas, variables, queries)
     states = enum_cost / (len(formulas) + len(queries) + 1)
     if route != "combinations" and states <= enumeration.MAX_STATES and (

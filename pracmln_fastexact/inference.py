@@ -6,8 +6,11 @@ without enumerating worlds:
 1. Evidence and hard formulas become one hard condition (section 5.1): hard
    ground conjunctions restrict the values the evidence allows; any other
    hard ground formula ``h`` contributes the pairwise disjoint DNF terms of
-   ``not h`` as *forbidden* conjunctions (weight -inf), so that no world is
-   counted twice.
+   ``not h`` as *forbidden* conjunctions (weight -inf: a world in which any
+   of them holds has weight 0, however many hold).  Beyond the thesis, a
+   hard definition ``a <=> phi`` of an atom that occurs nowhere else is
+   eliminated instead, and queries on ``a`` ask for ``phi``
+   (:mod:`.definitions`).
 2. Soft formulas are grounded by the improved conjunction grounder
    (:mod:`.grounding`, section 5.1.1) and conjoined with the evidence;
    contradictions are dropped, groundings the evidence makes true only add a
@@ -15,8 +18,9 @@ without enumerating worlds:
 3. Beyond the thesis, ground formulas that share no variable (no ground atom
    and no functional block) are independent: the problem factors into
    components, ``Z = prod_c Z_c * (worlds of untouched variables)``, and a
-   query only needs its own component; a component too large to sum is
-   conditioned on its most shared variable (:mod:`.components`).
+   query's numerator is a product over the components, too (a query never
+   joins them); a component too large to sum is conditioned on its most
+   shared variable (:mod:`.components`).
 4. Each component is summed either by combining formulas (section 5.1.2-5.1.4,
    :mod:`.combination`) or by enumerating value classes
    (:mod:`.enumeration`), whichever a quick estimate says is cheaper
@@ -53,7 +57,7 @@ from pracmln.mln.constants import ALL, HARD
 from pracmln.mln.errors import SatisfiabilityException
 from pracmln.mln.inference.infer import Inference
 
-from . import components, enumeration
+from . import components, definitions, enumeration
 from .grounding import ConjunctionGrounder, NotConjunctiveError
 from .worldspace import Term, UnsupportedEvidence, WorldSpace
 
@@ -126,48 +130,61 @@ class GroundProblem:
         self.split_formulas = 0
         #: soft ground formulas the evidence does not make false (incl. decided true)
         self.compatible_groundings = 0
-        forbidden = self._apply_hard_formulas()
+        #: eliminated hard definitions a <=> phi, as {atom index: phi} (:mod:`.definitions`)
+        self.definitions: dict = {}
+        hard = self._apply_hard_formulas()
         self.formulas: list[tuple[float, Term]] = self._ground_soft_formulas()
-        for term in forbidden:
-            term = self.space.simplify(term)
-            if term == {}:
-                raise SatisfiabilityException("MLN is unsatisfiable: a hard formula is "
-                                              "violated by every world the evidence allows")
-            if term is not None:
+        used = {v for _, term in self.formulas for v in term}
+        found = definitions.find(hard, self.space, used)
+        self.definitions = {atom: phi for atom, (_, phi) in found.items()}
+        eliminated = {id(gf) for gf, _ in found.values()}
+        for gf, _ in hard:
+            if id(gf) in eliminated:
+                continue
+            for term in self._disjoint_terms(self.mrf.mln.logic.negate(gf)):
+                if term == {}:
+                    raise SatisfiabilityException("MLN is unsatisfiable: a hard formula is "
+                                                  "violated by every world the evidence allows")
                 self.formulas.append((-math.inf, term))
         self.queries = [(str(q), self._disjoint_terms(q)) for q in queries]
 
     # -- step 1: evidence and hard formulas ------------------------------------------
 
-    def _apply_hard_formulas(self) -> list[Term]:
-        logic, space = self.mrf.mln.logic, self.space
-        restrictions, forbidden = [], []
+    def _apply_hard_formulas(self) -> list:
+        """Restrict the world space by the hard conjunctions; return the other
+        hard ground formulas (each forbids the worlds of its negation), each
+        with its split into a definition ``a <=> phi`` if it is one."""
+        space, evidence = self.space, self.mrf.evidence
+        restrictions, others = [], []
         for formula in self.mrf.formulas:
             if formula.weight != HARD:
                 continue
-            for gf in formula.itergroundings(self.mrf, simplify=True):
+            biimplication = isinstance(formula, Logic.Biimplication)
+            for gf in formula.itergroundings(self.mrf, simplify=not biimplication):
+                split = None
+                if biimplication:   # recognise a definition before pracmln rewrites it
+                    split = definitions.split_definition(gf, evidence)
+                    gf = gf.simplify(evidence)
                 if isinstance(gf, Logic.TrueFalse):
                     if gf.truth() != 1:
                         raise SatisfiabilityException(
                             f"MLN is unsatisfiable: hard formula {formula} is false given the evidence")
                     continue
                 literals = _conjunction_literals(gf)
-                if literals is not None:
-                    term = space.term(literals)
-                    if term is None:
-                        raise SatisfiabilityException(
-                            f"MLN is unsatisfiable: hard formula {formula} contradicts the evidence")
-                    restrictions.append(term)
-                else:
-                    negated = logic.negate(gf)
-                    forbidden.extend(t for t in (space.term(d) for d in _dnf(negated))
-                                     if t is not None)
+                if literals is None:
+                    others.append((gf, split))
+                    continue
+                term = space.term(literals)
+                if term is None:
+                    raise SatisfiabilityException(
+                        f"MLN is unsatisfiable: hard formula {formula} contradicts the evidence")
+                restrictions.append(term)
         for term in restrictions:
             try:
                 space.restrict(term)
             except ValueError as exc:
                 raise SatisfiabilityException(f"MLN is unsatisfiable: {exc}") from exc
-        return space.disjoint_terms(forbidden)
+        return others
 
     # -- step 2: soft formulas --------------------------------------------------------
 
@@ -211,17 +228,39 @@ class GroundProblem:
                 yield term
 
     def _disjoint_terms(self, formula) -> list[Term]:
-        """A ground formula (a query, a split soft grounding) as pairwise disjoint
-        DNF terms under the evidence."""
-        terms = [self.space.term(d) for d in _dnf(formula)]
+        """A ground formula (a query, a split soft grounding, a negated hard
+        formula) as pairwise disjoint DNF terms under the evidence; a defined
+        atom is replaced by its definition."""
+        terms = [self.space.term(d) for d in self._substitute(_dnf(formula))]
         return self.space.disjoint_terms([t for t in terms if t is not None])
+
+    def _substitute(self, dnf: list[list[tuple[int, bool]]]) -> list[list[tuple[int, bool]]]:
+        """The DNF with each literal on a defined atom replaced by the DNF of
+        its definition (or of the negated definition)."""
+        defined = self.definitions
+        if not defined:
+            return dnf
+        out = []
+        for literals in dnf:
+            expanded = [[]]
+            for atom, positive in literals:
+                if atom in defined:
+                    phi = defined[atom]
+                    parts = _dnf(phi if positive else self.mrf.mln.logic.negate(phi))
+                else:
+                    parts = [[(atom, positive)]]
+                expanded = [e + p for e in expanded for p in parts]
+            out.extend(expanded)
+        return out
 
     # -- steps 3 and 4: components, conditioning and sums --------------------------------
 
     def solve(self, route: str) -> dict:
         tally = components.Tally()
         query_terms = [terms for _, terms in self.queries]
-        log_z, nums = components.solve(self.space, self.formulas, range(len(self.space.kinds)),
+        defined = {self.space.var_of_atom[atom] for atom in self.definitions}
+        variables = [v for v in range(len(self.space.kinds)) if v not in defined]
+        log_z, nums = components.solve(self.space, self.formulas, variables,
                                        query_terms, route, tally)
         if log_z == -math.inf:
             raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the "
@@ -230,6 +269,7 @@ class GroundProblem:
         self.stats = {
             "route": kinds.pop() if len(kinds) == 1 else "mixed",
             "fallback": self.split_formulas > 0,
+            "definitions": len(self.definitions),
             "split_formulas": self.split_formulas,
             "components": len(tally.routes),
             "conditioned": tally.conditioned,

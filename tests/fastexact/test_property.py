@@ -16,6 +16,7 @@ Evidence that contradicts a hard formula must make every method raise.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
@@ -51,10 +52,12 @@ SOFT_CONNECTIVES = ('%s v %s', '%s => %s', '!(%s ^ %s)', '%s <=> %s')
 
 
 @st.composite
-def cases(draw, soft_connectives: bool = False) -> Case:
+def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Case:
     """A random MLN, evidence and queries; with ``soft_connectives`` a soft
     formula of two literals is sometimes a disjunction, implication,
-    negated conjunction or equivalence (FastExact's ``fallback=True``)."""
+    negated conjunction or equivalence (FastExact's ``fallback=True``); with
+    ``definition`` a new predicate ``dfn`` is defined by a hard
+    biimplication (see :func:`definition_formula`) and always queried."""
     ndoms = draw(st.integers(1, 2))
     doms = {'d%d' % i: ['"c%d%d"' % (i, j) for j in range(draw(st.integers(1, 3)))] for i in range(ndoms)}
     preds = []                # (name, argdoms, kind, functional position)
@@ -96,6 +99,12 @@ def cases(draw, soft_connectives: bool = False) -> Case:
         else:
             formulas.append('%s %s' % (repr(draw(weights)), ' ^ '.join(body)))
 
+    if definition:
+        dom, extra = draw(definition_formulas(doms, preds, literal))
+        formulas.extend(extra)
+        preds.append(('dfn', [dom], 'plain', None))
+        used.update(re.findall(r'(\w+)\(', ' '.join(extra)))
+
     # evidence, block by block, consistent with the functional constraints
     evidence, blocks = [], []
     for name, argdoms, kind, pos in preds:
@@ -122,6 +131,8 @@ def cases(draw, soft_connectives: bool = False) -> Case:
     remaining = []
     for kind, atoms, name, key in blocks:
         choice = draw(st.integers(0, 3))
+        if name == 'dfn' and draw(st.integers(0, 3)):
+            choice = 2      # mostly leave the defined atoms open
         if kind == 'plain':
             atom = plain_atom(name, key)
             if choice == 0:
@@ -164,6 +175,8 @@ def cases(draw, soft_connectives: bool = False) -> Case:
             qitems.append(name)
         else:
             qitems.append('%s(%s)' % (name, ','.join(draw(st.sampled_from(doms[d])) for d in argdoms)))
+    if definition:
+        qitems.append(draw(st.sampled_from(['dfn'] + ['dfn(%s)' % c for c in doms[preds[-1][1][0]]])))
     qitems = list(dict.fromkeys(qitems))
 
     decls = []
@@ -174,6 +187,31 @@ def cases(draw, soft_connectives: bool = False) -> Case:
     mln_text = '\n'.join(decls + formulas) + '\n'
     db_text = '\n'.join(['%s = {%s}' % (d, ', '.join(cs)) for d, cs in doms.items()] + evidence) + '\n'
     return Case(mln_text, db_text, ','.join(qitems))
+
+
+@st.composite
+def definition_formulas(draw, doms, preds, literal) -> tuple[str, list[str]]:
+    """``dfn``'s domain and a hard definition of ``dfn(?x)`` by a disjunction,
+    conjunction or existential of random literals, in random orientation and
+    sign; sometimes also a soft formula on ``dfn`` (which keeps FastExact from
+    eliminating it unless the weight is 0 or the evidence decides it)."""
+    dom = draw(st.sampled_from(sorted(doms)))
+    var = '?%sv0' % dom
+    parts = [literal(2)[1] for _ in range(draw(st.integers(1, 3)))]
+    shape = draw(st.sampled_from(['or', 'and', 'exist']))
+    binary = [(name, argdoms) for name, argdoms, *_ in preds if len(argdoms) == 2]
+    if shape == 'exist' and binary:     # dfn(?x) <=> EXIST ?y (p(?x, ?y)), as in meals
+        name, (first, second) = draw(st.sampled_from(binary))
+        head_arg = var if first == dom else draw(st.sampled_from(doms[first]))
+        body = 'EXIST ?%sv1 (%s(%s,?%sv1))' % (second, name, head_arg, second)
+    else:
+        body = (' ^ ' if shape == 'and' else ' v ').join(parts)
+    head = draw(st.sampled_from(['', '!'])) + 'dfn(%s)' % var
+    out = []
+    if draw(st.integers(0, 3)) == 0:
+        out.append('%s dfn(%s) ^ %s' % (repr(draw(weights)), var, literal(2)[1]))
+    out.append(('%s <=> (%s).' % (head, body)) if draw(st.booleans()) else ('(%s) <=> %s.' % (body, head)))
+    return dom, out
 
 
 UNSAT = (OracleUnsatisfiable, SatisfiabilityException)
@@ -240,6 +278,29 @@ def test_fallback_splits_soft_formulas_exactly(route, case):
                        and any(c in line for c in (' v ', ' => ', '!(', ' <=> '))
                        and float(line.split(' ')[0]) != 0]
     assert inf.stats.get('split_formulas', 0) == len(soft_connective), (inf.stats, soft_connective)
+
+
+@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
+@settings(max_examples=200, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                 HealthCheck.function_scoped_fixture])
+@given(case=cases(definition=True))
+def test_definitions_are_eliminated_exactly(route, case):
+    """Hard definitions ``dfn(x) <=> phi`` (eliminated where dfn occurs nowhere
+    else, kept as forbidden terms otherwise): still equal to the oracle,
+    queries on the defined atoms included."""
+    mln = make_mln(case.mln_text)
+    db = make_db(mln, case.db_text)
+    try:
+        ref = oracle(mln, db, case.queries)
+    except UNSAT:
+        with pytest.raises(SatisfiabilityException):
+            query(mln, db, case.queries, route=route)
+        return
+    inf = query(mln, db, case.queries, route=route)
+    assert_same(inf.results, ref.probs, what='FastExact (definitions) vs oracle')
+    lz = inf.stats['log_partition']
+    assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)
 
 
 def test_generator_covers_the_space():
