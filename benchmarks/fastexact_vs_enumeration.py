@@ -18,7 +18,8 @@ Cases
       run with its project's query.conf (mln, db, queries, grammar, logic, cw,
       cw_preds); FastExact gets ``fallback=True``: non-conjunctive soft
       formulas are split into disjoint DNF conjunctions (the stats line says
-      how many), anything else it cannot count is enumerated.
+      how many, and how many hard definitions ``a <=> phi`` were eliminated,
+      as in meals), anything else it cannot count is enumerated.
 
 Each method runs in its own subprocess (``--worker``) on the same .mln/.db
 files, written to a temporary folder, single core, with a timeout per run and
@@ -389,9 +390,10 @@ def main(argv=None):
     for row, fe, en, case in rows:
         if 'stats' in fe:
             s = fe['stats']
-            print('  %-28s components=%s ground_formulas=%s combinations=%s split_formulas=%s ln Z=%s'
+            print('  %-28s components=%s ground_formulas=%s combinations=%s split_formulas=%s '
+                  'definitions=%s ln Z=%s'
                   % (case['name'], s.get('components'), s.get('ground_formulas'), s.get('combinations'),
-                     s.get('split_formulas', 0), s.get('log_partition')))
+                     s.get('split_formulas', 0), s.get('definitions', 0), s.get('log_partition')))
     if args.json:
         with open(args.json, 'w') as f:
             json.dump([{'case': c['name'], 'fastexact': {k: v for k, v in fe.items() if k != 'results'},

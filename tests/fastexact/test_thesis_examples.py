@@ -251,6 +251,71 @@ def test_tweety_matches_enumeration_ask():
     check_stats(inf, ref.log_partition)
 
 
+def _meals_expected(mln_text: str, names: dict) -> dict:
+    """P(consumesAnyIn) and P(usesAnyIn) of meals' query1.db in closed form.
+
+    The example is a Bayesian network written as an MLN: each CPT row is a
+    conjunction with weight logx(p) (pracmln's logx(0) is -100).  Given a
+    person's name, the meal (Breakfast) and takesPartIn, each food g is an
+    independent group: consumesAnyIn(p,g) with weights wc, and for every
+    utensil u usesAnyForIn(p,u,g) with weights wu depending on consumesAnyIn.
+    usesAnyIn(p,u) is true iff some usesAnyForIn(p,u,g) is (a hard
+    definition), so P(usesAnyIn) = 1 - prod_g (1 - P(usesAnyForIn(p,u,g)))."""
+    from pracmln.mln.util import logx
+    weight = {}
+    for line in mln_text.splitlines():
+        if line.startswith('logx('):
+            value, formula = line[len('logx('):].split(') ', 1)
+            weight[formula.strip()] = logx(float(value))
+    domain = {line.split(' = ')[0]: line.split('{')[1].rstrip('}').split(', ')
+              for line in mln_text.splitlines() if ' = {' in line}
+    foods, utensils = domain['objType_g'], domain['domutensilT']
+    expected = {}
+    for person, name in names.items():
+        tail = ' ^ name(p,%s) ^ mealT(m,Breakfast) ^ takesPartIn(p,m)' % name
+
+        def w(formula):
+            return math.exp(weight.get(formula + tail, 0.0))
+
+        log_none = {u: 0.0 for u in utensils}     # ln P(no usesAnyForIn(p,u,g) for any g)
+        for g in foods:
+            sign = {1: '', 0: '!'}
+            uses = {(u, c, x): w('%susesAnyForIn(p,%s,%s,m) ^ %sconsumesAnyIn(p,%s,m)'
+                                 % (sign[x], u, g, sign[c], g))
+                    for u in utensils for c in (0, 1) for x in (0, 1)}
+            mass = {c: w('%sconsumesAnyIn(p,%s,m)' % (sign[c], g))
+                    * math.prod(uses[u, c, 1] + uses[u, c, 0] for u in utensils) for c in (0, 1)}
+            expected['consumesAnyIn(%s,%s,M)' % (person, g)] = mass[1] / (mass[0] + mass[1])
+            for u in utensils:
+                used = sum(mass[c] * uses[u, c, 1] / (uses[u, c, 1] + uses[u, c, 0])
+                           for c in (0, 1)) / (mass[0] + mass[1])
+                log_none[u] += math.log1p(-used)
+        for u in utensils:
+            expected['usesAnyIn(%s,%s,M)' % (person, u)] = -math.expm1(log_none[u])
+    return expected
+
+
+def test_meals_definitions_make_it_countable():
+    """pracmln's meals example with its query.conf (query1.db; consumesAnyIn
+    and usesAnyIn for three persons at one meal): 19,591 formulas over ~450
+    open atoms, far beyond any enumeration.  FastExact eliminates the 27 hard
+    definitions usesAnyIn(p,u,m) <=> EXIST g usesAnyForIn(p,u,g,m), and its
+    answers equal the closed form of the Bayesian network the MLN encodes."""
+    path = _project('meals')
+    with zipfile.ZipFile(path) as z:
+        conf = eval(z.read('query.conf').decode())     # pracmln reads it with eval, too
+        mln_text = z.read('mlns/' + conf['mln']).decode()
+    assert (conf['mln'], conf['db'], conf['queries']) == \
+        ('meals_any_for.mln', 'query1.db', 'consumesAnyIn,usesAnyIn')
+    mln = MLN.load(path + ':' + conf['mln'], grammar=conf['grammar'], logic=conf['logic'])
+    db = Database.load(mln, path + ':' + conf['db'])[0]
+    inf = query(mln, db, conf['queries'])
+    assert inf.stats['definitions'] == 27, inf.stats
+    expected = _meals_expected(mln_text, {'P1': 'Anna', 'P2': 'Bert', 'P3': 'Dorothy'})
+    assert len(expected) == 3 * (13 + 9)
+    assert_same(inf.results, expected)
+
+
 # --------------------------------------------------------------------------- large weights (final design)
 
 FINAL_DESIGN_PREDICATES = "\n".join(FINAL_DESIGN) + "\n"  # listing 4.25
