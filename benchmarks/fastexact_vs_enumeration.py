@@ -25,7 +25,9 @@ Each method runs in its own subprocess (``--worker``) on the same .mln/.db
 files, written to a temporary folder, single core, with a timeout per run and
 an address-space limit (a run that exceeds either is reported, not fatal).
 The time is that of ``MLNQuery(...).run()`` (materialising, grounding and
-inference), without Python start-up and file parsing.  Both methods run with
+inference), without Python start-up and file parsing; each method is run
+until one second has passed, at most five times (each run materialises a
+fresh MLN, so no cache carries over), and the best run counts.  Both methods run with
 ``pracmln_fastexact`` imported -- the compatibility layer pracmln needs on
 Python 3.11, including :mod:`pracmln_fastexact.speedups`, which makes
 pracmln's materialisation and evidence handling faster for both;
@@ -61,6 +63,7 @@ THESIS = {  # reference figures, 2 cores (EnumerationAsk, thesis FastExact), sec
 }
 ABSOLUTE = {'final-500-open3': 0.5, 'final-5000-open3': 5.0}   # FastExact must finish within
 SPEEDUP = 20.0          # where EnumerationAsk takes >= 1 s
+REPEAT_FOR, REPEATS = 1.0, 5   # each method is run until 1 s has passed, at most 5 times; the best counts
 EXAMPLE_SLOWDOWN = 1.5  # pracmln examples: FastExact <= 1.5 x EnumerationAsk
 
 # --------------------------------------------------------------------------- final design (section 4.6)
@@ -240,10 +243,15 @@ def worker(method, casefile):
                       verbose=False, cw=case['cw'], cw_preds=case['cw_preds'])
         if method == 'FastExact':
             params['fallback'] = True
+        times = []
         with np.errstate(all='ignore'):
-            t = time.perf_counter()
-            inf = MLNQuery(**params).run()
-            out['time'] = time.perf_counter() - t
+            while True:   # short runs: the best of a few, as timeit does
+                t = time.perf_counter()
+                inf = MLNQuery(**params).run()
+                times.append(time.perf_counter() - t)
+                if sum(times) >= REPEAT_FOR or len(times) >= REPEATS:
+                    break
+        out['time'], out['runs'] = min(times), len(times)
         try:   # Inference.run() alone, without pracmln's materialize/ground in MLNQuery.run()
             out['infer'] = float(inf._watch['inference'].elapsedtime)
         except Exception:
@@ -385,8 +393,9 @@ def main(argv=None):
     print('targets: final-500-open3 FE <= 0.5 s; final-5000-open3 FE <= 5 s; >= 20x faster than EnumerationAsk '
           'where it takes >= 1 s; every pracmln example FE <= 1.5x EnumerationAsk.')
     print('"timeout" counts as the timeout for the ratio (a lower bound); "EA NaN": EnumerationAsk overflowed.')
-    print('times are MLNQuery.run() (pracmln materialize + ground + inference; the targets use these);'
-          ' "run() EA/FE" is Inference.run() alone.')
+    print('times are MLNQuery.run() (pracmln materialize + ground + inference; the targets use these),'
+          ' the best of up to %d runs within %.0f s; "run() EA/FE" is Inference.run() alone.'
+          % (REPEATS, REPEAT_FOR))
     for row, fe, en, case in rows:
         if 'stats' in fe:
             s = fe['stats']
