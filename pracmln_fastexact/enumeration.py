@@ -75,6 +75,46 @@ def _satisfied(space: WorldSpace, term: Term, axes: dict, reps) -> np.ndarray:
     return np.broadcast_to(mask, shape)
 
 
+def _add_cells(formulas, axes: dict, reps, logw: np.ndarray, forbidden: np.ndarray) -> list:
+    """Add the formulas whose constraints all fix a value (``(True, code)``)
+    to ``logw`` / ``forbidden`` in place and return the others.
+
+    Such a term holds on one class per variable it mentions, i.e. on one
+    cell of the grid of those variables: the formulas are grouped by the
+    variables they mention and their weights added into each group's small
+    grid at once (``numpy.add.at``), which is then broadcast over the rest.
+    """
+    position = [{code: i for i, code in enumerate(r)} for r, _ in reps]
+    groups: dict[tuple, tuple[list, list, list]] = {}
+    rest = []
+    for weight, term in formulas:
+        if not all(c[0] for c in term.values()):
+            rest.append((weight, term))
+            continue
+        key = tuple(sorted(axes[v] for v in term))
+        cells, weights, forbids = groups.setdefault(key, ([], [], []))
+        cell = tuple(position[axes[v]].get(c[1]) for v, c in sorted(term.items(), key=lambda vc: axes[vc[0]]))
+        if None in cell:
+            continue        # a value the evidence rules out: the term never holds
+        (forbids if weight == -math.inf else cells).append(cell)
+        if weight != -math.inf:
+            weights.append(weight)
+    for key, (cells, weights, forbids) in groups.items():
+        view = [1] * logw.ndim
+        for axis in key:
+            view[axis] = logw.shape[axis]
+        small = tuple(logw.shape[axis] for axis in key)
+        if cells:
+            grid = np.zeros(small)
+            np.add.at(grid, tuple(np.array(cells).T), weights)
+            logw += grid.reshape(view)
+        if forbids:
+            grid = np.zeros(small, dtype=bool)
+            grid[tuple(np.array(forbids).T)] = True
+            forbidden |= grid.reshape(view)
+    return rest
+
+
 def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
                         queries: Sequence[Sequence[Term]]):
     """Same contract as :func:`pracmln_fastexact.combination.log_sums`."""
@@ -84,7 +124,7 @@ def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
     axes = {v: i for i, v in enumerate(variables)}
     logw = np.zeros(shape)
     forbidden = np.zeros(shape, dtype=bool)
-    for weight, term in formulas:
+    for weight, term in _add_cells(formulas, axes, reps, logw, forbidden):
         sat = _satisfied(space, term, axes, reps)
         if weight == -math.inf:
             forbidden |= sat
