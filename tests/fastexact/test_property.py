@@ -254,6 +254,24 @@ def test_fastexact_equals_exact_enumeration(route, case):
         assert_same(inf.results, enum, what='FastExact vs EnumerationAsk')
 
 
+def _equals_oracle(case: Case, what: str, **params):
+    """FastExact (``params``) equals the oracle, ln Z included, and returns its
+    inference; on an unsatisfiable case it must raise, and None is returned."""
+    mln = make_mln(case.mln_text)
+    db = make_db(mln, case.db_text)
+    try:
+        ref = oracle(mln, db, case.queries)
+    except UNSAT:
+        with pytest.raises(SatisfiabilityException):
+            query(mln, db, case.queries, **params)
+        return None
+    inf = query(mln, db, case.queries, **params)
+    assert_same(inf.results, ref.probs, what=what)
+    lz = inf.stats['log_partition']
+    assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)
+    return inf
+
+
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
 @settings(max_examples=100, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
@@ -262,18 +280,9 @@ def test_fastexact_equals_exact_enumeration(route, case):
 def test_fallback_splits_soft_formulas_exactly(route, case):
     """With fallback=True, non-conjunctive soft formulas are split into disjoint
     DNF conjunctions: still equal to the oracle on every route."""
-    mln = make_mln(case.mln_text)
-    db = make_db(mln, case.db_text)
-    try:
-        ref = oracle(mln, db, case.queries)
-    except UNSAT:
-        with pytest.raises(SatisfiabilityException):
-            query(mln, db, case.queries, route=route, fallback=True)
+    inf = _equals_oracle(case, 'FastExact (split) vs oracle', route=route, fallback=True)
+    if inf is None:
         return
-    inf = query(mln, db, case.queries, route=route, fallback=True)
-    assert_same(inf.results, ref.probs, what='FastExact (split) vs oracle')
-    lz = inf.stats['log_partition']
-    assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)
     soft_connective = [line for line in case.mln_text.splitlines() if not line.endswith('.')
                        and any(c in line for c in (' v ', ' => ', '!(', ' <=> '))
                        and float(line.split(' ')[0]) != 0]
@@ -289,18 +298,7 @@ def test_definitions_are_eliminated_exactly(route, case):
     """Hard definitions ``dfn(x) <=> phi`` (eliminated where dfn occurs nowhere
     else, kept as forbidden terms otherwise): still equal to the oracle,
     queries on the defined atoms included."""
-    mln = make_mln(case.mln_text)
-    db = make_db(mln, case.db_text)
-    try:
-        ref = oracle(mln, db, case.queries)
-    except UNSAT:
-        with pytest.raises(SatisfiabilityException):
-            query(mln, db, case.queries, route=route)
-        return
-    inf = query(mln, db, case.queries, route=route)
-    assert_same(inf.results, ref.probs, what='FastExact (definitions) vs oracle')
-    lz = inf.stats['log_partition']
-    assert abs(lz - ref.log_partition) <= TOL * max(1.0, abs(ref.log_partition)), (lz, ref.log_partition)
+    _equals_oracle(case, 'FastExact (definitions) vs oracle', route=route)
 
 
 def test_generator_covers_the_space():
