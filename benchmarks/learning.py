@@ -1,6 +1,7 @@
 """Learning speed of memory_builder (issue 4 item 10); run on demand:
 
     .venv/bin/python benchmarks/learning.py [--episodes 100] [--tasks-per-episode 60] [--sizes 10,100,1000]
+    .venv/bin/python benchmarks/learning.py --real [DIR]     # the public real logs (default ../shared/reallogs/semrec)
 
 1. Tasks learned per second: ``learn()`` of generated episodes (log_writer)
    into a new memory -- OWL parse, task tree, join, normalisation, counting,
@@ -10,6 +11,10 @@
 2. The cost of adding one episode to memories of 10, 100 and 1,000 episodes,
    split into the in-memory update (``Memory.add_episode``; target:
    independent of the memory size) and regenerating the files (``save``).
+
+With ``--real`` it learns the public semrec runs instead (issue 12 item 6):
+per run the OWL tasks, the tasks learned, their formulas and unresolved
+designator links, then all runs together with one process and one per core.
 """
 from __future__ import annotations
 
@@ -72,14 +77,46 @@ def make_episode(seed: int, tasks: int) -> Episode:
     return ep
 
 
+def real_logs(folder: Path) -> None:
+    """Issue 12 item 6: what each real run gives, and tasks per second for all of them."""
+    owls = sorted(folder.glob("*/*.owl"))
+    if not owls:
+        raise SystemExit(f"no */*.owl under {folder}")
+    owl_tasks = {owl: len(owl_reader.read_owl(owl).tasks) for owl in owls}
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"{'run':32} {'OWL tasks':>9} {'learned':>8} {'formulas':>8} {'unresolved links':>16}")
+        for owl in owls:
+            summary = learn([owl], Path(tmp) / owl.parent.name, jobs=1)
+            print(f"{owl.parent.name:32} {owl_tasks[owl]:9d} {summary.tasks:8d} "
+                  f"{summary.stats['formulas']:8d} {summary.unresolved_designators:16d}")
+        total = sum(owl_tasks.values())
+        print(f"all {len(owls)} runs, {total} OWL tasks, into a new memory:")
+        rates = {}
+        for jobs in (1, default_jobs()):
+            start = time.perf_counter()
+            summary = learn(owls, Path(tmp) / f"all-{jobs}", jobs=jobs)
+            elapsed = time.perf_counter() - start
+            rates[jobs] = total / elapsed
+            print(f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s, "
+                  f"{summary.tasks / elapsed:,.0f} learned tasks/s ({summary.tasks} tasks, "
+                  f"{summary.stats['formulas']} formulas, {summary.unresolved_designators} unresolved links)"
+                  + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else ""))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--real", nargs="?", const=str(Path(__file__).resolve().parents[2] / "shared" / "reallogs"
+                                                       / "semrec"), metavar="DIR",
+                        help="learn the public real logs in DIR instead (default ../shared/reallogs/semrec)")
     parser.add_argument("--tasks-per-episode", type=int, default=60)
     parser.add_argument("--episodes", type=int, default=100,
                         help="episodes for the throughput run (100: a few seconds, so that starting "
                              "the worker processes and writing the memory are amortised)")
     parser.add_argument("--sizes", default="10,100,1000")
     args = parser.parse_args()
+    if args.real:
+        real_logs(Path(args.real))
+        return
     sizes = [int(s) for s in args.sizes.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

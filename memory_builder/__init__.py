@@ -3,7 +3,7 @@
 Public API::
 
     learn(paths, memory_dir, *, constant=None, keep_goal_perform=False,
-          on_error="skip", progress=False) -> LearnSummary
+          on_error="skip", progress=False, jobs=None, strict=False) -> LearnSummary
     learn_sources([EpisodeSource(owl, designators_or_uri)], memory_dir, ...) -> LearnSummary
     Memory.open(memory_dir) -> Memory      # NotAMemoryError if there is none
     merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
@@ -14,9 +14,10 @@ import pracmln_fastexact  # noqa: F401  (applies the pracmln compatibility layer
 from .designator import Designator
 from .errors import LogError, MemoryFormatError, NotAMemoryError
 from .escaping import quote, unquote
-from .learn import EpisodeSkipped, EpisodeSource, LearnSummary, find_episodes, learn, learn_sources
+from .learn import (EpisodeSkipped, EpisodeSource, LearnSummary, UnresolvedDesignators, find_episodes, learn,
+                    learn_sources)
 from .memory import Memory, merge
 
 __all__ = ["Designator", "EpisodeSkipped", "EpisodeSource", "LearnSummary", "LogError", "Memory",
-           "MemoryFormatError", "NotAMemoryError", "find_episodes", "learn", "learn_sources", "merge",
-           "quote", "unquote"]
+           "MemoryFormatError", "NotAMemoryError", "UnresolvedDesignators", "find_episodes", "learn",
+           "learn_sources", "merge", "quote", "unquote"]

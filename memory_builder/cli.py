@@ -7,27 +7,30 @@ import sys
 import warnings
 
 from .errors import LogError, MemoryFormatError, NotAMemoryError
-from .learn import EpisodeSkipped, learn
+from .learn import EpisodeSkipped, UnresolvedDesignators, learn
 from .memory import Memory
 
 
 def _learn(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", EpisodeSkipped)  # reported below, once each
+        warnings.simplefilter("ignore", UnresolvedDesignators)
         try:
             summary = learn(args.episodes, args.memory, constant=args.constant,
                             keep_goal_perform=args.keep_goal_perform,
                             on_error="abort" if args.abort_on_error else "skip",
-                            progress=sys.stderr.isatty(), jobs=args.jobs)
+                            progress=sys.stderr.isatty(), jobs=args.jobs, strict=args.strict)
         except (LogError, NotAMemoryError, MemoryFormatError, ValueError) as exc:
             print(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
     for source, problem in summary.failed:
         print(f"warning: skipped {problem}", file=sys.stderr)
+    for notice in summary.notices:
+        print(f"note: {notice}", file=sys.stderr)
     if args.verbose:
         for warning in summary.warnings:
             print(f"warning: {warning}", file=sys.stderr)
-    print(summary.line())
+    print(json.dumps(summary.to_json(), sort_keys=True) if args.json else summary.line())
     return 1 if summary.failed else 0
 
 
@@ -42,7 +45,8 @@ def _info(args: argparse.Namespace) -> int:
     else:
         largest = "-" if stats["largest_weight"] is None else f"{stats['largest_weight']:.3f}"
         print(f"{args.memory}: {stats['episodes']} episodes, {stats['tasks']} tasks, "
-              f"{stats['designators']} designators, {stats['formulas']} formulas "
+              f"{stats['designators']} designators ({stats['unresolved_designators']} links "
+              f"unresolved), {stats['formulas']} formulas "
               f"({stats['taskless_formulas']} task-less), c = {stats['constant']:g}"
               f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}")
     return 0
@@ -60,9 +64,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="keep GOAL-PERFORM tasks (thesis table 7.4)")
     p.add_argument("--abort-on-error", action="store_true",
                    help="abort (memory unchanged) instead of skipping unreadable episodes")
+    p.add_argument("--strict", action="store_true",
+                   help="treat an episode with an unresolved designator link (no or conflicting "
+                        "documents) as unreadable instead of learning it without that designator")
     p.add_argument("--jobs", type=int, metavar="N",
                    help="worker processes reading episodes (default: one per core)")
     p.add_argument("-v", "--verbose", action="store_true", help="print every reader warning")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(handler=_learn)
     p = subparsers.add_parser("info", help="summarise a memory")
     p.add_argument("--memory", required=True, metavar="DIR")

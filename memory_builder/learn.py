@@ -5,7 +5,10 @@ episode is read OWL -> task tree -> drop task contexts -> join designators ->
 normalise values -> count formula keys; all episodes are read before the
 memory is locked, and the memory is only written when every requested
 episode has been read (or skipped with a warning, ``on_error="skip"``), so
-bad input never changes a memory.  Many episodes are read by worker
+bad input never changes a memory.  A designator link without a document (or
+with conflicting ones) costs only itself: the episode is learned with
+everything else and the unresolved links are counted, one warning per
+episode; ``strict=True`` skips such episodes instead (issue 12).  Many episodes are read by worker
 processes, one per core (rdflib's RDF/XML parser is most of the time); the
 memory is updated in the order the episodes were given, so the result does
 not depend on the number of workers.
@@ -27,9 +30,10 @@ from tqdm import tqdm
 from .designator_reader import Pairs, index_documents, read_bson, read_json_lines, read_mongodb
 from .errors import LogError
 from .memory import EpisodeRecord, Memory
+from .format_check import check_cram_log
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
 from .owl_reader import read_owl
-from .task_tree import attach_designators, build_tree, iter_tasks
+from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
 from .training import count_formulas
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
@@ -39,6 +43,11 @@ PARALLEL_THRESHOLD = 8   # episodes; fewer are read in this process
 
 class EpisodeSkipped(UserWarning):
     """An episode could not be read and was left out (``on_error="skip"``)."""
+
+
+class UnresolvedDesignators(UserWarning):
+    """An episode was learned without some of its designators (no document, or
+    conflicting ones); one warning per episode."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +67,8 @@ class EpisodeResult:
     task_counts: Counter
     taskless_counts: Counter
     warnings: list[str]
+    #: what a user must hear even without ``--verbose``: unresolved designators
+    notices: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -69,17 +80,28 @@ class LearnSummary:
     already_known: list[str] = field(default_factory=list)
     failed: list[tuple[str, str]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    notices: list[str] = field(default_factory=list)
     tasks: int = 0
     databases: int = 0
+    unresolved_designators: int = 0
     stats: dict = field(default_factory=dict)
 
     def line(self) -> str:
         """The one-line summary of the CLI."""
         s = self.stats
         return (f"learned {len(self.learned)} episode(s) ({self.tasks} tasks, {self.databases} training "
-                f"databases), {len(self.already_known)} already known, {len(self.failed)} skipped; "
+                f"databases, {self.unresolved_designators} unresolved designator links), "
+                f"{len(self.already_known)} already known, {len(self.failed)} skipped; "
                 f"memory {self.memory_dir}: {s.get('episodes', 0)} episodes, {s.get('formulas', 0)} formulas, "
                 f"c = {s.get('constant', 0):g}")
+
+    def to_json(self) -> dict:
+        """The summary as one JSON object (``robot-memory learn --json``)."""
+        return {"memory": self.memory_dir, "learned": self.learned, "already_known": self.already_known,
+                "skipped": [{"episode": source, "problem": problem} for source, problem in self.failed],
+                "tasks": self.tasks, "training_databases": self.databases,
+                "unresolved_designators": self.unresolved_designators,
+                "notices": self.notices, "warnings": self.warnings, "stats": self.stats}
 
 
 def _next_to(owl: Path) -> Path | None:
@@ -128,36 +150,64 @@ class DocumentCache:
 def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
     digest = hashlib.sha256(owl.read_bytes())
     for ident in sorted(ids):
-        digest.update(b"\0" + ident.encode() + b"\0" + repr([d["designator"] for d in index[ident]]).encode())
+        digest.update(b"\0" + ident.encode() + b"\0"
+                      + repr([d["designator"] for d in index.get(ident, [])]).encode())
     return digest.hexdigest()
+
+
+def _unresolved_notices(owl: Path, source: EpisodeSource, unresolved: list[Unresolved],
+                        links: int) -> list[str]:
+    """One notice for the episode, plus one per designator with conflicting documents."""
+    if source.designators is None:
+        return [f"{owl}: no designator documents ({' or '.join(DESIGNATOR_FILES)} next to it): "
+                f"its {links} designator links are unresolved; learned from the OWL file alone"]
+    missing = sum(u.problem == NO_DOCUMENT for u in unresolved)
+    conflicting = sorted({u.ident: u.problem for u in unresolved if u.problem != NO_DOCUMENT}.items())
+    notices = [f"{owl}: {len(unresolved)} of {links} designator links unresolved ({missing} without a "
+               f"document in {source.designators}, {len(unresolved) - missing} with conflicting ones); "
+               "learned without them"]
+    notices += [f"{owl}: designator {ident}: {problem}; left unresolved" for ident, problem in conflicting]
+    return notices
 
 
 def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
                  contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-                 cache: DocumentCache | None = None) -> EpisodeResult:
-    """One episode's formula counts; :class:`LogError` if it cannot be learned."""
+                 cache: DocumentCache | None = None, strict: bool = False) -> EpisodeResult:
+    """One episode's formula counts; :class:`LogError` if it cannot be learned
+    (with ``strict``, also if a designator link cannot be resolved)."""
     owl = Path(source.owl)
     try:
         log = read_owl(owl)
-        roots = filter_tasks(build_tree(log), dropped_contexts(keep_goal_perform, contexts))
-        ids = {ident for task in iter_tasks(roots) for _, ident in task.designator_links}
+        check_cram_log(log)
+        dropped = dropped_contexts(keep_goal_perform, contexts)
+        roots = filter_tasks(build_tree(log), dropped, log.warnings)
+        if not roots:
+            raise LogError(owl, "task tree", f"none of its {len(log.tasks)} tasks is left after dropping the "
+                           f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn")
+        links = [ident for task in iter_tasks(roots) for _, ident in task.designator_links]
+        ids = set(links)
         index: dict[str, list[Pairs]] = {}
-        if ids:
-            if source.designators is None:
-                raise LogError(owl, "designator documents",
-                               f"the episode links designators but none of {', '.join(DESIGNATOR_FILES)} is next to it")
+        if ids and source.designators is not None:
             index, problems = (cache or DocumentCache()).index(source.designators, ids)
             log.warnings += problems
-        attach_designators(roots, index, str(owl), log.warnings)
+        unresolved = attach_designators(roots, index, str(owl), log.warnings)
+        if unresolved and strict:
+            first = unresolved[0]
+            problem = (f"no designator documents: none of {', '.join(DESIGNATOR_FILES)} is next to it"
+                       if source.designators is None else first.problem)
+            raise LogError(owl, f"designator {first.ident} of task {first.task}",
+                           f"{problem} ({len(unresolved)} unresolved link(s); strict mode)")
+        notices = _unresolved_notices(owl, source, unresolved, len(links)) if unresolved else []
         normalise_values(roots)
         task_counts, taskless_counts = count_formulas(roots)
         tasks = list(iter_tasks(roots))
         record = EpisodeRecord(hash=_hash(owl, index, ids), source=str(owl), tasks=len(tasks),
                                designators=sum(len(t.parameters) for t in tasks),
-                               databases=sum(task_counts.values()), warnings=len(log.warnings))
+                               databases=sum(task_counts.values()), warnings=len(log.warnings) + len(notices),
+                               unresolved=len(unresolved))
     except OSError as exc:
         raise LogError(owl, "file", f"cannot read ({exc})") from exc
-    return EpisodeResult(record, task_counts, taskless_counts, log.warnings)
+    return EpisodeResult(record, task_counts, taskless_counts, log.warnings, notices)
 
 
 def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -> EpisodeResult | LogError:
@@ -203,16 +253,17 @@ def read_episodes(sources: list[EpisodeSource], options: dict,
 def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, constant: float | None = None,
                   keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
                   contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-                  jobs: int | None = None) -> LearnSummary:
+                  jobs: int | None = None, strict: bool = False) -> LearnSummary:
     """Learn explicit sources (designators given per episode, or a MongoDB URI);
-    ``jobs`` worker processes read them (default: one per core)."""
+    ``jobs`` worker processes read them (default: one per core); ``strict``
+    treats an unresolved designator link as an unreadable episode."""
     if on_error not in ("skip", "abort"):
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
     if constant is not None and not constant > 0:
         raise ValueError(f"the constant c must be positive, not {constant!r}")
     summary = LearnSummary(str(memory_dir))
     results = []
-    options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts}
+    options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
     read = read_episodes(sources, options, jobs)
     bar = tqdm(zip(sources, read), total=len(sources), desc="learning", unit="episode",
                disable=not progress or len(sources) < PROGRESS_THRESHOLD)
@@ -242,6 +293,10 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
                 summary.learned.append(result.record.source)
                 summary.tasks += result.record.tasks
                 summary.databases += result.record.databases
+                summary.unresolved_designators += result.record.unresolved
+                summary.notices += result.notices
+                if result.notices:
+                    warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=2)
                 changed = True
             else:
                 summary.already_known.append(result.record.source)
@@ -256,9 +311,11 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
 
 def learn(paths: Iterable[str | Path], memory_dir: str | Path, *, constant: float | None = None,
           keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
-          jobs: int | None = None) -> LearnSummary:
+          jobs: int | None = None, strict: bool = False) -> LearnSummary:
     """Learn OWL files, episode folders or directories of them into ``memory_dir``
-    (created if needed); designators are read from the files next to each OWL file."""
+    (created if needed); designators are read from the files next to each OWL
+    file, and an episode without them is learned from its OWL alone (unless
+    ``strict``)."""
     return learn_sources(find_episodes(paths), memory_dir, constant=constant,
                          keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress,
-                         jobs=jobs)
+                         jobs=jobs, strict=strict)

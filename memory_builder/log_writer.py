@@ -11,6 +11,7 @@ with ``log.owl`` (semrec-style RDF/XML, spec §1.1/§1.9), ``logged_designators.
     ep.attach(grasp, action, role="designator")            # role = OWL property local name
     ep.fail(grasp, "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE", time=12.0)
     ep.catch(goal, grasp)                                  # caughtFailure on the handler
+    ep.annotate(grasp, "ARM", "LEFT")                       # semrec's annotated parameter
     ep.end_task(grasp, end=12.5)
     ep.end_task(goal, end=20.0, success=True)
     ep.write(folder)
@@ -24,7 +25,14 @@ with ``log.owl`` (semrec-style RDF/XML, spec §1.1/§1.9), ``logged_designators.
   designators as pair documents with ``_DESIGNATOR_TYPE`` and
   ``_DESIGNATOR_MEMORY_ADDRESS``), or keyed with ``keyed_parameters=True``.
 * ``attach(..., poses={"POSE": PoseStamped(...)})`` adds pose stamped
-  documents to an attached (keyed) designator.
+  documents to an attached (keyed) designator; ``begin_task(...,
+  poses={"?OBJ": {"POSE": PoseStamped(...)}})`` adds them to a goal parameter
+  designator (a perception result carries its pose so).
+* ``annotate(task, name, value)`` writes an annotated parameter as semrec
+  does: a plain literal ``<knowrob:NAME>value</knowrob:NAME>`` on the task,
+  ``annotatedParameterType`` entries for it and its ``_time_created``, and a
+  ``parameterAnnotation`` link to a designator individual that has no
+  document; the file's ``AnnotationInformation`` lists every name.
 * Tasks without ``end_task`` get the empty end time point ``timepoint_`` (Q3).
 
 Deterministic: IDs (16 / 14 alphanumerics), ObjectIds and memory addresses
@@ -35,6 +43,7 @@ from __future__ import annotations
 
 import json
 import random
+import re
 import string
 import struct
 from dataclasses import dataclass, field
@@ -62,6 +71,7 @@ TASK_CLASSES = {"GOAL-ACHIEVE": "CRAMAchieve", "GOAL-PERCEIVE-OBJECT": "CRAMPerc
                 "UIMA-PERCEIVE": "UIMAPerception", "AT-LOCATION": "AtLocation",
                 "PERFORM-ACTION-DESIGNATOR": "PerformActionDesignator"}
 RECORDED = datetime(2023, 11, 14, 22, 13, 30, tzinfo=timezone.utc)
+_XML_NAME = re.compile(r"[A-Za-z_][\w.-]*")
 
 
 @dataclass(frozen=True)
@@ -95,6 +105,7 @@ class _Task:
     links: list[tuple[str, str]] = field(default_factory=list)
     failures: list[tuple[str, str, float]] = field(default_factory=list)
     caught: list[str] = field(default_factory=list)
+    annotations: list[tuple[str, str, str]] = field(default_factory=list)  # name, value, designator ID
 
 
 def _time_point(seconds: float | None) -> str:
@@ -122,7 +133,7 @@ class Episode:
     # -- building ------------------------------------------------------------
     def begin_task(self, context: str, start: float, parent: str | None = None,
                    goal_pattern: list | None = None, parameters: dict[str, ParameterValue] | None = None,
-                   keyed_parameters: bool = False) -> str:
+                   keyed_parameters: bool = False, poses: dict[str, dict[str, PoseStamped]] | None = None) -> str:
         """Start a plan context; with ``goal_pattern`` a task-details designator is attached."""
         ident = f"{TASK_CLASSES.get(context, 'CRAMAction')}_{self._alnum(16)}"
         task = _Task(ident, context, start, parent)
@@ -132,11 +143,12 @@ class Episode:
             atoms = " ".join(_atoms(goal_pattern))
             if context == "GOAL-ACHIEVE":
                 task.goal_context = f"({atoms})"
-            params = parameters or {}
+            params, extra = parameters or {}, poses or {}
             if keyed_parameters:
-                encoded = Pairs((k, self._keyed_value(v)) for k, v in params.items())
+                encoded = Pairs((k, self._keyed_value(v, extra.get(k, {}))) for k, v in params.items())
             else:
-                encoded = Pairs(("", Pairs([("", k), ("", self._list_value(v))])) for k, v in params.items())
+                encoded = Pairs(("", Pairs([("", k), ("", self._list_value(v, extra.get(k, {})))]))
+                                for k, v in params.items())
             name = context[5:] if context.startswith("GOAL-") else context
             description = [("NAME", name), ("PATTERN", _list(goal_pattern)), ("PARAMETERS", encoded),
                            ("BODY-CODE", Pairs([("", Pairs([("", "PROGN")]))]))]
@@ -159,6 +171,14 @@ class Episode:
         index = max(len(self.tasks[failed_task].failures) - 1, 0)
         self.tasks[handler].caught.append(f"{failed_task}_failure_{index}")
 
+    def annotate(self, task: str, name: str, value: str) -> None:
+        """An annotated parameter ``name = value`` of ``task`` (module docstring)."""
+        if not _XML_NAME.fullmatch(name):
+            raise ValueError(f"an annotated parameter's name must be an XML name, not {name!r}")
+        ident = f"object_{self._alnum(14)}"
+        self.tasks[task].annotations.append((name, str(value), ident))
+        self._designator_ids.append(ident)
+
     def end_task(self, task: str, end: float, success: bool = True) -> None:
         self.tasks[task].end, self.tasks[task].success = end, success
 
@@ -176,15 +196,17 @@ class Episode:
         self._designator_ids.append(ident)
         return ident
 
-    def _keyed_value(self, value: ParameterValue) -> Any:
+    def _keyed_value(self, value: ParameterValue, poses: dict[str, PoseStamped] | None = None) -> Any:
         if isinstance(value, Designator):
             return Pairs([(k, self._keyed_value(v)) for k, v in value.properties]
+                         + [(k, pose.document()) for k, pose in (poses or {}).items()]
                          + [("_DESIGNATOR_TYPE", value.kind.upper()), ("_DESIGNATOR_MEMORY_ADDRESS", self._address())])
         return value.document() if isinstance(value, PoseStamped) else value
 
-    def _list_value(self, value: ParameterValue) -> Any:
+    def _list_value(self, value: ParameterValue, poses: dict[str, PoseStamped] | None = None) -> Any:
         if isinstance(value, Designator):
             pairs = [(k, self._list_value(v)) for k, v in value.properties]
+            pairs += [(k, pose.document()) for k, pose in (poses or {}).items()]
             pairs += [("_DESIGNATOR_TYPE", value.kind.upper()), ("_DESIGNATOR_MEMORY_ADDRESS", self._address())]
             return Pairs(("", Pairs([("", k), ("", v)])) for k, v in pairs)
         return value.document() if isinstance(value, PoseStamped) else value
@@ -236,6 +258,10 @@ class Episode:
                 failures.append((f"{ident}_failure_0", task.failures))
             body += [link("caughtFailure", caught) for caught in task.caught]
             body += [link(role, target) for role, target in task.links]
+            for name, value, designator in task.annotations:
+                body += [f"<knowrob:{name}>{escape(value)}</knowrob:{name}>", literal("annotatedParameterType", name),
+                         f"<knowrob:_time_created>{task.start:.3f}</knowrob:_time_created>",
+                         literal("annotatedParameterType", "_time_created"), link("parameterAnnotation", designator)]
             individual(ident, TASK_CLASSES.get(task.context, "CRAMAction"), body)
         for ident in self._designator_ids:
             individual(ident, "CRAMDesignator", [])
@@ -252,6 +278,10 @@ class Episode:
         for time in sorted(times):
             individual(time, "TimePoint", [])
         individual(f"RobotExperiment_{self._alnum(16)}", "RobotExperiment", experiment)
+        names = sorted({name for t in self.tasks.values() for name, _, _ in t.annotations})
+        if names:
+            individual(f"AnnotationInformation_{self._alnum(16)}", "AnnotationInformation",
+                       [literal("annotatedParameterType", n) for n in names + ["_time_created"]])
         out.append("</rdf:RDF>")
         return "\n".join(out) + "\n"
 
@@ -298,6 +328,8 @@ class Goal:
     parameters: dict
     failure: str | None = None
     context: str = "GOAL-ACHIEVE"
+    #: pose stamped properties per parameter, e.g. ``{"?OBJ": {"POSE": PoseStamped("map")}}``
+    poses: dict = field(default_factory=dict)
 
 
 def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
@@ -308,7 +340,7 @@ def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
     for goal in goals:
         handler = ep.begin_task("WITH-FAILURE-HANDLING", start=t)
         task = ep.begin_task(goal.context, start=t + 0.1, parent=handler,
-                             goal_pattern=goal.pattern, parameters=goal.parameters)
+                             goal_pattern=goal.pattern, parameters=goal.parameters, poses=goal.poses)
         if goal.failure:
             ep.fail(task, goal.failure, time=t + 0.5)
             ep.catch(handler, task)

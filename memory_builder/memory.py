@@ -55,6 +55,8 @@ class EpisodeRecord:
     designators: int
     databases: int
     warnings: int
+    #: designator links learned without their document (issue 12); 0 in memories before it
+    unresolved: int = 0
 
 
 def write_atomic(path: Path, data: bytes) -> None:
@@ -193,6 +195,7 @@ class Memory:
             "episodes": len(self.episodes),
             "tasks": sum(e.tasks for e in self.episodes.values()),
             "designators": sum(e.designators for e in self.episodes.values()),
+            "unresolved_designators": sum(e.unresolved for e in self.episodes.values()),
             "training_databases": sum(self.task_counts.values()),
             "formulas": len(self.task_counts),
             "taskless_formulas": len(self.taskless_counts),
@@ -212,7 +215,8 @@ class Memory:
                  f"// weights: c + ln(count) with c = {c:g}", "", "// predicate declarations"]
         lines += TASKLESS_PREDICATES if taskless else PREDICATES
         lines += ["", "// formulas"]
-        lines += [f"{weight(n, c):.6f} {text}" for text, _, n in self._rows(taskless)]
+        # full precision (shortest round-trip repr): probabilities follow the counts to 1e-9
+        lines += [f"{weight(n, c)!r} {text}" for text, _, n in self._rows(taskless)]
         return "\n".join(lines) + "\n"
 
     def db_text(self, taskless: bool = False) -> str:

@@ -25,17 +25,33 @@ def dropped_contexts(keep_goal_perform: bool = False,
     return frozenset(chosen)
 
 
-def filter_tasks(roots: list[Task], dropped: frozenset[str]) -> list[Task]:
+def filter_tasks(roots: list[Task], dropped: frozenset[str],
+                 warnings: list[str] | None = None) -> list[Task]:
     """Spec §5.7: remove dropped tasks; their children take their place, in order.
-    A removed task's designators and failure go with it."""
+    A removed task's designators and failure go with it; its annotated
+    parameters move to its nearest kept ancestor (semrec logs them on the
+    innermost context, often a ``WITH-FAILURE-HANDLING`` inside the plan they
+    describe).  Annotations of a dropped root are lost, with a warning."""
+    kept, lifted = _filter(roots, dropped)
+    if lifted and warnings is not None:
+        warnings.append(f"{len(lifted)} annotated parameter set(s) of dropped root tasks have no "
+                        "kept ancestor; not learned")
+    return kept
+
+
+def _filter(tasks: list[Task], dropped: frozenset[str]) -> tuple[list[Task], list[Designator]]:
+    """The kept tasks of one level, and the annotations their dropped tasks pass up."""
     kept: list[Task] = []
-    for task in roots:
-        task.children = filter_tasks(task.children, dropped)
+    lifted: list[Designator] = []
+    for task in tasks:
+        task.children, from_below = _filter(task.children, dropped)
         if task.context.upper() in dropped:
             kept.extend(task.children)
+            lifted += task.annotations + from_below
         else:
+            task.annotations += from_below
             kept.append(task)
-    return kept
+    return kept, lifted
 
 
 def normalise_text(text: str) -> str:

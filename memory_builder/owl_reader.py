@@ -5,6 +5,15 @@ namespace (§1.2, Q10); tasks are the subjects with a ``taskContext`` literal
 (§1.3).  A file that is not well-formed is repaired once (Q4 unescaped ``<``
 and ``&`` in literals, Q6 undeclared entities and prefixes) and marked
 ``repaired``.
+
+Beyond the thesis, the reader keeps what the OWL itself knows about a task
+when no designator document is available (issue 12): the ``goalContext``
+literal, and semrec's *annotated parameters* -- plain literals on a task whose
+property names are listed by ``knowrob:annotatedParameterType`` (on the task
+or on the file's ``AnnotationInformation`` individual), e.g.
+``<knowrob:ARM>LEFT</knowrob:ARM>``.  Book-keeping names starting with ``_``
+(``_time_created``) are not parameters; a leading ``parameter-`` is not part
+of the key (``parameter-OBJECT`` -> ``OBJECT``).  See docs/real-logs.md.
 """
 from __future__ import annotations
 
@@ -24,6 +33,9 @@ STRUCTURE_PROPERTIES = frozenset({"subAction", "nextAction", "previousAction", "
 DESIGNATOR_CLASSES = frozenset({"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator",
                                 "CRAMLocationDesignator", "CRAMHumanDesignator"})
 IGNORED_CLASSES = frozenset({"NamedIndividual", "namedIndividual"})
+#: semrec's property for the designators of annotated parameters (spec §1.7); a
+#: task whose annotations are literals has them twice, so these links are not looked up
+ANNOTATION_LINK = "parameterAnnotation"
 DESIGNATOR_ID = re.compile(r"^(action|object|location|human|designator)_[0-9A-Za-z]+$")
 KNOWN_ENTITIES = {"knowrob_cram": "http://knowrob.org/kb/knowrob_cram.owl#"}
 
@@ -59,6 +71,8 @@ class RawTask:
     caught_failures: list[str] = field(default_factory=list)
     #: ``(property local name, designator ID)``, e.g. ``("designator", "action_…")``.
     designator_links: list[tuple[str, str]] = field(default_factory=list)
+    #: annotated parameters ``(key, text)`` in file order of their names, e.g. ``("ARM", "LEFT")``
+    annotations: list[tuple[str, str]] = field(default_factory=list)
 
 
 @dataclass
@@ -80,6 +94,10 @@ class OwlLog:
     designators: set[str]
     warnings: list[str] = field(default_factory=list)
     repaired: bool = False
+    #: what the file looks like, for telling look-alike formats apart (:mod:`format_check`):
+    #: individuals per class, and the namespaces of classes and typed individuals
+    classes: dict[str, int] = field(default_factory=dict)
+    namespaces: set[str] = field(default_factory=set)
 
 
 _LITERAL_ELEMENT = re.compile(r"(<([\w.-]+:[\w.-]+)\b[^<>]*?rdf:datatype=\"[^\"]*\"[^<>]*>)(.*?)(</\2\s*>)",
@@ -156,6 +174,23 @@ def _knowrob(predicate: URIRef) -> str | None:
     return None
 
 
+def _namespace(iri: str) -> str:
+    return iri.rsplit("#", 1)[0] + "#" if "#" in iri else iri.rsplit("/", 1)[0] + "/"
+
+
+def _annotation_key(name: str) -> str:
+    return name[len("parameter-"):] if name.startswith("parameter-") and len(name) > 10 else name
+
+
+def _annotations(triples, listed: set[str]) -> list[tuple[str, str]]:
+    """The task's annotated parameters (module docstring), sorted by key and value."""
+    names = {str(o) for prop, _, o in triples if prop == "annotatedParameterType" and isinstance(o, Literal)}
+    names = {n for n in names | listed if n and not n.startswith("_")}
+    found = [(_annotation_key(prop), str(o)) for prop, _, o in triples
+             if prop in names and isinstance(o, Literal)]
+    return sorted(set(found))
+
+
 def read_owl(path: str | Path) -> OwlLog:
     """Read one semrec OWL file (spec §1); raises :class:`LogError` if unreadable."""
     path = Path(path)
@@ -163,6 +198,8 @@ def read_owl(path: str | Path) -> OwlLog:
     tasks: dict[str, RawTask] = {}
     by_subject: dict[str, list[tuple[str | None, URIRef, object]]] = {}
     classes: dict[str, set[str]] = {}
+    class_counts: dict[str, int] = {}
+    namespaces: set[str] = set()
     rdf_type = RDF.type
     for s, p, o in graph:
         if not isinstance(s, URIRef):
@@ -170,7 +207,10 @@ def read_owl(path: str | Path) -> OwlLog:
         name = local_name(str(s))
         if p == rdf_type:
             if isinstance(o, URIRef) and local_name(str(o)) not in IGNORED_CLASSES:
-                classes.setdefault(name, set()).add(local_name(str(o)))
+                cls = local_name(str(o))
+                classes.setdefault(name, set()).add(cls)
+                class_counts[cls] = class_counts.get(cls, 0) + 1
+                namespaces.update((_namespace(str(o)), _namespace(str(s))))
             continue
         by_subject.setdefault(name, []).append((_knowrob(p), p, o))
     for name in sorted(by_subject):
@@ -181,11 +221,15 @@ def read_owl(path: str | Path) -> OwlLog:
     designators = {n for n, c in classes.items() if c & DESIGNATOR_CLASSES}
     objects = {n: local_name(str(o)) for n, triples in by_subject.items() if n not in tasks
                for prop, _, o in triples if prop == "designator" and isinstance(o, URIRef)}
+    listed = {str(o) for n, c in classes.items() if "AnnotationInformation" in c
+              for prop, _, o in by_subject.get(n, []) if prop == "annotatedParameterType"}
     failures: dict[str, RawFailure] = {}
-    log = OwlLog(str(path), tasks, failures, designators, repaired=repaired)
+    log = OwlLog(str(path), tasks, failures, designators, repaired=repaired,
+                 classes=class_counts, namespaces=namespaces)
     if repaired:
         log.warnings.append(f"{path}: not well-formed; read after repair (Q4/Q6)")
     for name, task in tasks.items():
+        task.annotations = _annotations(by_subject[name], listed)
         for prop, predicate, o in sorted(by_subject[name], key=lambda t: (str(t[1]), str(t[2]))):
             if isinstance(o, Literal):
                 if prop == "goalContext":
@@ -209,6 +253,8 @@ def read_owl(path: str | Path) -> OwlLog:
                 task.caught_failures.append(target)
             elif prop in STRUCTURE_PROPERTIES or target in tasks:
                 continue
+            elif prop == ANNOTATION_LINK and task.annotations:
+                continue  # the annotations are read from the task's literals
             elif target in objects:
                 task.designator_links.append((local_name(str(predicate)), objects[target]))
             elif DESIGNATOR_ID.match(target) or target in designators:

@@ -1,6 +1,17 @@
 """The task tree of one episode (spec §4, §5.1-5.3, §5.6): parent/child via
 ``subAction``, order via ``nextAction``, failures, goal patterns and goal
-parameters joined from the designator documents by ID (§3)."""
+parameters joined from the designator documents by ID (§3).
+
+Real logs come without (or with partial) designator dumps, so a designator
+link whose document is missing, or has conflicting duplicates, is
+*unresolved*: it contributes nothing and costs nothing else (spec Q1; issue
+12).  What the OWL itself holds stands in where it can: the ``goalContext``
+literal when no document gives a goal pattern (§5.2's optional deviation),
+and the task's annotated parameters (:mod:`owl_reader`).  A task whose
+``taskSuccess`` is false is never learned as a success (§4.5, open question
+12): if §5.6 gave it no failure it gets its own ``eventFailure``'s, else
+:data:`UNNAMED_FAILURE`.
+"""
 from __future__ import annotations
 
 import math
@@ -11,9 +22,15 @@ from .designator import Designator
 from .designator_reader import Pairs
 from .documents import designator_kind, extract_designator, fold_parameters, goal_pattern
 from .errors import LogError
-from .owl_reader import OwlLog, RawTask
+from .owl_reader import ANNOTATION_LINK, OwlLog, RawTask
 
 UNKNOWN_FAILURE = "UNKNOWN-FAILURE"
+#: the failure of a task that says ``taskSuccess false`` but has no failure individual
+UNNAMED_FAILURE = "UNNAMED-FAILURE"
+#: Annotated parameters become one designator of this kind under this goal-parameter
+#: key: the OWL property of the designators semrec logs them as (§5.3 keys a linked
+#: designator by its property), whose IDs are ``object_…``.
+ANNOTATION_KEY, ANNOTATION_KIND = ANNOTATION_LINK, "object"
 
 
 @dataclass
@@ -31,6 +48,11 @@ class Task:
     parameters: list[tuple[str, Designator]] = field(default_factory=list)
     children: list["Task"] = field(default_factory=list)
     designator_links: list[tuple[str, str]] = field(default_factory=list)
+    #: the goal pattern of the ``goalContext`` literal (§5.2), used when no document gives one
+    goal_context: str | None = None
+    #: annotated parameters, one designator per task they were logged on
+    #: (moved here from dropped tasks by :func:`normalise.filter_tasks`)
+    annotations: list[Designator] = field(default_factory=list)
 
     @property
     def name(self) -> str:
@@ -136,12 +158,28 @@ def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog
         for name in path[:max(catchers, default=0)]:
             if by_name[name].failure is None:
                 by_name[name].failure = label
+    for task in post_order:  # §4.5: "false on the node that raised a failure"
+        raw = log.tasks[task.local_name]
+        if raw.success is False and task.failure is None:
+            task.failure = _failure_name(log, raw.event_failures[0]) if raw.event_failures else UNNAMED_FAILURE
+
+
+def context_pattern(goal_context: str | None) -> str | None:
+    """§5.2 deviation: ``(OBJECT-IN-HAND ?OBJ)`` -> ``OBJECT-IN-HAND ?OBJ`` (the
+    atoms, like a document's ``PATTERN``); None for no or an empty literal."""
+    atoms = " ".join((goal_context or "").replace("(", " ").replace(")", " ").split())
+    return atoms or None
+
+
+def _annotation_designator(raw: RawTask) -> list[Designator]:
+    return [Designator(ANNOTATION_KIND, tuple(raw.annotations))] if raw.annotations else []
 
 
 def build_tree(log: OwlLog) -> list[Task]:
     """The ordered root tasks of an OWL log, with failures attributed."""
     parents = _parents(log)
-    by_name = {n: Task(n, t.context, t.start, t.end, designator_links=list(t.designator_links))
+    by_name = {n: Task(n, t.context, t.start, t.end, designator_links=list(t.designator_links),
+                       goal_context=context_pattern(t.goal_context), annotations=_annotation_designator(t))
                for n, t in log.tasks.items()}
     children: dict[str, list[str]] = {}
     for child, parent in parents.items():
@@ -153,24 +191,45 @@ def build_tree(log: OwlLog) -> list[Task]:
     return roots
 
 
-def _document(index: dict[str, list[Pairs]], ident: str, task: Task, path: str) -> Pairs:
-    """The one ``designator`` sub-document with this ID (spec §3, Q1, Q2)."""
+NO_DOCUMENT = "no designator document"
+
+
+@dataclass(frozen=True)
+class Unresolved:
+    """A designator link that contributes nothing: no document, or several
+    different ones (spec Q1, Q2)."""
+
+    task: str
+    ident: str
+    problem: str
+
+
+def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, str]:
+    """The one ``designator`` sub-document with this ID, or None and why (spec §3, Q1, Q2)."""
     docs = index.get(ident, [])
     if not docs:
-        raise LogError(path, f"designator {ident} of task {task.local_name}", "no designator document")
+        return None, NO_DOCUMENT
     bodies = [d["designator"] for d in docs]
     if any(body != bodies[0] for body in bodies[1:]):
-        raise LogError(path, f"designator {ident} of task {task.local_name}",
-                       f"{len(docs)} different documents with this ID (Q2)")
-    return bodies[0]
+        return None, f"{len(docs)} different documents with this ID (Q2)"
+    return bodies[0], ""
 
 
 def attach_designators(roots: list[Task], index: dict[str, list[Pairs]], path: str,
-                       warnings: list[str]) -> None:
+                       warnings: list[str]) -> list[Unresolved]:
     """Spec §5.2/5.3: goal pattern and goal parameters of every task from its
-    linked designator documents."""
+    linked designator documents (the ``goalContext`` pattern where none gives
+    one), then its annotated parameters under :data:`ANNOTATION_KEY`.
+    Returns the links that could not be resolved."""
+    unresolved: list[Unresolved] = []
     for task in iter_tasks(roots):
-        linked = [(role, _document(index, ident, task, path)) for role, ident in task.designator_links]
+        linked = []
+        for role, ident in task.designator_links:
+            body, problem = _document(index, ident)
+            if body is None:
+                unresolved.append(Unresolved(task.local_name, ident, problem))
+            else:
+                linked.append((role, body))
         goals = [body for _, body in linked if isinstance(body.get("PATTERN"), Pairs)]
         where = f"{path}: {task.local_name}"
         if goals:
@@ -185,6 +244,9 @@ def attach_designators(roots: list[Task], index: dict[str, list[Pairs]], path: s
                     if isinstance(value, Pairs) and designator_kind(value) is not None:
                         task.parameters.append((key, extract_designator(value, warnings, f"{where}/{key}")))
         else:
+            task.goal_pattern = task.goal_context
             for role, body in linked:
                 if body.values_of("_designator_type"):
                     task.parameters.append((role, extract_designator(body, warnings, f"{where}/{role}")))
+        task.parameters += [(ANNOTATION_KEY, designator) for designator in task.annotations]
+    return unresolved

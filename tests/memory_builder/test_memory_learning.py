@@ -180,16 +180,17 @@ def test_bad_episode_aborts_or_is_skipped_without_touching_the_memory(pool, tmp_
         bad.write_text(text.replace(f'<owl:NamedIndividual rdf:about="&log;{child}">\n',
                                     f'<owl:NamedIndividual rdf:about="&log;{child}">\n'
                                     f'        <knowrob:subAction rdf:resource="&log;{root}"/>\n'))
-    else:
+    else:  # a missing document skips the episode only in strict mode (issue 12)
         (tmp_path / "bad" / "logged_designators.bson").unlink()
         lines = (tmp_path / "bad" / "logged_designators.json").read_text().splitlines()
         (tmp_path / "bad" / "logged_designators.json").write_text("\n".join(lines[1:]) + "\n")
+    strict = damage == "missing"
     with pytest.raises(LogError) as info:
-        learn([pool[2], bad], tmp_path / "mem", on_error="abort")
+        learn([pool[2], bad], tmp_path / "mem", on_error="abort", strict=strict)
     assert str(tmp_path / "bad") in str(info.value)
     assert snapshot(tmp_path / "mem") == before
     with pytest.warns(EpisodeSkipped):
-        summary = learn([pool[2], bad], tmp_path / "mem")
+        summary = learn([pool[2], bad], tmp_path / "mem", strict=strict)
     assert [s for s, _ in summary.failed] == [str(bad)] and summary.learned == [str(pool[2])]
 
 

@@ -45,9 +45,14 @@ def test_the_spec_example_tree(tmp_path, namespaces, element, link_ns):
     assert log.warnings == []
 
 
-def test_uncaught_failure_is_attributed_to_no_task(tmp_path):
+def test_uncaught_failure_goes_to_its_failed_emitter_only(tmp_path):
+    """§5.6 gives an uncaught failure to no task; the emitter says taskSuccess
+    false, so it keeps its own failure (issue 12), its ancestors none."""
     text = owl_1_9().replace('<knowrob:caughtFailure rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8_failure_0"/>', "")
     _, roots = _tree(tmp_path, text)
+    assert [t.failure for t in iter_tasks(roots)] == [None, None, "MANIPULATION-POSE-UNREACHABLE", None]
+    unmarked = text.replace('<knowrob:taskSuccess rdf:datatype="&xsd;boolean">false</knowrob:taskSuccess>', "")
+    _, roots = _tree(tmp_path, unmarked)  # before semrec 2014-09 there is no taskSuccess: thesis rule
     assert all(t.failure is None for t in iter_tasks(roots))
 
 
@@ -260,17 +265,20 @@ def test_episode_joins_documents_and_drops_contexts(tmp_path):
     assert ("action.POSE", "<hard coded pose>") in {p for f in performs for p in f.properties}
 
 
-def test_missing_and_conflicting_documents_are_errors(tmp_path):
+def test_missing_and_conflicting_documents_are_errors_in_strict_mode(tmp_path):
     folder = write_raw_episode(tmp_path / "missing", docs=GRASP_DOCS)
+    source = EpisodeSource(folder / "log.owl", folder / "logged_designators.json")
     with pytest.raises(LogError, match="no designator document") as info:
-        read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"))
+        read_episode(source, strict=True)
     assert "action_Hk2PzR8sLw4TqX" in info.value.element
+    assert read_episode(source).record.unresolved == 1  # not strict: learned without it
     other = GOAL_DOC.replace('"MUG"', '"CUP"')
     folder = write_raw_episode(tmp_path / "dup", docs=[GOAL_DOC, other, *GRASP_DOCS])
     with pytest.raises(LogError, match="Q2"):
-        read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"))
+        read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"), strict=True)
     folder = write_raw_episode(tmp_path / "same", docs=[GOAL_DOC, GOAL_DOC, *GRASP_DOCS])
-    assert read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json")).record.tasks == 1
+    result = read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"), strict=True)
+    assert result.record.tasks == 1 and result.record.unresolved == 0
 
 
 def test_written_bson_and_json_agree(tmp_path):
