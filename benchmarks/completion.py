@@ -39,7 +39,7 @@ def worker(memory_dir: str, method: str, repeat: int) -> None:
         start = time.perf_counter()
         result = next(memory.complete(designator, TASK, GOAL, PARAMETER))
         times.append(time.perf_counter() - start)
-    print(json.dumps({"seconds": min(times), "first": times[0], "candidate": to_cram(result)}))
+    print(json.dumps({"seconds": min(times), "first": times[0], "candidate": to_cram(result.designator)}))
 
 
 def measure(memory_dir: Path, method: str, repeat: int, timeout: float) -> dict:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import sys
+from itertools import islice
 
 from memory_builder import MemoryFormatError, NotAMemoryError
 
@@ -43,33 +44,33 @@ def _emit(args, data: dict, text: str) -> None:
 def _success(args, memory: RobotMemory) -> None:
     estimate = memory.success_probability(args.task, args.goal, _parameters(args.parameter))
     lines = [f"P(success) = {estimate.success:.4f}"]
-    lines += [f"P({name}) = {p:.4f}" for name, p in estimate.failures.items()]
+    lines += [f"P({name}) = {p:.4f}" for name, p in estimate.failures.ranking]
     if not estimate.experience:
         lines.append("(no experience with this task and these parameters)")
-    _emit(args, {"success": estimate.success, "failures": estimate.failures,
-                 "experience": estimate.experience}, "\n".join(lines))
+    _emit(args, estimate.to_json(), "\n".join(lines))
 
 
 def _expect(args, memory: RobotMemory) -> None:
     location = parse_designator(args.location, default_kind="location")
-    ranking = memory.expected_objects(location, args.task, args.goal,
-                                      property_key=args.property)
-    rows = [{"value": v, "probability": p} for v, p in ranking.ranking]
-    text = "\n".join(f"{r['probability']:.4f}  {r['value']}" for r in rows) or "(no experience)"
-    _emit(args, {"ranking": rows, "experience": ranking.experience}, text)
+    ranking = memory.expected_objects(location, args.task, args.goal, property_key=args.property)
+    text = "\n".join(f"{p:.4f}  {v}" for v, p in ranking.ranking) or "(no experience)"
+    _emit(args, ranking.to_json(), text)
 
 
 def _complete(args, memory: RobotMemory) -> None:
     params = _parameters(args.parameter)
     if len(params) != 1:
         raise QueryError("complete needs exactly one --parameter KEY=DESIGNATOR")
+    if args.max < 0:
+        raise QueryError(f"--max must be 0 or more, not {args.max}")
     (key, designator), = params.items()
-    candidates = []
-    for candidate in memory.complete(designator, args.task, args.goal, key):
-        candidates.append(to_cram(candidate))
-        if len(candidates) >= args.max:
-            break
-    _emit(args, {"candidates": candidates}, "\n".join(candidates))
+    candidates = list(islice(memory.complete(designator, args.task, args.goal, key), args.max))
+    experience = (candidates[0].experience if candidates else
+                  memory.other_key(designator.flatten(), args.task, args.goal, key, 0.0).experience)
+    lines = [f"{c.probability:.4f}  {to_cram(c.designator)}" for c in candidates]
+    if not experience:
+        lines.append("(no experience with this designator)")
+    _emit(args, {"experience": experience, "candidates": [c.to_json() for c in candidates]}, "\n".join(lines))
 
 
 def _handler(command):
@@ -95,8 +96,8 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("success", help="P(success) of a parametrised plan (listing 4.30)")
     common(p, True)
-    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR", required=True,
-                   help="goal parameter in CRAM notation (repeatable)")
+    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR",
+                   help="goal parameter in CRAM notation (repeatable; none: the task's parameterless runs)")
     p.set_defaults(handler=_handler(_success))
 
     p = subparsers.add_parser("expect", help="objects expected at a location (listing 4.29)")

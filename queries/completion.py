@@ -17,14 +17,22 @@ A designator is considered **complete** when
   distinguish them; thesis: "a uniform distribution of the remaining keys
   or values").
 
-The walk **backtracks** when
+The walk **backtracks** when the completed designator, or a designator with
+a superset of its properties, has been produced already.
 
-* the completed designator, or a designator with a superset of its
-  properties, has been produced already;
-* the value would be a hard-coded pose (``<hard coded pose>``).
+A value that would be a hard-coded pose (``<hard coded pose>``) is never
+added ("abort if the result would be a hard coded pose"): the walk goes on
+with the next value or key, and when nothing but poses remains the
+designator built so far is complete.  Real perception results carry a pose,
+so every learned object designator has one (issue 13).
+
+Each completion carries the probability of every key and value it chose and
+their product (:class:`~queries.answers.Completion`), and whether the memory
+had any experience of the starting designator.
 
     >>> candidates = memory.complete(mug, "ACHIEVE", "OBJECT-IN-HAND ?OBJ")   # doctest: +SKIP
     >>> first = next(candidates); second = next(candidates)                  # doctest: +SKIP
+    >>> first.designator, first.probability                                  # doctest: +SKIP
 """
 from __future__ import annotations
 
@@ -33,6 +41,7 @@ from typing import Callable, Iterator, Optional, TypeVar
 from memory_builder.designator import Designator
 from memory_builder.mln_design import HARD_CODED_POSE
 
+from .answers import Completion, CompletionStep
 from .robot_memory import MARKER_KEYS, RobotMemory
 
 T = TypeVar("T")
@@ -44,46 +53,55 @@ class NoCompletionLeft(RuntimeError):
 
 def complete(memory: RobotMemory, designator: Designator, task: Optional[str] = None,
              goal_pattern: Optional[str] = None, parameter: Optional[str] = None, *,
-             min_probability: float = 1e-6, max_properties: int = 32) -> Iterator[Designator]:
+             min_probability: float = 1e-6, max_properties: int = 32) -> Iterator[Completion]:
     """Yield completions of ``designator`` for a task's goal parameter, best first.
 
     Without ``task`` the task-less MLN answers.  ``parameter`` defaults to the
     goal pattern's only variable.
     """
     produced: list[frozenset] = []
+    experience = []  # of the first key query: does the memory know the start?
 
-    def finish(properties: tuple) -> Iterator[Designator]:
+    def finish(properties: tuple, steps: tuple) -> Iterator[Completion]:
         current = frozenset(properties)
         if any(current <= earlier for earlier in produced):
             return  # backtrack: the same or a superset was tried already
         produced.append(current)
-        yield Designator.from_flat(properties)
+        yield Completion(Designator.from_flat(properties), steps, experience[0])
 
-    def walk(properties: tuple) -> Iterator[Designator]:
+    def walk(properties: tuple, steps: tuple) -> Iterator[Completion]:
         if len(properties) >= max_properties:
-            yield from finish(properties)
+            yield from finish(properties, steps)
             return
         keys = memory.other_key(properties, task, goal_pattern, parameter, 0.0)
+        if not experience:
+            experience.append(keys.experience)
         present = {k for k, _ in properties}
-        remaining = [k for k, p in keys.ranking if p >= min_probability]
+        remaining = [(k, p) for k, p in keys.ranking if p >= min_probability]
         if not remaining or keys.is_uniform():
-            yield from finish(properties)
+            yield from finish(properties, steps)
             return
-        for key in remaining:
+        went_on = False  # did any key end or extend the walk (hard-coded poses do not)?
+        for key, key_p in remaining:
             if key in present or key in MARKER_KEYS:
-                yield from finish(properties)
+                went_on = True
+                yield from finish(properties, steps)
                 continue
             values = memory.other_value(properties, key, task, goal_pattern, parameter, 0.0)
-            candidates = [v for v, p in values.ranking if p >= min_probability]
+            candidates = [(v, p) for v, p in values.ranking if p >= min_probability]
             if not candidates or values.is_uniform():
-                yield from finish(properties)
+                went_on = True
+                yield from finish(properties, steps)
                 continue
-            for value in candidates:
+            for value, value_p in candidates:
                 if value == HARD_CODED_POSE:
-                    continue  # backtrack: a hard-coded pose is too special
-                yield from walk(properties + ((key, value),))
+                    continue  # never added; the walk goes on with the next value or key
+                went_on = True
+                yield from walk(properties + ((key, value),), steps + (CompletionStep(key, key_p, value, value_p),))
+        if not went_on:  # nothing but hard-coded poses remained: complete as it is
+            yield from finish(properties, steps)
 
-    return walk(tuple(designator.flatten()))
+    return walk(tuple(designator.flatten()), ())
 
 
 def with_completed_designator(memory: RobotMemory, designator: Designator,
@@ -97,7 +115,7 @@ def with_completed_designator(memory: RobotMemory, designator: Designator,
     for tries, candidate in enumerate(
             complete(memory, designator, task, goal_pattern, parameter, **options), 1):
         try:
-            return candidate, attempt(candidate)
+            return candidate.designator, attempt(candidate.designator)
         except failures as exc:  # the plan failed: backtrack to the next completion
             errors.append(exc)
         if max_tries is not None and tries >= max_tries:

@@ -31,6 +31,8 @@ from memory_builder.mln_design import NO_FAILURE
 TASK = "Task"
 #: The property object whose key or value a completion query asks for.
 OTHER_PROPERTY = "OtherProperty"
+#: Prefix of the open property objects of partly known designators.
+UNNAMED_PROPERTY = "UnnamedProperty"
 
 
 def designator_object(index: int) -> str:
@@ -73,3 +75,14 @@ def open_property_atoms(index: int, key: Optional[str] = None, name: str = OTHER
     if key is not None:
         atoms.append(f"propertyKey({name},{quote(key)})")
     return atoms
+
+
+def unnamed_property_atoms(index: int, designator: Designator | list) -> list[str]:
+    """One more property object of designator ``index`` whose key is none of the
+    designator's and whose key and value are open: negative evidence
+    ``!propertyKey(UnnamedProperty<i>,k)`` for each named key ``k``."""
+    pairs = designator.flatten() if isinstance(designator, Designator) else designator
+    name = f"{UNNAMED_PROPERTY}{index}"
+    keys = dict.fromkeys(k for k, _ in pairs)
+    return ([f"designatorProperty({name},{designator_object(index)})"]
+            + [f"!propertyKey({name},{quote(k)})" for k in keys])

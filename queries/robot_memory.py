@@ -2,27 +2,41 @@
 
     >>> memory = RobotMemory("kitchen-memory")                      # doctest: +SKIP
     >>> memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ",
-    ...     {"?OBJ": parse_designator('(an object (type mug))')})   # doctest: +SKIP
-    SuccessEstimate(success=0.62, failures={'OBJECT-NOT-FOUND': 0.38}, experience=True)
+    ...     {"?OBJ": parse_designator('(an object (type mug))')}).success   # doctest: +SKIP
+    0.62
 
 Every question becomes an evidence database in the final design
 (:mod:`queries.evidence`) and a pracmln query answered by FastExact (or any
 pracmln inference method given as ``method``).  Without a task the memory's
 task-less MLN answers (thesis section 6.2, footnote 4).  An answer carries
 ``experience=False`` when no learned formula is compatible with the evidence:
-the memory has nothing to say and the distribution is uniform.
+the memory has nothing to say.
+
+**Partly known designators** (beyond listing 4.30; docs/queries.md).  A
+question is first asked with exactly the properties the caller named, as in
+the thesis.  Every formula pairs two properties of one designator, so when no
+learned pair fits -- one property named, say ``(type mug)`` -- a success or
+general question is asked again with one more property object per
+designator whose key is none of the named keys and whose key and value are
+summed over (completion's ``OtherProperty`` of listing 4.27, with its key
+restricted): the answer then comes from every learned designator that
+shares a named property with the caller's.  A designator never has more
+than one open property, so any formula that fits pairs it with a named one;
+expected objects and completion have theirs already (the property asked
+about).  A task without parameters is asked about with the placeholder
+designator it was learned with (:mod:`memory_builder.training`).
 """
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping, Optional, Sequence
 
 from memory_builder import Memory
 from memory_builder.designator import Designator
 from memory_builder.escaping import unquote
-from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PROPERTY
+from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PARAMETER, NO_PROPERTY
 from pracmln import Database
 from pracmln.mln.errors import NoSuchPredicateError
 from pracmln.mln.methods import InferenceMethods
@@ -30,6 +44,7 @@ from pracmln_fastexact import NotConjunctiveError
 from pracmln_fastexact.inference import GroundProblem
 
 from . import evidence as ev
+from .answers import Distribution, SuccessEstimate
 
 #: Keys the memory uses for designators with fewer than two properties.
 MARKER_KEYS = frozenset({NO_PROPERTY[0], NO_OTHER_PROPERTY[0]})
@@ -38,41 +53,6 @@ _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
 class QueryError(ValueError):
     """A question the memory cannot be asked (unknown predicate, bad argument)."""
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """Values with probabilities, most probable first."""
-
-    ranking: tuple[tuple[str, float], ...]
-    experience: bool = True
-
-    @property
-    def best(self) -> Optional[str]:
-        return self.ranking[0][0] if self.ranking else None
-
-    def probability(self, value: str) -> float:
-        return dict(self.ranking).get(value, 0.0)
-
-    def rank(self, value: str) -> Optional[int]:
-        """1-based rank of ``value`` (None if absent)."""
-        for i, (v, _) in enumerate(self.ranking, 1):
-            if v == value:
-                return i
-        return None
-
-    def is_uniform(self, tolerance: float = 1e-9) -> bool:
-        probs = [p for _, p in self.ranking]
-        return len(probs) > 1 and max(probs) - min(probs) <= tolerance
-
-
-@dataclass(frozen=True)
-class SuccessEstimate:
-    """P(success) and the distribution over failure names (listing 4.30)."""
-
-    success: float
-    failures: dict = field(default_factory=dict)
-    experience: bool = True
 
 
 @dataclass
@@ -84,15 +64,14 @@ class Answer:
 
     def distribution(self, min_probability: float = 0.0) -> Distribution:
         """The queried atoms' last arguments (unquoted) as a distribution."""
-        pairs = []
+        values = {}
         for atom, p in self.results.items():
             match = _LAST_CONSTANT.search(atom)
             if match is None:
                 raise QueryError(f"cannot read the value of {atom}")
             if p >= min_probability:
-                pairs.append((unquote(match.group(1)), float(p)))
-        pairs.sort(key=lambda vp: (-vp[1], vp[0]))
-        return Distribution(tuple(pairs), self.experience)
+                values[unquote(match.group(1))] = float(p)
+        return Distribution.of(values, self.experience)
 
 
 class RobotMemory:
@@ -156,14 +135,31 @@ class RobotMemory:
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
+    def _ask(self, evidence: list[str], parameters: Mapping[str, Designator], queries,
+             taskless: bool = False) -> Answer:
+        """``infer`` with the parameters' atoms, again with an unnamed open property
+        per designator when no learned formula fits (module docstring)."""
+        with_task = not taskless
+        atoms = [a for i, (key, d) in enumerate(parameters.items())
+                 for a in ev.parameter_atoms(key, d, i, with_task=with_task)]
+        answer = self.infer(evidence + atoms, queries, taskless=taskless)
+        if answer.experience or not parameters:
+            return answer
+        atoms += [a for i, d in enumerate(parameters.values()) for a in ev.unnamed_property_atoms(i, d)]
+        return self.infer(evidence + atoms, queries, taskless=taskless)
+
     def success_probability(self, task: str, goal_pattern: str,
-                            parameters: Mapping[str, Designator]) -> SuccessEstimate:
-        """P(the task succeeds) given its goal and parameters (listing 4.30)."""
+                            parameters: Mapping[str, Designator] | None = None) -> SuccessEstimate:
+        """P(the task succeeds) given its goal and parameters (listing 4.30);
+        no parameters asks about the task's parameterless executions."""
         evidence = ev.task_atoms(task, goal_pattern)
-        for i, (key, designator) in enumerate(parameters.items()):
-            evidence += ev.parameter_atoms(key, designator, i)
-        dist = self.infer(evidence, f"failure({ev.TASK},?f)").distribution()
-        failures = {v: p for v, p in dist.ranking if v != NO_FAILURE}
+        if parameters:
+            answer = self._ask(evidence, parameters, f"failure({ev.TASK},?f)")
+        else:
+            answer = self.infer(evidence + ev.parameter_atoms(NO_PARAMETER, [NO_PROPERTY, NO_OTHER_PROPERTY], 0),
+                                f"failure({ev.TASK},?f)")
+        dist = answer.distribution()
+        failures = Distribution(tuple((v, p) for v, p in dist.ranking if v != NO_FAILURE), dist.experience)
         return SuccessEstimate(dist.probability(NO_FAILURE), failures, dist.experience)
 
     def expected_objects(self, location: Designator, task: Optional[str] = None,
@@ -172,31 +168,33 @@ class RobotMemory:
                          min_probability: float = 1e-6) -> Distribution:
         """What is expected at ``location`` (listing 4.29): the values of
         ``property_key`` of an object designator ``(an object (at location))``,
-        ranked; ``min_probability`` drops values the memory has no experience of."""
+        ranked; ``min_probability`` drops values the memory has no experience
+        of, and with no experience at all the ranking is empty."""
         obj = Designator("object", (("AT", location),))
         taskless = task is None
         evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=True)
         key = None if taskless else (parameter or only_variable(goal_pattern))
         evidence += ev.parameter_atoms(key, obj, 0, with_task=not taskless)
-        evidence += ev.open_property_atoms(0, property_key)
+        evidence += ev.open_property_atoms(0, property_key)  # its one open property: the one asked about
         answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
+        if not answer.experience:
+            return Distribution((), False)
         return answer.distribution(min_probability)
 
     def query(self, queries: Sequence[str] | str, task: Optional[str] = None,
               goal_pattern: Optional[str] = None, parameters: Mapping[str, Designator] = None,
               success: Optional[bool] = None, extra_evidence: Sequence[str] = ()) -> Answer:
-        """A general query; evidence built from task and designators (listing 6.1)."""
+        """A general query; evidence built from task and designators (listing 6.1),
+        partly known designators as in :meth:`success_probability`."""
         taskless = task is None
         evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=success)
-        for i, (key, designator) in enumerate((parameters or {}).items()):
-            evidence += ev.parameter_atoms(key, designator, i, with_task=not taskless)
-        return self.infer(evidence + list(extra_evidence), queries, taskless=taskless)
+        return self._ask(evidence + list(extra_evidence), dict(parameters or {}), queries, taskless=taskless)
 
     def complete(self, designator: Designator, task: Optional[str] = None,
                  goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
                  **options) -> Iterator[Designator]:
-        """Completed designators, best first (thesis section 6.3); see
-        :func:`queries.completion.complete`."""
+        """Completions (:class:`~queries.answers.Completion`), best first (thesis
+        section 6.3); see :func:`queries.completion.complete`."""
         from .completion import complete
 
         return complete(self, designator, task, goal_pattern, parameter, **options)

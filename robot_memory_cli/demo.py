@@ -4,7 +4,8 @@
    with :mod:`pracmln_fastexact`), P(Likes(Marc,Pizza) | CSS(Marc)) = 0.89998.
 2. A few plan executions are written as CRAM logs (OWL task tree plus
    designator documents, through :mod:`memory_builder.log_writer`) and learned
-   into a memory (``out/demo/memory``).
+   into a memory (``out/demo/memory``); as on a real robot, every object
+   designator carries the pose perception gave it (a hard-coded pose).
 3. The memory is asked what a plan asks: which objects to expect at a
    location, how likely a parametrised plan is to succeed, and how to
    complete an under-specified designator, best candidate first.
@@ -59,7 +60,7 @@ def pizza_query(method: str) -> dict[str, float]:
 def learn_demo_memory(out: Path = OUT) -> Path:
     """Write the demo's plan executions as a CRAM log and learn them."""
     from memory_builder import learn
-    from memory_builder.log_writer import Goal, write_goals
+    from memory_builder.log_writer import Goal, PoseStamped, write_goals
     from queries import parse_designator
 
     if out.exists():
@@ -68,7 +69,8 @@ def learn_demo_memory(out: Path = OUT) -> Path:
     for pattern, designator, failure in EXPERIENCE:
         context = "GOAL-ACHIEVE" if pattern is PICK else "GOAL-PERCEIVE-OBJECT"
         key = "?OBJ" if pattern is PICK else "?OBJ-DESIG"
-        goals.append(Goal(pattern, {key: parse_designator(designator)}, failure, context))
+        pose = {key: {"POSE": PoseStamped("map", (1.2, 0.4 + 0.1 * len(goals), 0.9))}}
+        goals.append(Goal(pattern, {key: parse_designator(designator)}, failure, context, pose))
     write_goals(out / "episode-1", goals)
     summary = learn([out / "episode-1"], out / "memory")
     print(f"  {summary.line()}")
@@ -94,7 +96,8 @@ def run(args: argparse.Namespace | None = None) -> int:
 
     print("\n4. Will picking up these mugs succeed? (listing 4.30)")
     for text in ('(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
-                 '(an object (type mug) (at (a location (on "Dishwasher"))))'):
+                 '(an object (type mug) (at (a location (on "Dishwasher"))))',
+                 '(an object (type mug))'):  # partly known: the memory sums over the rest
         estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ",
                                               {"?OBJ": parse_designator(text)})
         print(f"   P(success) = {estimate.success:.3f}  for {text}")
@@ -103,7 +106,7 @@ def run(args: argparse.Namespace | None = None) -> int:
     candidates = memory.complete(parse_designator("(an object (type mug))"),
                                  "ACHIEVE", "OBJECT-IN-HAND ?OBJ")
     for i, candidate in zip(range(3), candidates):
-        print(f"   try {i + 1}: {to_cram(candidate)}")
+        print(f"   try {i + 1}: {to_cram(candidate.designator)}  (P = {candidate.probability:.3f})")
     return 0
 
 

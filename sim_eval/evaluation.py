@@ -33,7 +33,7 @@ PERCEIVE = ("PERCEIVE-OBJECT", "A ?OBJ-DESIG")
 
 def mln_candidates(memory: RobotMemory, obj: SampledObject, tables: Tables) -> Iterator[Designator]:
     """The memory's completions of the test designator, best first (section 6.3)."""
-    return memory.complete(obj.test_designator(tables), *DISPLACE, OBJECT_PARAMETER)
+    return (c.designator for c in memory.complete(obj.test_designator(tables), *DISPLACE, OBJECT_PARAMETER))
 
 
 def same_location(a: Optional[Designator | str], b: Optional[Designator | str]) -> bool:

@@ -96,7 +96,7 @@ def main(argv: Sequence[str]) -> int:
     next(memory.complete(designator, *DISPLACE, OBJECT_PARAMETER))
     second = time.perf_counter()
     print(json.dumps({"first_seconds": round(first - start, 3), "seconds": round(second - first, 3),
-                      "completion": to_cram(completion)}))
+                      "completion": to_cram(completion.designator)}))
     return 0
 
 

@@ -72,7 +72,7 @@ def test_walkthrough_second_step(walkthrough):
 
 
 def test_completion_backtracks_best_first(walkthrough):
-    candidates = walkthrough.complete(parse_designator("(an object (type mug))"), TASK, GOAL)
+    candidates = (c.designator for c in walkthrough.complete(parse_designator("(an object (type mug))"), TASK, GOAL))
     first, second = next(candidates), next(candidates)
     assert first.flatten() == ON_CUPBOARD + (("object.AT::location.NAME", "kitchen_sink_block"),)
     assert second.flatten() == ON_CUPBOARD + (("object.AT::location.NAME", "pancake_table"),)
@@ -121,7 +121,7 @@ def test_success_probability_listing_4_30(learn_memory):
     assert estimate.experience
     # each of the three property pairs was seen twice with success, once failed
     assert estimate.success == pytest.approx(8 / 9, abs=TOL)
-    assert estimate.failures[NOT_FOUND] == pytest.approx(1 / 9, abs=TOL)
+    assert estimate.failures.probability(NOT_FOUND) == pytest.approx(1 / 9, abs=TOL)
 
 
 def test_expected_objects_listing_4_29(learn_memory):
@@ -152,7 +152,7 @@ def test_generalisation_with_an_unseen_dummy_property(learn_memory):
     memory = learn_memory([pick(obj("apple", "CounterTop", "kitchen_sink_block_counter_top")),
                            pick(obj("fork", "Drawer", "drawer_island_left_upper"))])
     test = parse_designator('(an object (type apple) (dummy-key-0 "dummy-val-3"))')
-    first = next(memory.complete(test, TASK, GOAL))
+    first = next(memory.complete(test, TASK, GOAL)).designator
     assert first.get("DUMMY-KEY-0") == "dummy-val-3"
     assert first.get("AT").get("NAME") == "kitchen_sink_block_counter_top"
 
@@ -162,7 +162,8 @@ def test_unknown_task_is_no_experience_not_an_error(walkthrough):
                                                {"?OBJ": parse_designator("(an object (type mug))")})
     assert estimate.experience is False
     first = next(walkthrough.complete(parse_designator("(an object (type mug))"), "FLY-TO-MOON", GOAL))
-    assert first.flatten() == MUG  # nothing learned: the designator comes back unchanged
+    assert first.designator.flatten() == MUG  # nothing learned: the designator comes back unchanged
+    assert first.experience is False and first.steps == () and first.probability == 1.0
 
 
 def test_general_query_and_bad_input(walkthrough, tmp_path):
@@ -195,7 +196,8 @@ def test_cli_json(walkthrough, capsys):
     assert main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
                  "--parameter", '?OBJ=(:type :mug) (:at ((:on "Cupboard")))']) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["success"] == pytest.approx(1.0, abs=TOL) and out["failures"] == {}
+    assert out["success"] == pytest.approx(1.0, abs=TOL) and out["experience"] is True
+    assert all(f["probability"] < TOL for f in out["failures"])
     assert main(["expect", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
                  "--location", '(:on "Cupboard") (:name "pancake_table")']) == 0
     ranking = json.loads(capsys.readouterr().out)["ranking"]
@@ -203,9 +205,21 @@ def test_cli_json(walkthrough, capsys):
     assert sum(r["probability"] for r in ranking) == pytest.approx(1.0, abs=TOL)
     assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
                  "--max", "2", "--parameter", "?OBJ=(:type :mug)"]) == 0
-    candidates = json.loads(capsys.readouterr().out)["candidates"]
-    assert candidates == [
+    out = json.loads(capsys.readouterr().out)
+    assert out["experience"] is True
+    assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
         '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))']
+    # section 6.3's walk-through: ON Cupboard 2/3 * 3/4, then NAME 1 * 3/5 (resp. 2/5)
+    first, second = out["candidates"]
+    assert [(s["key"], s["value"]) for s in first["steps"]] == [
+        ("object.AT::location.ON", "Cupboard"), ("object.AT::location.NAME", "kitchen_sink_block")]
+    assert [s["key_probability"] for s in first["steps"]] == pytest.approx([2 / 3, 1.0], abs=TOL)
+    assert [s["value_probability"] for s in first["steps"]] == pytest.approx([3 / 4, 3 / 5], abs=TOL)
+    assert first["probability"] == pytest.approx(2 / 3 * 3 / 4 * 3 / 5, abs=TOL)
+    assert second["probability"] == pytest.approx(2 / 3 * 3 / 4 * 2 / 5, abs=TOL)
+    assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
+                 "--max", "0", "--parameter", "?OBJ=(:type :mug)"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"experience": True, "candidates": []}
     assert main(["complete", "--memory", mem, "--parameter", "?OBJ=(:type :mug"]) == 2
     assert "unclosed" in capsys.readouterr().err

@@ -2,7 +2,7 @@
 import pytest
 
 from memory_builder.designator import Designator
-from queries import Distribution, SuccessEstimate
+from queries import Completion, Distribution, SuccessEstimate
 from robot_memory_cli.main import main
 from sim_eval.evaluation import same_location, theoretical, tries_until
 from sim_eval.protocol import read_csv
@@ -121,7 +121,7 @@ class FakeMemory:
 
     def success_probability(self, task, goal_pattern, parameters):
         self.asked.append((task, goal_pattern, sorted(parameters)))
-        return SuccessEstimate(0.7, {}, True)
+        return SuccessEstimate(0.7, Distribution((("OBJECT-NOT-FOUND", 0.3),)), True)
 
     def expected_objects(self, location, task, goal_pattern):
         self.asked.append((task, goal_pattern, location))
@@ -129,8 +129,8 @@ class FakeMemory:
 
     def complete(self, designator, task, goal_pattern, parameter):
         self.asked.append((task, goal_pattern, parameter))
-        yield designator
-        yield designator.with_property("AT", self.location)
+        yield Completion(designator)
+        yield Completion(designator.with_property("AT", self.location))
 
 
 def test_theoretical_test_asks_the_memory_and_compares_with_the_training_object():

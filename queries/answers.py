@@ -1,0 +1,109 @@
+"""What the memory answers, in Python and as JSON (docs/queries.md, "Answers").
+
+One convention for every question:
+
+* a distribution is a list of ``{"value": ..., "probability": ...}``, most
+  probable first, ties by value;
+* every answer has ``"experience"``: False when no learned formula fits the
+  evidence, i.e. the memory has nothing to say (a distribution is then
+  empty -- expected objects -- or uniform -- success, where P = 1/|failures|);
+* the Python objects have the same fields as the JSON (``to_json()`` is what
+  ``robot-memory ... --json`` prints).
+
+    >>> Distribution((("MUG", 0.8), ("BOWL", 0.2))).to_json()
+    {'experience': True, 'ranking': [{'value': 'MUG', 'probability': 0.8}, {'value': 'BOWL', 'probability': 0.2}]}
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from memory_builder.designator import Designator
+
+from .notation import to_cram
+
+
+def ranking_json(ranking) -> list[dict]:
+    return [{"value": value, "probability": p} for value, p in ranking]
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """Values with probabilities, most probable first."""
+
+    ranking: tuple[tuple[str, float], ...]
+    experience: bool = True
+
+    @classmethod
+    def of(cls, probabilities: dict, experience: bool = True) -> "Distribution":
+        """Sorted: most probable first, ties by value."""
+        return cls(tuple(sorted(probabilities.items(), key=lambda vp: (-vp[1], vp[0]))), experience)
+
+    @property
+    def best(self) -> Optional[str]:
+        return self.ranking[0][0] if self.ranking else None
+
+    def probability(self, value: str) -> float:
+        return dict(self.ranking).get(value, 0.0)
+
+    def rank(self, value: str) -> Optional[int]:
+        """1-based rank of ``value`` (None if absent)."""
+        for i, (v, _) in enumerate(self.ranking, 1):
+            if v == value:
+                return i
+        return None
+
+    def is_uniform(self, tolerance: float = 1e-9) -> bool:
+        probs = [p for _, p in self.ranking]
+        return len(probs) > 1 and max(probs) - min(probs) <= tolerance
+
+    def to_json(self) -> dict:
+        return {"experience": self.experience, "ranking": ranking_json(self.ranking)}
+
+
+@dataclass(frozen=True)
+class SuccessEstimate:
+    """P(success) and the distribution over failure names (listing 4.30);
+    ``failures`` leaves success out, so its probabilities sum to 1 - success."""
+
+    success: float
+    failures: Distribution = field(default_factory=lambda: Distribution(()))
+    experience: bool = True
+
+    def to_json(self) -> dict:
+        return {"experience": self.experience, "success": self.success,
+                "failures": ranking_json(self.failures.ranking)}
+
+
+@dataclass(frozen=True)
+class CompletionStep:
+    """One property the completion added: P(key) by completeKey (listing 4.27)
+    and P(value | key) by completeValue (listing 4.31)."""
+
+    key: str
+    key_probability: float
+    value: str
+    value_probability: float
+
+    def to_json(self) -> dict:
+        return {"key": self.key, "key_probability": self.key_probability,
+                "value": self.value, "value_probability": self.value_probability}
+
+
+@dataclass(frozen=True)
+class Completion:
+    """A completed designator (thesis 6.3) and the walk that made it;
+    ``probability`` is the product of the steps' probabilities (1 for no step)."""
+
+    designator: Designator
+    steps: tuple[CompletionStep, ...] = ()
+    experience: bool = True
+
+    @property
+    def probability(self) -> float:
+        return math.prod(s.key_probability * s.value_probability for s in self.steps)
+
+    def to_json(self) -> dict:
+        return {"designator": to_cram(self.designator), "probability": self.probability,
+                "steps": [s.to_json() for s in self.steps], "experience": self.experience}

@@ -1,0 +1,104 @@
+"""Queries on a memory learned from the public real robot logs (issue 12
+item 5, issue 13): a success question about a real task and parameter that
+the robots both did and failed answers with experience and a probability
+strictly between 0 and 1, equal to what the counts the test takes from the
+OWL files imply."""
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import pytest
+from conftest import SEMREC_RUNS, owl_of
+from rdflib import Graph, Literal
+
+from memory_builder import learn
+from memory_builder.mln_design import NO_FAILURE
+from memory_builder.normalise import DEFAULT_DROPPED_CONTEXTS, normalise_text
+from memory_builder.owl_reader import local_name
+from memory_builder.task_tree import ANNOTATION_KEY
+from queries import Designator, RobotMemory
+
+
+@pytest.fixture(scope="module")
+def real_memory(reallogs, tmp_path_factory):
+    directory = tmp_path_factory.mktemp("real") / "memory"
+    summary = learn([owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS], directory)
+    assert len(summary.learned) == len(SEMREC_RUNS)
+    return RobotMemory(directory)
+
+
+def goal_outcomes(path):
+    """(goal pattern, annotated parameters, failure) of every GOAL-ACHIEVE,
+    read with rdflib: failures per spec §5.6 (emitter up to the topmost
+    catcher), annotations from the dropped contexts below the goal."""
+    graph = Graph().parse(str(path), format="xml")
+    context, parent, goal, emitted, caught, labels, literals, listed = {}, {}, {}, {}, {}, {}, {}, {}
+    for s, p, o in graph:
+        s, p = local_name(str(s)), local_name(str(p))
+        if p == "taskContext":
+            context[s] = str(o)
+        elif p == "subAction":
+            parent[local_name(str(o))] = s
+        elif p == "goalContext":
+            goal[s] = " ".join(str(o).replace("(", " ").replace(")", " ").split())
+        elif p == "eventFailure":
+            emitted[s] = local_name(str(o))
+        elif p == "caughtFailure":
+            caught.setdefault(s, set()).add(local_name(str(o)).split("_failure_")[0])
+        elif p == "label":
+            labels.setdefault(s, []).append(str(o))
+        elif p == "annotatedParameterType":
+            listed.setdefault(s, set()).add(str(o))
+        elif isinstance(o, Literal):
+            literals.setdefault(s, []).append((p, str(o)))
+
+    def path_up(task):
+        while task in context:
+            yield task
+            task = parent.get(task)
+
+    failure = {}
+    for emitter, individual in emitted.items():
+        path = list(path_up(emitter))
+        catchers = [i for i, t in enumerate(path) if emitter in caught.get(t, ())]
+        for t in path[:max(catchers, default=0)]:
+            failure.setdefault(t, min(labels[individual]))
+    dropped = {t for t, c in context.items() if c.upper() in DEFAULT_DROPPED_CONTEXTS}
+    annotations = {}
+    for task in context:
+        found = [(k, v) for k, v in literals.get(task, ()) if k in listed.get(task, ()) and not k.startswith("_")]
+        if found:
+            kept = next((t for t in path_up(task) if t not in dropped), None)  # the task or its kept ancestor
+            annotations.setdefault(kept, []).append(tuple(sorted(set(found))))
+    for task, pattern in goal.items():
+        for found in annotations.get(task, ()):
+            yield pattern, found, failure.get(task, NO_FAILURE)
+
+
+def test_success_of_a_real_task_follows_the_owl_counts(reallogs, real_memory):
+    outcomes = [o for run in SEMREC_RUNS for o in goal_outcomes(owl_of(reallogs / "semrec" / run))]
+    by_type = {}
+    for pattern, found, failure in outcomes:
+        for key, value in found:
+            if key == "OBJECT-TYPE":
+                by_type.setdefault((pattern, value), []).append((found, failure))
+    mixed = {k: v for k, v in by_type.items() if len({f == NO_FAILURE for _, f in v}) == 2}
+    assert mixed, "the real runs hold a goal whose object type both succeeded and failed"
+    counts, c = real_memory.memory.task_counts, real_memory.memory.constant
+    keys = {k for f in counts for k, _ in f.properties}
+    values = {v for f in counts for _, v in f.properties}
+    for (pattern, object_type), instances in sorted(mixed.items()):
+        named = ("object.OBJECT-TYPE", normalise_text(object_type))
+        pairs = Counter((failure, (f"object.{k}", normalise_text(v)))
+                        for found, failure in instances for k, v in found if (k, v) != ("OBJECT-TYPE", object_type))
+        failures = {f.failure for f in counts}
+        totals = {failure: sum(math.exp(c) * pairs[(failure, (k, v))] if pairs[(failure, (k, v))] else 1.0
+                               for k in keys - {named[0]} for v in values) for failure in failures}
+        expected = totals[NO_FAILURE] / sum(totals.values())
+        estimate = real_memory.success_probability(
+            "ACHIEVE", pattern, {ANNOTATION_KEY: Designator("object", (("OBJECT-TYPE", object_type),))})
+        assert estimate.experience and 0 < estimate.success < 1
+        assert estimate.success == pytest.approx(expected, abs=1e-9), (pattern, object_type)
+        successes = sum(f == NO_FAILURE for _, f in instances)
+        assert estimate.success == pytest.approx(successes / len(instances), abs=0.05)
