@@ -5,13 +5,19 @@ import argparse
 import json
 import sys
 import warnings
+from pathlib import Path
 
 from .errors import LogError, MemoryFormatError, NotAMemoryError
 from .learn import EpisodeSkipped, UnresolvedDesignators, learn
 from .memory import Memory
+from .storage import StorageError
 
 
 def _learn(args: argparse.Namespace) -> int:
+    if not args.episodes and not (Path(args.memory) / "memory.json").exists():
+        print(f"robot-memory learn: error: no episodes given, and {args.memory} holds no memory to check",
+              file=sys.stderr)
+        return 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", EpisodeSkipped)  # reported below, once each
         warnings.simplefilter("ignore", UnresolvedDesignators)
@@ -20,7 +26,7 @@ def _learn(args: argparse.Namespace) -> int:
                             keep_goal_perform=args.keep_goal_perform,
                             on_error="abort" if args.abort_on_error else "skip",
                             progress=sys.stderr.isatty(), jobs=args.jobs, strict=args.strict)
-        except (LogError, NotAMemoryError, MemoryFormatError, ValueError) as exc:
+        except (LogError, NotAMemoryError, MemoryFormatError, StorageError, ValueError) as exc:
             print(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
     for source, problem in summary.failed:
@@ -36,10 +42,12 @@ def _learn(args: argparse.Namespace) -> int:
 
 def _info(args: argparse.Namespace) -> int:
     try:
-        stats = Memory.open(args.memory).stats()
+        memory = Memory.open(args.memory)
+        stats = memory.stats()
     except (NotAMemoryError, MemoryFormatError) as exc:
         print(f"robot-memory info: error: {exc}", file=sys.stderr)
         return 2
+    stats["damaged_files"] = memory.damaged()
     if args.json:
         print(json.dumps(stats, sort_keys=True))
     else:
@@ -49,6 +57,9 @@ def _info(args: argparse.Namespace) -> int:
               f"unresolved), {stats['formulas']} formulas "
               f"({stats['taskless_formulas']} task-less), c = {stats['constant']:g}"
               f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}")
+        if stats["damaged_files"]:
+            print(f"warning: {', '.join(stats['damaged_files'])} do not match memory.json; "
+                  f"run 'robot-memory learn --memory {args.memory}' to regenerate them", file=sys.stderr)
     return 0
 
 
@@ -57,7 +68,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("learn", help="learn CRAM plan logs into a memory",
                               description="Learn episodes (OWL files, episode folders or directories "
                                           "of them; designators next to each OWL file) into a memory.")
-    p.add_argument("episodes", nargs="+", metavar="EPISODE_OR_DIR")
+    p.add_argument("episodes", nargs="*", metavar="EPISODE_OR_DIR",
+                   help="episodes to learn; none: only check the memory and regenerate damaged files")
     p.add_argument("--memory", required=True, metavar="DIR", help="the memory directory (created if needed)")
     p.add_argument("--constant", type=float, metavar="C", help="the c of w = c + ln(count) (default: chosen)")
     p.add_argument("--keep-goal-perform", action="store_true",

@@ -7,7 +7,8 @@ a text or another designator.  Keys are kept as CRAM writes them in logs
 
 :meth:`Designator.flatten` implements the key flattening of thesis section
 4.6 (and section 5.10 of the log-format spec): nested designators are merged
-into one, the path to each property is encoded in its key, e.g.::
+into one, the path to each property is encoded in its key (a key's own ``:``
+and ``%`` are percent-encoded, :func:`flat_key`), e.g.::
 
     >>> mug = Designator("object", (("TYPE", "MUG"),
     ...     ("AT", Designator("location", (("ON", "Cupboard"),
@@ -17,12 +18,29 @@ into one, the path to each property is encoded in its key, e.g.::
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Iterator, Union
 
 KINDS = ("object", "location", "action", "human", "unknown")
+#: How deep designators may nest (a location of an object is depth 2); deeper
+#: ones are refused by the readers and the query notation (docs/hardening.md).
+MAX_DEPTH = 32
 
 Value = Union[str, "Designator"]
+_ENCODED = re.compile("%(25|3A)")
+
+
+def flat_key(key: str) -> str:
+    """A key as it appears in a flattened key: ``%`` and ``:`` percent-encoded,
+    so that ``::`` only ever separates nested designators (CRAM's keys, upper
+    case letters, digits and ``-``, are unchanged)."""
+    return key.replace("%", "%25").replace(":", "%3A")
+
+
+def unflat_key(text: str) -> str:
+    """Inverse of :func:`flat_key`."""
+    return _ENCODED.sub(lambda m: "%" if m.group(1) == "25" else ":", text)
 
 
 @dataclass(frozen=True)
@@ -60,9 +78,9 @@ class Designator:
         head = f"{prefix}::{self.kind}." if prefix else f"{self.kind}."
         for key, value in self.properties:
             if isinstance(value, Designator):
-                yield from value.iter_flat(head + key)
+                yield from value.iter_flat(head + flat_key(key))
             else:
-                yield head + key, value
+                yield head + flat_key(key), value
 
     def flatten(self) -> tuple[tuple[str, str], ...]:
         """All leaf properties as ``(flattened key, text)`` pairs, in order."""
@@ -84,10 +102,11 @@ class Designator:
         groups: dict[str, list[tuple[str, str]]] = {}
         order: list[tuple[str, object]] = []
         for key, value in pairs:
-            head, _, rest = key.partition(".")
-            if head != kind or not rest:
+            head, dot, rest = key.partition(".")
+            if head != kind or not dot:
                 raise ValueError(f"malformed flattened key {key!r}")
             prop, sep, sub = rest.partition("::")
+            prop = unflat_key(prop)
             if sep:
                 if prop not in groups:
                     groups[prop] = []

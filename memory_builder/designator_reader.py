@@ -81,22 +81,25 @@ def read_bson(path: str | Path) -> list[Pairs]:
     try:
         with open(path, "rb") as f:
             return list(bson.decode_file_iter(f, codec_options=CODEC_OPTIONS))
-    except (BSONError, ValueError) as exc:
-        raise LogError(path, "BSON data", f"corrupt mongodump file ({exc})") from exc
+    except (BSONError, ValueError, RecursionError) as exc:
+        raise LogError(path, "BSON data", f"corrupt mongodump file ({type(exc).__name__}: {exc})") from exc
 
 
 def read_json_lines(path: str | Path) -> tuple[list[Pairs], list[str]]:
     """Documents of a mongoexport file in any of the three dialects, plus
     warnings for lines that do not parse (spec §2.7: report, do not crash)."""
     docs, warnings = [], []
-    with open(path, encoding="utf-8") as f:
+    with open(path, encoding="utf-8", errors="replace") as f:
         for number, line in enumerate(f, 1):
             if not line.strip():
                 continue
             try:
                 doc = json.loads(line, object_pairs_hook=_json_hook)
-            except ValueError as exc:
-                warnings.append(f"{path}: line {number}: unreadable JSON ({exc})")
+            except (ValueError, BSONError) as exc:  # bad JSON or a bad Extended JSON value ({"$oid": "zz"})
+                warnings.append(f"{path}: line {number}: unreadable JSON ({type(exc).__name__}: {exc})")
+                continue
+            except RecursionError:
+                warnings.append(f"{path}: line {number}: nested too deeply; ignored")
                 continue
             if isinstance(doc, Pairs):
                 docs.append(doc)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from .designator import KINDS, Designator
+from .designator import KINDS, MAX_DEPTH, Designator
 from .designator_reader import Pairs
 
 
@@ -92,8 +92,9 @@ def pose_text(doc: Pairs) -> str | None:
     return None
 
 
-def extract_designator(doc: Pairs, warnings: list[str], where: str) -> Designator:
-    """Spec §5.5: a designator from a (folded) document that is one."""
+def extract_designator(doc: Pairs, warnings: list[str], where: str, depth: int = 1) -> Designator:
+    """Spec §5.5: a designator from a (folded) document that is one; designators
+    nested deeper than :data:`MAX_DEPTH` are dropped with a warning."""
     kind = designator_kind(doc) or "unknown"
     properties: list[tuple[str, Any]] = []
     for key, value in doc.pairs:
@@ -101,7 +102,10 @@ def extract_designator(doc: Pairs, warnings: list[str], where: str) -> Designato
             continue
         if isinstance(value, Pairs):
             if designator_kind(value) is not None:
-                properties.append((key, extract_designator(value, warnings, f"{where}/{key}")))
+                if depth >= MAX_DEPTH:
+                    warnings.append(f"{where}: property {key!r} nests designators deeper than {MAX_DEPTH} levels; ignored")
+                    continue
+                properties.append((key, extract_designator(value, warnings, f"{where}/{key}", depth + 1)))
             elif (pose := pose_text(value)) is not None:
                 properties.append((key, pose))
             else:

@@ -29,12 +29,15 @@ from tqdm import tqdm
 
 from .designator_reader import Pairs, index_documents, read_bson, read_json_lines, read_mongodb
 from .errors import LogError
-from .memory import EpisodeRecord, Memory
+from . import storage
+from .memory import MEMORY_FILE, EpisodeRecord, Memory
 from .format_check import check_cram_log
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
 from .owl_reader import read_owl
 from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
+from .xml_guard import time_limit
 from .training import count_formulas
+from .weights import check_constant
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
 PROGRESS_THRESHOLD = 10
@@ -177,44 +180,57 @@ def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
     (with ``strict``, also if a designator link cannot be resolved)."""
     owl = Path(source.owl)
     try:
-        log = read_owl(owl)
-        check_cram_log(log)
-        dropped = dropped_contexts(keep_goal_perform, contexts)
-        roots = filter_tasks(build_tree(log), dropped, log.warnings)
-        if not roots:
-            raise LogError(owl, "task tree", f"none of its {len(log.tasks)} tasks is left after dropping the "
-                           f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn")
-        links = [ident for task in iter_tasks(roots) for _, ident in task.designator_links]
-        ids = set(links)
-        index: dict[str, list[Pairs]] = {}
-        if ids and source.designators is not None:
-            index, problems = (cache or DocumentCache()).index(source.designators, ids)
-            log.warnings += problems
-        unresolved = attach_designators(roots, index, str(owl), log.warnings)
-        if unresolved and strict:
-            first = unresolved[0]
-            problem = (f"no designator documents: none of {', '.join(DESIGNATOR_FILES)} is next to it"
-                       if source.designators is None else first.problem)
-            raise LogError(owl, f"designator {first.ident} of task {first.task}",
-                           f"{problem} ({len(unresolved)} unresolved link(s); strict mode)")
-        notices = _unresolved_notices(owl, source, unresolved, len(links)) if unresolved else []
-        normalise_values(roots)
-        task_counts, taskless_counts = count_formulas(roots)
-        tasks = list(iter_tasks(roots))
-        record = EpisodeRecord(hash=_hash(owl, index, ids), source=str(owl), tasks=len(tasks),
-                               designators=sum(len(t.parameters) for t in tasks),
-                               databases=sum(task_counts.values()), warnings=len(log.warnings) + len(notices),
-                               unresolved=len(unresolved))
+        with time_limit(owl):
+            return _read_episode(owl, source, keep_goal_perform, contexts, cache, strict)
     except OSError as exc:
         raise LogError(owl, "file", f"cannot read ({exc})") from exc
+    except RecursionError as exc:
+        raise LogError(owl, "episode", "nested too deeply to read (a designator or task tree thousands of "
+                                       "levels deep?)") from exc
+
+
+def _read_episode(owl: Path, source: EpisodeSource, keep_goal_perform: bool, contexts: tuple[str, ...],
+                  cache: DocumentCache | None, strict: bool) -> EpisodeResult:
+    """:func:`read_episode` without the budget and error translation."""
+    log = read_owl(owl)
+    check_cram_log(log)
+    dropped = dropped_contexts(keep_goal_perform, contexts)
+    roots = filter_tasks(build_tree(log), dropped, log.warnings)
+    if not roots:
+        raise LogError(owl, "task tree", f"none of its {len(log.tasks)} tasks is left after dropping the "
+                       f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn")
+    links = [ident for task in iter_tasks(roots) for _, ident in task.designator_links]
+    ids = set(links)
+    index: dict[str, list[Pairs]] = {}
+    if ids and source.designators is not None:
+        index, problems = (cache or DocumentCache()).index(source.designators, ids)
+        log.warnings += problems
+    unresolved = attach_designators(roots, index, str(owl), log.warnings)
+    if unresolved and strict:
+        first = unresolved[0]
+        problem = (f"no designator documents: none of {', '.join(DESIGNATOR_FILES)} is next to it"
+                   if source.designators is None else first.problem)
+        raise LogError(owl, f"designator {first.ident} of task {first.task}",
+                       f"{problem} ({len(unresolved)} unresolved link(s); strict mode)")
+    notices = _unresolved_notices(owl, source, unresolved, len(links)) if unresolved else []
+    normalise_values(roots)
+    task_counts, taskless_counts = count_formulas(roots)
+    tasks = list(iter_tasks(roots))
+    record = EpisodeRecord(hash=_hash(owl, index, ids), source=str(owl), tasks=len(tasks),
+                           designators=sum(len(t.parameters) for t in tasks),
+                           databases=sum(task_counts.values()), warnings=len(log.warnings) + len(notices),
+                           unresolved=len(unresolved))
     return EpisodeResult(record, task_counts, taskless_counts, log.warnings, notices)
 
 
 def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -> EpisodeResult | LogError:
+    """The episode's result, or why it cannot be learned: no input ends a batch."""
     try:
         return read_episode(source, cache=cache, **options)
     except LogError as exc:
         return exc
+    except Exception as exc:  # a reader bug must cost one episode, not the batch (issue 18 item 2)
+        return LogError(source.owl, "episode", f"cannot be read: {type(exc).__name__}: {exc}")
 
 
 _WORKER_CACHE: DocumentCache | None = None
@@ -259,8 +275,9 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
     treats an unresolved designator link as an unreadable episode."""
     if on_error not in ("skip", "abort"):
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
-    if constant is not None and not constant > 0:
-        raise ValueError(f"the constant c must be positive, not {constant!r}")
+    if constant is not None:
+        constant = check_constant(constant)
+    Memory.open_or_create(memory_dir)  # a damaged memory fails before any episode is read
     summary = LearnSummary(str(memory_dir))
     results = []
     options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
@@ -277,8 +294,14 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
         else:
             results.append(result)
     with Memory.lock(memory_dir):
+        storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
         changed = not memory.memory_path.exists()
+        damaged = memory.damaged()
+        if damaged:
+            summary.notices.append(f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or "
+                                   "edited); regenerated from it")
+            changed = True
         dropped = tuple(sorted(dropped_contexts(keep_goal_perform, contexts)))
         if memory.dropped_contexts is None:
             memory.dropped_contexts = dropped
@@ -286,7 +309,7 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
             raise ValueError(f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
                              f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory")
         if constant is not None and constant != memory.user_constant:
-            memory.user_constant, changed = float(constant), True
+            memory.user_constant, changed = constant, True
         for result in results:
             summary.warnings += result.warnings
             if memory.add_episode(result.record, result.task_counts, result.taskless_counts):

@@ -13,21 +13,24 @@ A memory is a directory::
     memory.pracmln         ZIP project: mlns/, dbs/, learn.conf, query.conf
     .lock                  filelock serialising writers
 
-The pracmln files are regenerated from the counts on every save; each file is
-written to a temporary file in the same directory and renamed, memory.json last.
+The pracmln files are regenerated from the counts on every save, and each
+save is one atomic step: all files go into a new generation directory that
+then becomes current (:mod:`memory_builder.storage`; the names above are
+links into it).  ``memory.json`` is validated on open
+(:mod:`memory_builder.memory_schema`) and holds the SHA-256 of every derived
+file, so a damaged or edited derived file is detected: ``learn`` regenerates
+it, queries say how to.
 """
 from __future__ import annotations
 
+import hashlib
 import json
-import os
-import tempfile
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from filelock import FileLock
-
+from . import memory_schema, storage
 from .errors import MemoryFormatError, NotAMemoryError
 from .project import project_bytes
 from .mln_design import (PREDICATES, TASKLESS_PREDICATES, TaskFormula, TasklessFormula,
@@ -41,8 +44,8 @@ MEMORY_FILE = "memory.json"
 MLN_FILE, TASKLESS_MLN_FILE = "memory.mln", "memory-taskless.mln"
 DB_FILE, TASKLESS_DB_FILE = "training.db", "training-taskless.db"
 PROJECT_FILE = "memory.pracmln"
-LOCK_FILE = ".lock"
-LOCK_TIMEOUT = 600.0
+#: the files derived from memory.json, in the order a save writes them (memory.json last)
+DERIVED_FILES = (MLN_FILE, TASKLESS_MLN_FILE, DB_FILE, TASKLESS_DB_FILE, PROJECT_FILE)
 
 
 @dataclass(frozen=True)
@@ -57,21 +60,6 @@ class EpisodeRecord:
     warnings: int
     #: designator links learned without their document (issue 12); 0 in memories before it
     unresolved: int = 0
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file next to ``path`` and rename it over ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _task_key(row: list) -> TaskFormula:
@@ -92,6 +80,10 @@ class Memory:
 
     def __init__(self, directory: str | Path) -> None:
         self.directory = Path(directory)
+        #: where the files are read from: the current generation (:mod:`storage`)
+        self.generation = storage.generation(self.directory)
+        #: SHA-256 of each derived file as memory.json records it (empty before issue 18)
+        self.digests: dict[str, str] = {}
         self.user_constant: float | None = None
         #: task contexts dropped by normalisation (spec §5.7); fixed per memory
         self.dropped_contexts: tuple[str, ...] | None = None
@@ -99,34 +91,42 @@ class Memory:
         self.task_counts: Counter = Counter()
         self.taskless_counts: Counter = Counter()
 
-    # -- paths ---------------------------------------------------------------
-    memory_path = property(lambda self: self.directory / MEMORY_FILE)
-    mln_path = property(lambda self: self.directory / MLN_FILE)
-    taskless_mln_path = property(lambda self: self.directory / TASKLESS_MLN_FILE)
-    db_path = property(lambda self: self.directory / DB_FILE)
-    taskless_db_path = property(lambda self: self.directory / TASKLESS_DB_FILE)
-    project_path = property(lambda self: self.directory / PROJECT_FILE)
+    # -- paths (in the current generation) -------------------------------------
+    memory_path = property(lambda self: self.generation / MEMORY_FILE)
+    mln_path = property(lambda self: self.generation / MLN_FILE)
+    taskless_mln_path = property(lambda self: self.generation / TASKLESS_MLN_FILE)
+    db_path = property(lambda self: self.generation / DB_FILE)
+    taskless_db_path = property(lambda self: self.generation / TASKLESS_DB_FILE)
+    project_path = property(lambda self: self.generation / PROJECT_FILE)
 
     @staticmethod
-    def lock(directory: str | Path, timeout: float = LOCK_TIMEOUT) -> FileLock:
-        """The lock serialising writers of the memory in ``directory``."""
-        Path(directory).mkdir(parents=True, exist_ok=True)
-        return FileLock(str(Path(directory) / LOCK_FILE), timeout=timeout)
+    def lock(directory: str | Path, timeout: float = storage.LOCK_TIMEOUT):
+        """The lock serialising writers of the memory in ``directory`` (a context
+        manager; :class:`~memory_builder.storage.StorageError` if it cannot be had)."""
+        return storage.lock(Path(directory), timeout)
 
     # -- loading -------------------------------------------------------------
     @classmethod
     def open(cls, directory: str | Path) -> "Memory":
-        """The memory in ``directory``; :class:`NotAMemoryError` if there is none."""
+        """The memory in ``directory``; :class:`NotAMemoryError` if there is none,
+        :class:`MemoryFormatError` naming the field if ``memory.json`` is damaged."""
         directory = Path(directory)
-        if not (directory / MEMORY_FILE).is_file():
+        memory = cls(directory)
+        path = memory.memory_path
+        if not path.is_file():
+            if (directory / storage.CURRENT).is_symlink():
+                raise MemoryFormatError(f"{directory}: {storage.CURRENT} names {memory.generation}, which holds no "
+                                        f"{MEMORY_FILE}; the memory is damaged")
             raise NotAMemoryError(f"{directory}: not a robot memory (no {MEMORY_FILE})")
         try:
-            data = json.loads((directory / MEMORY_FILE).read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise MemoryFormatError(f"{directory / MEMORY_FILE}: unreadable ({exc})") from exc
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise MemoryFormatError(f"{path}: unreadable ({exc})") from exc
+        data = memory_schema.loads(text, str(path))
         if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != FORMAT_VERSION:
-            raise MemoryFormatError(f"{directory / MEMORY_FILE}: not a {FORMAT} file of version {FORMAT_VERSION}")
-        memory = cls(directory)
+            raise MemoryFormatError(f"{path}: not a {FORMAT} file of version {FORMAT_VERSION}")
+        memory_schema.validate(data, str(path))
+        memory.digests = dict(data.get("files", {}))
         memory.user_constant = data["constant"] if data["constant_user_set"] else None
         memory.dropped_contexts = tuple(data["dropped_contexts"])
         memory.episodes = {e["hash"]: EpisodeRecord(**e) for e in data["episodes"]}
@@ -137,11 +137,19 @@ class Memory:
 
     @classmethod
     def open_or_create(cls, directory: str | Path) -> "Memory":
-        """The memory in ``directory``, or a new empty one if there is none yet."""
+        """The memory in ``directory``, or a new empty one if there is none yet;
+        a directory with memory files but no ``memory.json`` is refused, never
+        overwritten."""
         directory = Path(directory)
         if directory.exists() and not directory.is_dir():
             raise NotAMemoryError(f"{directory}: not a directory")
-        return cls.open(directory) if (directory / MEMORY_FILE).exists() else cls(directory)
+        if (storage.generation(directory) / MEMORY_FILE).exists() or (directory / storage.CURRENT).is_symlink():
+            return cls.open(directory)
+        traces = [name for name in DERIVED_FILES + (storage.GENERATIONS,) if (directory / name).exists()]
+        if traces:
+            raise MemoryFormatError(f"{directory}: holds {', '.join(traces)} but no {MEMORY_FILE}: a damaged memory; "
+                                    f"restore {MEMORY_FILE} or learn into a new directory (nothing was changed)")
+        return cls(directory)
 
     # -- learning ------------------------------------------------------------
     def add_episode(self, record: EpisodeRecord, task_counts: Counter, taskless_counts: Counter) -> bool:
@@ -234,15 +242,34 @@ class Memory:
             "stats": self.stats(),
         }
 
+    def damaged(self, names: tuple[str, ...] = DERIVED_FILES) -> list[str]:
+        """The derived files (of ``names``) that are missing or do not match the
+        digest memory.json holds (memories saved before digests: none)."""
+        out = []
+        for name in names:
+            if name not in self.digests:
+                continue
+            try:
+                digest = hashlib.sha256((self.generation / name).read_bytes()).hexdigest()
+            except OSError:
+                digest = None
+            if digest != self.digests[name]:
+                out.append(name)
+        return out
+
     def save(self) -> None:
-        """Regenerate every file from the counts (the caller holds :meth:`lock`)."""
-        self.directory.mkdir(parents=True, exist_ok=True)
+        """Regenerate every file from the counts as a new generation, in one
+        atomic step (the caller holds :meth:`lock`); raises
+        :class:`~memory_builder.storage.StorageError` with the memory unchanged."""
         texts = {MLN_FILE: self.mln_text(), TASKLESS_MLN_FILE: self.mln_text(taskless=True),
                  DB_FILE: self.db_text(), TASKLESS_DB_FILE: self.db_text(taskless=True)}
-        for name, text in texts.items():
-            write_atomic(self.directory / name, text.encode("utf-8"))
-        write_atomic(self.project_path, project_bytes(self, texts, MLN_FILE, DB_FILE))
-        write_atomic(self.memory_path, (json.dumps(self.to_json(), indent=1, sort_keys=True) + "\n").encode("utf-8"))
+        files = {name: text.encode("utf-8") for name, text in texts.items()}
+        files[PROJECT_FILE] = project_bytes(self, texts, MLN_FILE, DB_FILE)
+        digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
+        manifest = dict(self.to_json(), files=digests)
+        files[MEMORY_FILE] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode("utf-8")
+        self.generation = storage.write_generation(self.directory, files)
+        self.digests = digests
 
     def load_mln(self, taskless: bool = False):
         """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
@@ -263,7 +290,7 @@ def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Pat
     a, b = Memory.open(memory_a_dir), Memory.open(memory_b_dir)
     with Memory.lock(out_dir):
         out = Memory(out_dir)
-        if (Path(out_dir) / MEMORY_FILE).exists():
+        if out.memory_path.exists() or (Path(out_dir) / storage.GENERATIONS).exists():
             raise FileExistsError(f"{out_dir}: already holds a memory; merge into a new directory")
         shared = a.episodes.keys() & b.episodes.keys()
         if shared:

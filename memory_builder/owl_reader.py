@@ -21,13 +21,21 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from xml.sax import handler as sax_handler
+
+from defusedxml.expatreader import DefusedExpatParser
 from rdflib import RDF, RDFS, Graph, Literal, URIRef
+from rdflib.parser import InputSource, create_input_source
+from rdflib.plugins.parsers.rdfxml import ErrorHandler, RDFXMLHandler
 
 from .errors import LogError
+from .xml_guard import check_entities, check_size
 
 KNOWROB_NAMESPACES = ("http://knowrob.org/kb/knowrob.owl#",
                       "http://ias.cs.tum.edu/kb/knowrob.owl#", "http://knowrob.org#")
 #: Task properties that are structure, not designator links (§1.4).
+#: Task properties with exactly one value (§1.4).
+SINGLE_VALUED = ("taskContext", "goalContext", "taskSuccess", "startTime", "endTime")
 STRUCTURE_PROPERTIES = frozenset({"subAction", "nextAction", "previousAction", "eventFailure",
                                   "caughtFailure", "startTime", "endTime", "startTimeSystem"})
 DESIGNATOR_CLASSES = frozenset({"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator",
@@ -100,19 +108,34 @@ class OwlLog:
     namespaces: set[str] = field(default_factory=set)
 
 
-_LITERAL_ELEMENT = re.compile(r"(<([\w.-]+:[\w.-]+)\b[^<>]*?rdf:datatype=\"[^\"]*\"[^<>]*>)(.*?)(</\2\s*>)",
-                              re.DOTALL)
+_LITERAL_START = re.compile(r"<([\w.-]+:[\w.-]+)\b[^<>]*?rdf:datatype=\"[^\"]*\"[^<>]*>")
 _BARE_AMPERSAND = re.compile(r"&(?!(?:#[0-9]+|#x[0-9A-Fa-f]+|[A-Za-z_][\w.-]*);)")
+_CLOSING = re.compile(r"</([\w.-]+:[\w.-]+)\s*>")
+
+
+def _escape_literals(text: str) -> str:
+    """Q4: escape ``&`` and ``<`` in the body of each literal element.  A body
+    ends at its closing tag, looked for only up to the next literal's start
+    tag, so the work is linear in the text whatever is unclosed."""
+    starts = list(_LITERAL_START.finditer(text))
+    out, done = [], 0
+    for i, start in enumerate(starts):
+        if start.start() < done:
+            continue
+        limit = starts[i + 1].start() if i + 1 < len(starts) else len(text)
+        closing = next((m for m in _CLOSING.finditer(text, start.end(), limit) if m.group(1) == start.group(1)), None)
+        if closing is None:
+            continue
+        body = _BARE_AMPERSAND.sub("&amp;", text[start.end():closing.start()]).replace("<", "&lt;")
+        out += [text[done:start.end()], body]
+        done = closing.start()
+    return "".join(out) + text[done:]
 
 
 def repair_xml(text: str) -> str:
     """Q4: escape ``&``/``<`` inside literal elements; Q6: declare entities and
     prefixes that are used but not declared (placeholder IRIs)."""
-    def escape(match: re.Match) -> str:
-        body = _BARE_AMPERSAND.sub("&amp;", match.group(3)).replace("<", "&lt;")
-        return match.group(1) + body + match.group(4)
-
-    text = _LITERAL_ELEMENT.sub(escape, text)
+    text = _escape_literals(text)
     declared = set(re.findall(r"<!ENTITY\s+([\w.-]+)", text))
     builtin = {"amp", "lt", "gt", "quot", "apos"}
     missing = sorted(set(re.findall(r"&([A-Za-z_][\w.-]*);", text)) - declared - builtin)
@@ -149,21 +172,45 @@ class _Triples(Graph):
         return iter(dict.fromkeys(self.collected))  # a graph is a set of triples
 
 
+def _rdf_xml(source: InputSource) -> _Triples:
+    """rdflib's RDF/XML parser driven by defusedxml's hardened expat reader
+    (rdflib's own ``create_parser`` with another reader; :mod:`xml_guard`)."""
+    graph = _Triples()
+    reader = DefusedExpatParser(forbid_dtd=False, forbid_entities=False, forbid_external=True)
+    reader.start_namespace_decl("xml", "http://www.w3.org/XML/1998/namespace")
+    reader.setFeature(sax_handler.feature_namespaces, 1)
+    content = RDFXMLHandler(graph)
+    content.setDocumentLocator(source)
+    reader.setContentHandler(content)
+    reader.setErrorHandler(ErrorHandler())
+    try:
+        reader.parse(source)
+    finally:
+        source.close()
+    return graph
+
+
 def _parse(path: Path) -> tuple[Graph, bool]:
     try:
-        return _Triples().parse(str(path), format="xml"), False
+        check_size(path, path.stat().st_size)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise LogError(path, "file", f"cannot read ({exc})") from exc
+    check_entities(data, path)
+    try:
+        return _rdf_xml(create_input_source(location=str(path), format="xml")), False
     except Exception as first:  # rdflib raises SAX, rdflib and value errors alike
         try:
-            text = path.read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise LogError(path, "file", f"cannot read ({exc})") from exc
-        try:
-            return _Triples().parse(data=repair_xml(text), format="xml",
-                                 publicID="http://knowrob.org/kb/cram_log.owl"), True
+            text = repair_xml(data.decode("utf-8", errors="replace"))
+            check_entities(text.encode("utf-8"), path)
+            return _rdf_xml(create_input_source(data=text, format="xml",
+                                                publicID="http://knowrob.org/kb/cram_log.owl")), True
+        except LogError:
+            raise
         except Exception:
             where = first.getLineNumber() if hasattr(first, "getLineNumber") else None
             element = f"line {where}" if where else "RDF/XML"
-            raise LogError(path, element, f"not a readable OWL file ({first})") from first
+            raise LogError(path, element, f"not a readable OWL file ({type(first).__name__}: {first})") from first
 
 
 def _knowrob(predicate: URIRef) -> str | None:
@@ -191,6 +238,17 @@ def _annotations(triples, listed: set[str]) -> list[tuple[str, str]]:
     return sorted(set(found))
 
 
+def _check_single_values(path: Path, name: str, triples) -> None:
+    """A task has one context, goal context, success flag, start and end; two
+    different ones mean two individuals were merged (a duplicated ID)."""
+    for prop in SINGLE_VALUED:
+        values = sorted({str(o) for p, _, o in triples if p == prop})
+        if len(values) > 1:
+            shown = ", ".join(repr(v[:60]) for v in values[:3])
+            raise LogError(path, f"task {name}", f"{len(values)} different {prop} values ({shown}): two "
+                                                 "individuals with one ID?; refused")
+
+
 def read_owl(path: str | Path) -> OwlLog:
     """Read one semrec OWL file (spec §1); raises :class:`LogError` if unreadable."""
     path = Path(path)
@@ -214,10 +272,9 @@ def read_owl(path: str | Path) -> OwlLog:
             continue
         by_subject.setdefault(name, []).append((_knowrob(p), p, o))
     for name in sorted(by_subject):
-        contexts = sorted(str(o) for prop, _, o in by_subject[name]
-                          if prop == "taskContext" and isinstance(o, Literal))
-        if contexts:
-            tasks[name] = RawTask(name, contexts[0])
+        if any(prop == "taskContext" and isinstance(o, Literal) for prop, _, o in by_subject[name]):
+            _check_single_values(path, name, by_subject[name])
+            tasks[name] = RawTask(name, next(str(o) for prop, _, o in by_subject[name] if prop == "taskContext"))
     designators = {n for n, c in classes.items() if c & DESIGNATOR_CLASSES}
     objects = {n: local_name(str(o)) for n, triples in by_subject.items() if n not in tasks
                for prop, _, o in triples if prop == "designator" and isinstance(o, URIRef)}

@@ -124,12 +124,20 @@ def _ordered(names: list[str], log: OwlLog, where: str) -> list[str]:
 
 
 def _failure_name(log: OwlLog, failure: str) -> str:
+    """The failure's label (Q8).  A blank label names no failure: it is left
+    out, and a failure with nothing but blank labels is :data:`UNKNOWN_FAILURE`,
+    never the success marker ``" "``."""
     raw = log.failures.get(failure)
-    if raw and raw.labels:
-        if len(set(raw.labels)) > 1:
-            log.warnings.append(f"{log.path}: {failure}: merged failure with labels {raw.labels} (Q8); "
-                                f"using {raw.labels[0]}")
-        return raw.labels[0]
+    labels = [label for label in raw.labels if label.strip()] if raw else []
+    if raw and len(labels) < len(raw.labels):
+        log.warnings.append(f"{log.path}: {failure}: blank failure label ignored")
+        if not labels:
+            return UNKNOWN_FAILURE
+    if labels:
+        if len(set(labels)) > 1:
+            log.warnings.append(f"{log.path}: {failure}: merged failure with labels {labels} (Q8); "
+                                f"using {labels[0]}")
+        return labels[0]
     log.warnings.append(f"{log.path}: {failure}: failure without label (Q8)")
     return raw.classes[0] if raw and raw.classes else UNKNOWN_FAILURE
 

@@ -32,6 +32,21 @@ from .mln_design import TaskFormula, TasklessFormula
 
 MARGIN = 1e6
 MINIMUM_RATIO = 1e3
+#: The largest constant accepted: weights c + ln(count) must keep ln(count) to
+#: about 1e-10 in a double (its spacing at 1e6 is 1.2e-10), so that probabilities
+#: stay exact to 1e-9; the chosen constants are 15-50.
+MAX_CONSTANT = 1e6
+
+
+def check_constant(constant: float) -> float:
+    """``constant`` as a float if a memory can use it, else ValueError saying why."""
+    try:
+        value = float(constant)
+    except (TypeError, ValueError):
+        raise ValueError(f"the constant c must be a number, not {constant!r}") from None
+    if not (0 < value <= MAX_CONSTANT):  # also refuses NaN and infinity
+        raise ValueError(f"the constant c must be positive, finite and at most {MAX_CONSTANT:g}, not {constant!r}")
+    return value
 
 
 def weight(count: int, constant: float) -> float:

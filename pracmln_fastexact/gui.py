@@ -220,8 +220,10 @@ def _tk_root(master=None):
 
 
 def _prepare(kind: str, project, master):
-    """(root, settings, start directory) with ``project`` remembered for it."""
-    project = Path(project).resolve() if project is not None else None
+    """(root, settings, start directory) with ``project`` remembered for it
+    (absolute, but not resolved: a memory's project is a link into its
+    current generation, and the memory is what is to be remembered)."""
+    project = Path(os.path.abspath(project)) if project is not None else None
     if project is not None and not project.is_file():
         raise GuiError(f"{project}: no such pracmln project")
     directory = str(project.parent) if project is not None else None

@@ -37,8 +37,13 @@ seen).  :func:`set_evidence` returns at once when every atom it is given
 already has that truth value and each of their variables holds one complete,
 valid value: then pracmln's version changes nothing and raises nothing.
 The same loop asks ``MRF.evidence_dicti()`` for a fresh dictionary of all
-atoms' evidence once per variable; :func:`evidence_dicti` builds the same
-dictionary in C (``dict(enumerate(...))``) instead of a Python loop.
+atoms' evidence once per variable, which makes it quadratic in the number of
+ground atoms (a query naming 200 designator properties has 40,000);
+:func:`evidence_dicti` returns a read-only mapping over the evidence vector
+instead, in constant time: every caller in pracmln only reads it (``[i]``,
+``.get(i)``) before the evidence changes.  For the same reason
+:func:`itervalues` reads an evidence list through that view where
+pracmln's copies it into a dict each time.
 
 Example::
 
@@ -56,14 +61,16 @@ from __future__ import annotations
 import copy
 import gc
 import re
+from collections.abc import Mapping
 from typing import Any, Optional
 
 from pracmln.logic.common import Logic
 from pracmln.logic.fuzzy import FuzzyLogic
 from pracmln.mln.base import MLN
+from pracmln.mln.errors import MRFValueException
 from pracmln.mln.constants import HARD
 from pracmln.mln.mrf import MRF
-from pracmln.mln.mrfvars import BinaryVariable, MutexVariable, SoftMutexVariable
+from pracmln.mln.mrfvars import BinaryVariable, MRFVariable, MutexVariable, SoftMutexVariable
 from pracmln.mln.util import mergedom
 
 ORIGINAL = MLN.materialize
@@ -186,6 +193,26 @@ def materialize_weights(self: MRF, verbose: bool = False) -> None:
 ORIGINAL_SET_EVIDENCE = MRF.set_evidence
 
 
+class EvidenceView(Mapping):
+    """Atom index -> evidence, read from the MRF's evidence vector as it is now."""
+
+    __slots__ = ("_evidence",)
+
+    def __init__(self, evidence: list) -> None:
+        self._evidence = evidence
+
+    def __getitem__(self, index: int):
+        if type(index) is not int or not 0 <= index < len(self._evidence):
+            raise KeyError(index)
+        return self._evidence[index]
+
+    def __iter__(self):
+        return iter(range(len(self._evidence)))
+
+    def __len__(self) -> int:
+        return len(self._evidence)
+
+
 def _holds(mrf: MRF, variable: Any) -> bool:
     """The variable's atoms all have evidence and form one valid value."""
     values = [mrf._evidence[atom.idx] for atom in variable.gndatoms]
@@ -200,28 +227,90 @@ def _holds(mrf: MRF, variable: Any) -> bool:
     return False
 
 
+def _block_template(variable: Any, atom: Any, value: int) -> list:
+    """What pracmln's ``set_evidence`` derives for every atom of a (soft) mutex
+    block from one atom's 0/1 value: the values all of the block's values
+    consistent with it agree on (None where they differ)."""
+    if value == 1:
+        return [1 if a is atom else 0 for a in variable.gndatoms]
+    if type(variable) is MutexVariable and len(variable.gndatoms) == 2:
+        return [0 if a is atom else 1 for a in variable.gndatoms]
+    return [0 if a is atom else None for a in variable.gndatoms]
+
+
+def _set_block_evidence(self: MRF, atomvalues: dict) -> bool:
+    """pracmln's ``set_evidence`` for binary atoms and 0/1 values of (soft)
+    mutex blocks, in time linear in the block instead of quadratic; False
+    (nothing done) for anything else."""
+    resolved = {}
+    for key, value in dict(atomvalues).items():
+        if value in (True, False):
+            atomvalues[key] = value = int(value)
+        atom = self.gndatom(key)
+        if atom is None:
+            return False
+        resolved[str(atom)] = (atom, value)
+    for atom, value in resolved.values():
+        kind = type(self.variable(atom))
+        if kind is BinaryVariable or kind is SoftMutexVariable and value in (0, 1):
+            continue
+        if not (kind is MutexVariable and (value == 1 or value == 0 and len(self.variable(atom).gndatoms) >= 2)):
+            return False  # pracmln raises for a one-atom mutex block set to 0; let it
+    for name, (atom, value) in resolved.items():
+        variable = self.variable(atom)
+        if type(variable) is BinaryVariable:
+            self._evidence[atom.idx] = value
+            continue
+        for other, val in zip(variable.gndatoms, _block_template(variable, atom, value)):
+            current = self._evidence[other.idx]
+            if current is not None and val is not None and current != val:
+                raise MRFValueException(f'Contradictory evidence in variable {variable.name}: {name} = {current} '
+                                        f'vs. {val}')
+            if current is None and val is not None:
+                self._evidence[other.idx] = val
+    return True
+
+
 def set_evidence(self: MRF, atomvalues: dict, erase: bool = False, cw: bool = False) -> None:
-    """``MRF.set_evidence``, returning at once when the evidence already holds."""
+    """``MRF.set_evidence``, returning at once when the evidence already holds,
+    and linear in the size of a functional block where pracmln is quadratic."""
     if not erase and not cw and not isinstance(self.mln.logic, FuzzyLogic):
-        holds = True
+        holds, checked = True, set()
         for key, value in atomvalues.items():
             if value in (True, False):      # pracmln normalises the caller's dict, too
                 atomvalues[key] = value = int(value)
             atom = self.gndatom(key)
-            if atom is None or self._evidence[atom.idx] != value or not _holds(self, self.variable(atom)):
+            if atom is None or self._evidence[atom.idx] != value:
                 holds = False
                 break
-        if holds:
+            variable = self.variable(atom)
+            if id(variable) not in checked:  # a variable's value is checked once, not once per atom
+                if not _holds(self, variable):
+                    holds = False
+                    break
+                checked.add(id(variable))
+        if holds or _set_block_evidence(self, atomvalues):
             return
     ORIGINAL_SET_EVIDENCE(self, atomvalues, erase, cw)
 
 
 ORIGINAL_EVIDENCE_DICTI = MRF.evidence_dicti
+ORIGINAL_ITERVALUES = MRFVariable.itervalues
 
 
-def evidence_dicti(self: MRF) -> dict:
-    """``MRF.evidence_dicti``: a new dict atom index -> evidence (None included)."""
-    return dict(enumerate(self._evidence))
+def itervalues(self: MRFVariable, evidence=None):
+    """``MRFVariable.itervalues``: an evidence *list* is read through an
+    :class:`EvidenceView` instead of being copied into a dict on every call."""
+    if type(evidence) is list:
+        evidence = EvidenceView(evidence)
+    for values in self._itervalues(evidence):
+        yield self.valueidx(values), values
+
+
+def evidence_dicti(self: MRF) -> EvidenceView:
+    """``MRF.evidence_dicti``: atom index -> evidence (None included), as a
+    read-only view of the evidence vector."""
+    return EvidenceView(self._evidence)
 
 
 def install() -> None:
@@ -231,6 +320,7 @@ def install() -> None:
     MRF._materialize_weights = materialize_weights
     MRF.set_evidence = set_evidence
     MRF.evidence_dicti = evidence_dicti
+    MRFVariable.itervalues = itervalues
 
 
 def uninstall() -> None:
@@ -239,3 +329,4 @@ def uninstall() -> None:
     MRF._materialize_weights = ORIGINAL_WEIGHTS
     MRF.set_evidence = ORIGINAL_SET_EVIDENCE
     MRF.evidence_dicti = ORIGINAL_EVIDENCE_DICTI
+    MRFVariable.itervalues = ORIGINAL_ITERVALUES

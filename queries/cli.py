@@ -27,13 +27,25 @@ def _kind_for(parameter: str) -> str:
     return "object"
 
 
+#: The most flattened properties a designator given on the command line may have
+#: (docs/hardening.md); queries grow with the properties the memory knows.
+MAX_PROPERTIES = 1000
+
+
+def _designator(text: str, kind: str, what: str):
+    designator = parse_designator(text, default_kind=kind)
+    if len(designator.flatten()) > MAX_PROPERTIES:
+        raise QueryError(f"{what} has {len(designator.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
+    return designator
+
+
 def _parameters(specs: list[str]) -> dict:
     out = {}
     for spec in specs or []:
         key, sep, text = spec.partition("=")
         if not sep or not key:
             raise QueryError(f"--parameter expects KEY=DESIGNATOR, got {spec!r}")
-        out[key] = parse_designator(text, default_kind=_kind_for(key))
+        out[key] = _designator(text, _kind_for(key), f"--parameter {key}")
     return out
 
 
@@ -51,7 +63,7 @@ def _success(args, memory: RobotMemory) -> None:
 
 
 def _expect(args, memory: RobotMemory) -> None:
-    location = parse_designator(args.location, default_kind="location")
+    location = _designator(args.location, "location", "--location")
     ranking = memory.expected_objects(location, args.task, args.goal, property_key=args.property)
     text = "\n".join(f"{p:.4f}  {v}" for v, p in ranking.ranking) or "(no experience)"
     _emit(args, ranking.to_json(), text)

@@ -10,8 +10,13 @@ Three spellings are read (thesis listings 2.4, 7.1-7.11 and the CLI):
   its kind from its key (``AT`` → location, ``OBJ`` → object, ...).
 
 Keys and symbols are upper-cased without their colon (``:type`` → ``TYPE``,
-``mug`` → ``MUG``), as the logs store them; strings keep their case.
-:func:`to_cram` prints the description form, symbols in lower case::
+``mug`` → ``MUG``), as the logs store them; strings keep their case.  A key
+that is not such a symbol is written as Lisp writes symbols with special
+characters, between bars with ``\\`` escaping ``|`` and ``\\``
+(``|Note "x")|``): it is read back exactly, case included.
+:func:`to_cram` prints the description form, symbols in lower case, so that
+what it prints parses back to the same designator whatever the keys and
+values hold::
 
     >>> d = parse_designator('(an object (type mug) (at (a location (on "Cupboard"))))')
     >>> d.get("TYPE"), d.get("AT").get("ON")
@@ -24,7 +29,7 @@ from __future__ import annotations
 import re
 from typing import Optional, Union
 
-from memory_builder.designator import KINDS, Designator
+from memory_builder.designator import KINDS, MAX_DEPTH, Designator
 
 #: Kind of a nested designator written as a bare property list, by its key.
 KIND_BY_KEY = {"AT": "location", "LOC": "location", "LOCATION": "location", "TO": "location",
@@ -50,6 +55,27 @@ class _Str(str):
     """A string literal (as opposed to a symbol) in the token stream."""
 
 
+class _Bars(str):
+    """A symbol written between bars: taken as it is, never a keyword."""
+
+
+#: Parentheses may nest this deep (a designator level takes two to four).
+MAX_NESTING = 4 * MAX_DEPTH
+
+
+def _delimited(text: str, i: int, end: str) -> tuple[str, int]:
+    """The text after ``text[i]`` up to the unescaped ``end``, and the position after it."""
+    j, buf, n = i + 1, [], len(text)
+    while j < n and text[j] != end:
+        if text[j] == "\\" and j + 1 < n:
+            j += 1
+        buf.append(text[j])
+        j += 1
+    if j >= n:
+        raise DesignatorSyntaxError(text, i, "unterminated string" if end == '"' else "unterminated |symbol|")
+    return "".join(buf), j + 1
+
+
 def _tokenize(text: str) -> list[tuple[object, int]]:
     tokens, i, n = [], 0, len(text)
     while i < n:
@@ -59,20 +85,13 @@ def _tokenize(text: str) -> list[tuple[object, int]]:
         elif ch in "()":
             tokens.append((ch, i))
             i += 1
-        elif ch == '"':
-            j, buf = i + 1, []
-            while j < n and text[j] != '"':
-                if text[j] == "\\" and j + 1 < n:
-                    j += 1
-                buf.append(text[j])
-                j += 1
-            if j >= n:
-                raise DesignatorSyntaxError(text, i, "unterminated string")
-            tokens.append((_Str("".join(buf)), i))
-            i = j + 1
+        elif ch in '"|':
+            value, j = _delimited(text, i, ch)
+            tokens.append(((_Str if ch == '"' else _Bars)(value), i))
+            i = j
         else:
             j = i
-            while j < n and not text[j].isspace() and text[j] not in "()\"'":
+            while j < n and not text[j].isspace() and text[j] not in "()\"'|":
                 j += 1
             tokens.append((text[i:j], i))
             i = j
@@ -85,10 +104,13 @@ def _read(text: str) -> list:
     stack: list[list] = [[]]
     opens: list[int] = []
     for tok, pos in tokens:
-        if tok == "(" and not isinstance(tok, _Str):
+        if tok == "(" and type(tok) is str:
+            if len(stack) > MAX_NESTING:
+                raise DesignatorSyntaxError(text, pos, f"nested deeper than {MAX_NESTING} parentheses "
+                                                       f"(designators may nest {MAX_DEPTH} deep)")
             stack.append([])
             opens.append(pos)
-        elif tok == ")" and not isinstance(tok, _Str):
+        elif tok == ")" and type(tok) is str:
             if len(stack) == 1:
                 raise DesignatorSyntaxError(text, pos, "unbalanced ')'")
             done = stack.pop()
@@ -101,6 +123,8 @@ def _read(text: str) -> list:
 
 
 def _symbol(tok) -> str:
+    if isinstance(tok, _Bars):
+        return str(tok)
     return tok.lstrip(":").split("::")[-1].upper()
 
 
@@ -129,7 +153,7 @@ def _properties(text: str, items: list, kind: str) -> Designator:
 
 
 def _is_make_designator(items: list) -> bool:
-    return bool(items) and not isinstance(items[0][0], list) and (
+    return bool(items) and type(items[0][0]) is str and (
         _symbol(items[0][0]) == "MAKE-DESIGNATOR" or _symbol(items[0][0]).lower() in KINDS)
 
 
@@ -138,6 +162,8 @@ def _designator_from(text: str, items: list, pos: int, default_kind: Optional[st
     if not items:
         raise DesignatorSyntaxError(text, pos, "empty designator")
     head, head_pos = items[0]
+    if isinstance(head, (_Str, _Bars)):
+        raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
     if not isinstance(head, list):
         word = _symbol(head)
         if word == "MAKE-DESIGNATOR":
@@ -186,8 +212,16 @@ def _print_value(value) -> str:
     return f'"{escaped}"'
 
 
+def _print_key(key: str) -> str:
+    if _SYMBOL.fullmatch(key):
+        return key.lower()
+    escaped = key.replace("\\", "\\\\").replace("|", "\\|")
+    return f"|{escaped}|"
+
+
 def to_cram(designator: Designator) -> str:
-    """The description form, e.g. ``(an object (type mug))``."""
+    """The description form, e.g. ``(an object (type mug))``; it parses back to
+    ``designator`` (module docstring)."""
     article = "an" if designator.kind[0] in "aeiou" else "a"
-    props = "".join(f" ({key.lower()} {_print_value(value)})" for key, value in designator.properties)
+    props = "".join(f" ({_print_key(key)} {_print_value(value)})" for key, value in designator.properties)
     return f"({article} {designator.kind}{props})"

@@ -33,9 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping, Optional, Sequence
 
-from memory_builder import Memory
+from memory_builder import Memory, MemoryFormatError
+from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
 from memory_builder.designator import Designator
-from memory_builder.escaping import unquote
+from memory_builder.escaping import quote, unquote
 from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PARAMETER, NO_PROPERTY
 from pracmln import Database
 from pracmln.mln.errors import NoSuchPredicateError
@@ -45,6 +46,7 @@ from pracmln_fastexact.inference import GroundProblem
 
 from . import evidence as ev
 from .answers import Distribution, SuccessEstimate
+from .reduction import unused_properties
 
 #: Keys the memory uses for designators with fewer than two properties.
 MARKER_KEYS = frozenset({NO_PROPERTY[0], NO_OTHER_PROPERTY[0]})
@@ -79,6 +81,10 @@ class RobotMemory:
 
     def __init__(self, path: str | Path, method: str = "FastExact", **params):
         self.memory = Memory.open(path)
+        damaged = self.memory.damaged((MLN_FILE, TASKLESS_MLN_FILE))
+        if damaged:
+            raise MemoryFormatError(f"{path}: {', '.join(damaged)} does not match memory.json (damaged or edited); "
+                                    f"run 'robot-memory learn --memory {path}' to regenerate it from memory.json")
         try:
             self._method = InferenceMethods.clazz(method)
         except KeyError:
@@ -88,6 +94,7 @@ class RobotMemory:
         self.params = {"multicore": False, "verbose": False, **params}
         self._mlns: dict[bool, object] = {}
         self._literals: dict[str, tuple] = {}
+        self._known: dict[bool, frozenset] = {}
 
     # -- inference --------------------------------------------------------------------
 
@@ -99,17 +106,31 @@ class RobotMemory:
             self._mlns[taskless] = mln.materialize(Database(mln))
         return self._mlns[taskless]
 
-    def _evidence_db(self, mln, evidence: Sequence[str]) -> Database:
-        """A pracmln database of evidence atoms; each distinct atom text is parsed
-        once per memory (a completion asks many queries with the same atoms)."""
+    def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
+        """The (key, value) constants of every property some formula has."""
+        if taskless not in self._known:
+            pairs = (self.memory.taskless_counts if taskless else
+                     (f.properties for f in self.memory.task_counts))
+            self._known[taskless] = frozenset((quote(k), quote(v)) for pair in pairs for k, v in pair)
+        return self._known[taskless]
+
+    def _evidence_db(self, mln, evidence: Sequence[str], taskless: bool) -> Database:
+        """A pracmln database of evidence atoms, without the property objects no
+        formula can use (:mod:`queries.reduction`); each distinct atom text is
+        parsed once per memory (a completion asks many queries with the same atoms)."""
         db = Database(mln)
         logic = mln.logic
+        literals = []
         for atom in evidence:
             literal = self._literals.get(atom)
             if literal is None:
                 literal = self._literals[atom] = logic.parse_literal(atom)
-            true, predname, args = literal
-            db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
+            literals.append(literal)
+        unused, domains = unused_properties(literals, self._known_properties(taskless))
+        for true, predname, args in literals:
+            if not unused.intersection(args):
+                db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
+        db.domain({name: values for name, values in domains.items() if values})
         return db
 
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str,
@@ -118,7 +139,7 @@ class RobotMemory:
         mln = self._mln(taskless)
         queries = [queries] if isinstance(queries, str) else list(queries)
         try:
-            db = self._evidence_db(mln, evidence)
+            db = self._evidence_db(mln, evidence, taskless)
             mrf = mln.ground(db)
             inference = self._method(mrf, queries, **self.params).run()
             stats = getattr(inference, "stats", None) or {}

@@ -15,12 +15,17 @@ from typing import Optional
 
 
 def memory_project(memory_dir) -> Optional[Path]:
-    """The ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory given)."""
+    """The ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory
+    given): the link in the memory directory, so that pracmln remembers the
+    memory, not one generation of it (:mod:`memory_builder.storage`)."""
     if memory_dir is None:
         return None
     from memory_builder import Memory
+    from memory_builder.memory import PROJECT_FILE
 
-    return Memory.open(memory_dir).project_path
+    memory = Memory.open(memory_dir)
+    link = memory.directory / PROJECT_FILE
+    return link if link.exists() else memory.project_path
 
 
 def _gui(args: argparse.Namespace) -> int:

@@ -219,7 +219,9 @@ def test_set_evidence_as_pracmln(evidence, data):
     error, as pracmln's ``set_evidence``."""
     mln = MLN(grammar='PRACGrammar')
     mln << SET_EVIDENCE_MLN
-    db = parse_db(mln, 'dom = {A, B}\nval = {U, V, W}\n' + '\n'.join(evidence) + '\n')[0]
+    values = data.draw(st.sampled_from(['U, V, W', 'U, V, W, X', 'U, V', 'U']))  # block sizes 1-4
+    evidence = [e for e in evidence if ',' not in e or e.rstrip(')')[-1] in values]
+    db = parse_db(mln, f'dom = {{A, B}}\nval = {{{values}}}\n' + '\n'.join(evidence) + '\n')[0]
     try:
         mrf = mln.materialize(db).ground(db)
     except Exception:

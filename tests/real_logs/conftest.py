@@ -1,15 +1,20 @@
 """The public real robot logs, read from ``../shared/reallogs`` beside the
-project (never copied into it; ``ROBOT_MEMORY_REALLOGS`` names another place).
-A test that needs them fails with a message saying where they were looked
-for: CI has the folder, so their absence is an error, not a reason to skip."""
+project (never copied into it).  Looked for, in order: ``ROBOT_MEMORY_REALLOGS``,
+``../shared/reallogs`` beside this checkout, and beside the repository a
+local clone was made from (``git clone /work/main /tmp/x`` puts the checkout
+elsewhere).  A test that needs them fails with a message saying where they
+were looked for: CI has the folder, so their absence is an error, not a
+reason to skip."""
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
 import pytest
 
-DEFAULT = Path(__file__).resolve().parents[2].parent / "shared" / "reallogs"
+REPOSITORY = Path(__file__).resolve().parents[2]
+RELATIVE = Path("..") / "shared" / "reallogs"
 
 #: the semrec runs of reallogs/README.md, each one OWL file in its folder
 SEMREC_RUNS = ("kd-chemlab-dna0", "kd-chemlab-dna_extraction_0", "kd-pick-and-place", "kd-pick-and-place-raw",
@@ -24,12 +29,27 @@ OTHER_FORMATS = {"kd-sim-pizza0": "knowrob_sim (Gazebo)", "kd-tablesetting-sim_e
                  "webtools-cooccurrence": "cram_cloud_logger"}
 
 
+def _candidates() -> list[Path]:
+    if "ROBOT_MEMORY_REALLOGS" in os.environ:
+        return [Path(os.environ["ROBOT_MEMORY_REALLOGS"])]
+    found = [REPOSITORY / RELATIVE]
+    try:
+        origin = subprocess.run(["git", "-C", str(REPOSITORY), "remote", "get-url", "origin"],
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        origin = ""
+    if origin and "://" not in origin and Path(origin).is_dir():
+        found.append(Path(origin).resolve() / RELATIVE)
+    return found
+
+
 def reallogs_folder() -> Path:
-    folder = Path(os.environ.get("ROBOT_MEMORY_REALLOGS", DEFAULT))
-    if not (folder / "semrec").is_dir() or not (folder / "other-formats").is_dir():
-        pytest.fail(f"the real robot logs are not at {folder} (expected semrec/ and other-formats/ there, "
-                    "as in CI); set ROBOT_MEMORY_REALLOGS to their folder", pytrace=False)
-    return folder
+    candidates = _candidates()
+    for folder in candidates:
+        if (folder / "semrec").is_dir() and (folder / "other-formats").is_dir():
+            return folder.resolve()
+    pytest.fail(f"the real robot logs are not at {' nor '.join(map(str, candidates))} (expected semrec/ and "
+                "other-formats/ there, as in CI); set ROBOT_MEMORY_REALLOGS to their folder", pytrace=False)
 
 
 def owl_of(folder: Path) -> Path:

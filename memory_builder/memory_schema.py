@@ -1,0 +1,87 @@
+"""The schema of ``memory.json`` (issue 18 item 4; docs/hardening.md).
+
+A damaged or hand-edited ``memory.json`` must give one clear error naming the
+field, never a traceback or a memory that silently counts wrong: every count
+is a positive integer (floats and booleans are not), the constant is finite,
+positive and at most :data:`~memory_builder.weights.MAX_CONSTANT`, every
+formula row has its eight texts and its count, every episode its fields.
+Validation is done with ``jsonschema``; ``NaN`` and ``Infinity`` are refused
+when the JSON is parsed.
+
+    >>> validate({"format": "robot-memory"}, "memory.json")
+    Traceback (most recent call last):
+    ...
+    memory_builder.errors.MemoryFormatError: memory.json: field $: 'version' is a required property
+"""
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from jsonschema import Draft202012Validator, validators
+from jsonschema.exceptions import best_match
+
+from .errors import MemoryFormatError
+from .weights import MAX_CONSTANT
+
+_COUNT = {"type": "integer", "minimum": 1}
+_SIZE = {"type": "integer", "minimum": 0}
+_TEXT = {"type": "string"}
+
+
+def _row(texts: int) -> dict:
+    return {"type": "array", "prefixItems": [_TEXT] * texts + [_COUNT], "minItems": texts + 1,
+            "maxItems": texts + 1}
+
+
+SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "required": ["format", "version", "constant", "constant_user_set", "dropped_contexts", "episodes",
+                 "task_formulas", "taskless_formulas"],
+    "properties": {
+        "format": {"const": "robot-memory"},
+        "version": {"const": 1},
+        "constant": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_CONSTANT},
+        "constant_user_set": {"type": "boolean"},
+        "dropped_contexts": {"type": "array", "items": _TEXT},
+        "episodes": {"type": "array", "items": {
+            "type": "object",
+            "required": ["hash", "source", "tasks", "designators", "databases", "warnings"],
+            "properties": {"hash": {"type": "string", "minLength": 1}, "source": _TEXT, "tasks": _SIZE,
+                           "designators": _SIZE, "databases": _SIZE, "warnings": _SIZE, "unresolved": _SIZE},
+            "additionalProperties": False}},
+        "task_formulas": {"type": "array", "items": _row(8)},
+        "taskless_formulas": {"type": "array", "items": _row(4)},
+        "files": {"type": "object", "additionalProperties": {"type": "string", "pattern": "^[0-9a-f]{64}$"}},
+        "stats": {"type": "object"},
+    },
+}
+#: counts and sizes are integers, not floats with an integral value (JSON ``1.0``) nor booleans
+VALIDATOR = validators.extend(Draft202012Validator, type_checker=Draft202012Validator.TYPE_CHECKER.redefine(
+    "integer", lambda _, value: isinstance(value, int) and not isinstance(value, bool)))(SCHEMA)
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number a memory can hold")
+
+
+def loads(text: str, where: str) -> dict:
+    """Parse ``memory.json`` text: :class:`MemoryFormatError` for bad JSON (and ``NaN``/``Infinity``)."""
+    try:
+        return json.loads(text, parse_constant=_refuse_constant)
+    except ValueError as exc:
+        raise MemoryFormatError(f"{where}: not readable JSON ({exc})") from exc
+
+
+def validate(data: Any, where: str) -> None:
+    """Raise :class:`MemoryFormatError` naming the first bad field of ``data``."""
+    error = best_match(VALIDATOR.iter_errors(data))
+    if error is not None:
+        raise MemoryFormatError(f"{where}: field {error.json_path}: {error.message}")
+    for field, key in (("episodes", lambda e: e["hash"]), ("task_formulas", lambda r: tuple(r[:-1])),
+                       ("taskless_formulas", lambda r: tuple(r[:-1]))):
+        seen = set()
+        for i, item in enumerate(data[field]):
+            if key(item) in seen:
+                raise MemoryFormatError(f"{where}: field $.{field}[{i}]: a duplicate of an earlier entry")
+            seen.add(key(item))

@@ -1,0 +1,191 @@
+"""Crash-safe storage of a memory's files (issue 18 item 6; docs/hardening.md).
+
+A save writes a whole new *generation* and then switches one pointer::
+
+    DIR/generations/000007/       memory.json and every file derived from it
+    DIR/current -> generations/000007
+    DIR/memory.json -> current/memory.json   (and so on: links for people and tools)
+    DIR/.lock
+
+The files of a generation are written as unnamed files (``O_TMPFILE``) and
+linked into a ``.partial-`` directory only once all are on disk; that
+directory is renamed into place, and the symbolic link ``current`` is
+replaced by ``rename(2)``, which is atomic.  A ``kill -9`` or a full disk at
+any moment therefore leaves the memory as it was before the save or as it is
+after it, never a mixture; readers resolve ``current`` once and read every
+file of that generation.  What a killed save can leave (a ``.partial-``
+directory, a temporary link) is removed by the next writer; the previous
+generation is kept for readers that resolved it just before the switch.
+
+Memories written before this layout (the files directly in ``DIR``) are read
+as they are and moved to it by their next save.
+"""
+from __future__ import annotations
+
+import contextlib
+import errno
+import logging
+import os
+import shutil
+from pathlib import Path
+
+from filelock import FileLock, Timeout
+
+GENERATIONS = "generations"
+CURRENT = "current"
+PARTIAL = ".partial-"
+LOCK_FILE = ".lock"
+LOCK_TIMEOUT = 600.0
+_MODE = 0o666  # the umask decides, as for any file a user writes
+_log = logging.getLogger("memory_builder")
+
+
+class StorageError(OSError):
+    """A memory directory that cannot be locked or written; the message says
+    which and why, and that the memory is unchanged."""
+
+
+def generation(directory: Path) -> Path:
+    """The directory holding the memory's files now: the generation ``current``
+    names, or ``directory`` itself for the layout before generations."""
+    link = directory / CURRENT
+    if link.is_symlink():
+        return directory / os.readlink(link)
+    return directory
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _write_named(path: Path, data: bytes) -> None:
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _MODE)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _write_unnamed(directory: Path, data: bytes) -> int | None:
+    """An fsynced unnamed file in ``directory`` (its descriptor), or None where
+    the file system has no ``O_TMPFILE``."""
+    try:
+        fd = os.open(directory, getattr(os, "O_TMPFILE", 0) | os.O_WRONLY, _MODE)
+    except (OSError, ValueError):
+        return None
+    if not hasattr(os, "O_TMPFILE"):
+        os.close(fd)
+        return None
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _replace_link(link: Path, target: str) -> None:
+    """Make ``link`` a symbolic link to ``target`` in one rename."""
+    temporary = link.with_name(f".{link.name}.{os.getpid()}.link")
+    with contextlib.suppress(FileNotFoundError):
+        temporary.unlink()
+    os.symlink(target, temporary)
+    os.replace(temporary, link)
+
+
+def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
+    """Write ``files`` (in order; the last one is the manifest) as the next
+    generation and make it current (module docstring); the caller holds
+    :func:`lock`.  Raises :class:`StorageError`, the memory unchanged."""
+    generations = directory / GENERATIONS
+    try:
+        generations.mkdir(parents=True, exist_ok=True)
+        number = 1 + max((int(p.name) for p in generations.iterdir() if p.name.isdigit()), default=0)
+        final, partial = generations / f"{number:06d}", generations / f"{PARTIAL}{number:06d}"
+        unnamed: dict[str, int | None] = {}
+        try:
+            for name, data in files.items():
+                unnamed[name] = _write_unnamed(generations, data)
+            partial.mkdir()
+            for name, data in files.items():
+                fd = unnamed[name]
+                try:
+                    if fd is None:
+                        raise OSError(errno.EOPNOTSUPP, "no O_TMPFILE")
+                    os.link(f"/proc/self/fd/{fd}", partial / name)
+                except OSError:
+                    _write_named(partial / name, data)
+            _fsync_dir(partial)
+            os.rename(partial, final)
+            _fsync_dir(generations)
+            _replace_link(directory / CURRENT, f"{GENERATIONS}/{final.name}")
+            _fsync_dir(directory)
+        except BaseException:
+            shutil.rmtree(partial, ignore_errors=True)
+            raise
+        finally:
+            for fd in unnamed.values():
+                if fd is not None:
+                    os.close(fd)
+        for name in files:  # the links a person or pracmln's GUI opens
+            link = directory / name
+            if not (link.is_symlink() and os.readlink(link) == f"{CURRENT}/{name}"):
+                _replace_link(link, f"{CURRENT}/{name}")
+        clean(directory)
+        return final
+    except OSError as exc:
+        raise StorageError(exc.errno, f"{directory}: could not save the memory ({exc.strerror or exc}); "
+                                      "the memory is unchanged") from exc
+
+
+def clean(directory: Path) -> None:
+    """Remove what killed saves left and generations older than the previous
+    one (the caller holds :func:`lock`)."""
+    generations = directory / GENERATIONS
+    if not generations.is_dir():
+        return
+    current = generation(directory).name
+    numbered = sorted(p for p in generations.iterdir() if p.name.isdigit())
+    keep = {current} | ({numbered[-2].name} if len(numbered) > 1 and numbered[-1].name == current else set())
+    for path in generations.iterdir():
+        if path.name.startswith(PARTIAL) or (path.name.isdigit() and path.name not in keep):
+            shutil.rmtree(path, ignore_errors=True)
+    for path in directory.glob(".*.link"):
+        with contextlib.suppress(OSError):
+            path.unlink()
+
+
+@contextlib.contextmanager
+def lock(directory: Path, timeout: float = LOCK_TIMEOUT):
+    """Hold the memory's writer lock; say so while waiting for it, and give a
+    clear :class:`StorageError` for a directory that cannot be locked."""
+    path = directory / LOCK_FILE
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        file_lock = FileLock(str(path))
+        try:
+            file_lock.acquire(timeout=1.0)
+        except Timeout:
+            _log.warning("waiting for %s: another process is writing this memory (a running or stopped "
+                         "robot-memory learn?); giving up after %g s", path, timeout)
+            file_lock.acquire(timeout=timeout)
+    except Timeout:
+        raise StorageError(errno.EAGAIN, f"{directory}: the memory stayed locked for {timeout:g} s by another "
+                                         f"process ({path}); try again when it is done") from None
+    except OSError as exc:
+        raise StorageError(exc.errno, f"{directory}: cannot lock the memory for writing ({path}: "
+                                      f"{exc.strerror or exc}); is the directory writable?") from exc
+    try:
+        yield
+    finally:
+        file_lock.release()
