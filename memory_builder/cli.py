@@ -10,7 +10,7 @@ from pathlib import Path
 from .errors import LogError, MemoryFormatError, NotAMemoryError
 from .learn import EpisodeSkipped, UnresolvedDesignators, learn
 from .memory import Memory
-from .storage import StorageError
+from .storage import LOCK_TIMEOUT, StorageError
 
 
 def _learn(args: argparse.Namespace) -> int:
@@ -25,7 +25,8 @@ def _learn(args: argparse.Namespace) -> int:
             summary = learn(args.episodes, args.memory, constant=args.constant,
                             keep_goal_perform=args.keep_goal_perform,
                             on_error="abort" if args.abort_on_error else "skip",
-                            progress=sys.stderr.isatty(), jobs=args.jobs, strict=args.strict)
+                            progress=sys.stderr.isatty(), jobs=args.jobs, strict=args.strict,
+                            lock_timeout=args.lock_timeout)
         except (LogError, NotAMemoryError, MemoryFormatError, StorageError, ValueError) as exc:
             print(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
@@ -81,6 +82,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "documents) as unreadable instead of learning it without that designator")
     p.add_argument("--jobs", type=int, metavar="N",
                    help="worker processes reading episodes (default: one per core)")
+    p.add_argument("--lock-timeout", type=float, default=LOCK_TIMEOUT, metavar="SECONDS",
+                   help=f"how long to wait for another writer of the memory (default {LOCK_TIMEOUT:g})")
     p.add_argument("-v", "--verbose", action="store_true", help="print every reader warning")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(handler=_learn)

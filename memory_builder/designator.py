@@ -70,6 +70,10 @@ class Designator:
     def keys(self) -> list[str]:
         return [k for k, _ in self.properties]
 
+    def depth(self) -> int:
+        """1 for a designator without nested designators, else one more than its deepest."""
+        return 1 + max((v.depth() for _, v in self.properties if isinstance(v, Designator)), default=0)
+
     def with_property(self, key: str, value: Value) -> "Designator":
         """A copy with ``(key, value)`` appended."""
         return Designator(self.kind, self.properties + ((key, value),))

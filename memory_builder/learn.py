@@ -150,11 +150,34 @@ class DocumentCache:
         return self._files[path]
 
 
+def _text(documents: list) -> str:
+    """The documents as text for the episode's hash: their ``repr`` (what
+    memories have always hashed), or for documents too deeply nested for it
+    an equivalent walk with an explicit stack."""
+    try:
+        return repr(documents)
+    except RecursionError:
+        parts, stack = [], [documents]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, (Pairs, list)):
+                pairs = item.pairs if isinstance(item, Pairs) else list(enumerate(item))
+                parts.append(f"<{type(item).__name__}:{len(pairs)}")
+                stack.extend(value for _, value in reversed(pairs))
+                stack.extend(_Key(key) for key, _ in reversed(pairs))
+            else:
+                parts.append(repr(item))
+        return "".join(parts)
+
+
+class _Key(str):
+    """A key in :func:`_text`'s walk."""
+
+
 def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
     digest = hashlib.sha256(owl.read_bytes())
     for ident in sorted(ids):
-        digest.update(b"\0" + ident.encode() + b"\0"
-                      + repr([d["designator"] for d in index.get(ident, [])]).encode())
+        digest.update(b"\0" + ident.encode() + b"\0" + _text([d["designator"] for d in index.get(ident, [])]).encode())
     return digest.hexdigest()
 
 
@@ -269,10 +292,12 @@ def read_episodes(sources: list[EpisodeSource], options: dict,
 def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, constant: float | None = None,
                   keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
                   contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-                  jobs: int | None = None, strict: bool = False) -> LearnSummary:
+                  jobs: int | None = None, strict: bool = False,
+                  lock_timeout: float = storage.LOCK_TIMEOUT) -> LearnSummary:
     """Learn explicit sources (designators given per episode, or a MongoDB URI);
     ``jobs`` worker processes read them (default: one per core); ``strict``
-    treats an unresolved designator link as an unreadable episode."""
+    treats an unresolved designator link as an unreadable episode; another
+    writer's lock is waited for ``lock_timeout`` seconds."""
     if on_error not in ("skip", "abort"):
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
     if constant is not None:
@@ -293,7 +318,7 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
             warnings.warn(f"skipped episode: {result}", EpisodeSkipped, stacklevel=2)
         else:
             results.append(result)
-    with Memory.lock(memory_dir):
+    with Memory.lock(memory_dir, lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
         changed = not memory.memory_path.exists()
@@ -334,11 +359,12 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
 
 def learn(paths: Iterable[str | Path], memory_dir: str | Path, *, constant: float | None = None,
           keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
-          jobs: int | None = None, strict: bool = False) -> LearnSummary:
+          jobs: int | None = None, strict: bool = False,
+          lock_timeout: float = storage.LOCK_TIMEOUT) -> LearnSummary:
     """Learn OWL files, episode folders or directories of them into ``memory_dir``
     (created if needed); designators are read from the files next to each OWL
     file, and an episode without them is learned from its OWL alone (unless
     ``strict``)."""
     return learn_sources(find_episodes(paths), memory_dir, constant=constant,
                          keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress,
-                         jobs=jobs, strict=strict)
+                         jobs=jobs, strict=strict, lock_timeout=lock_timeout)

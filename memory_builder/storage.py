@@ -100,7 +100,12 @@ def _replace_link(link: Path, target: str) -> None:
     with contextlib.suppress(FileNotFoundError):
         temporary.unlink()
     os.symlink(target, temporary)
-    os.replace(temporary, link)
+    try:
+        os.replace(temporary, link)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
+        raise
 
 
 def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
@@ -113,6 +118,7 @@ def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
         number = 1 + max((int(p.name) for p in generations.iterdir() if p.name.isdigit()), default=0)
         final, partial = generations / f"{number:06d}", generations / f"{PARTIAL}{number:06d}"
         unnamed: dict[str, int | None] = {}
+        renamed = False
         try:
             for name, data in files.items():
                 unnamed[name] = _write_unnamed(generations, data)
@@ -127,11 +133,15 @@ def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
                     _write_named(partial / name, data)
             _fsync_dir(partial)
             os.rename(partial, final)
+            renamed = True
             _fsync_dir(generations)
             _replace_link(directory / CURRENT, f"{GENERATIONS}/{final.name}")
+            renamed = False  # current names it now: it is the memory
             _fsync_dir(directory)
         except BaseException:
             shutil.rmtree(partial, ignore_errors=True)
+            if renamed:  # written, but never made current
+                shutil.rmtree(final, ignore_errors=True)
             raise
         finally:
             for fd in unnamed.values():

@@ -199,8 +199,14 @@ def parse_designator(text: str, default_kind: Optional[str] = None) -> Designato
             not isinstance(items[0][0][0][0], list):
         first = _symbol(items[0][0][0][0])
         if first in ("A", "AN", "MAKE-DESIGNATOR"):
-            return _designator_from(text, items[0][0], items[0][1], default_kind)
-    return _designator_from(text, items, 0, default_kind)
+            return _checked(text, _designator_from(text, items[0][0], items[0][1], default_kind))
+    return _checked(text, _designator_from(text, items, 0, default_kind))
+
+
+def _checked(text: str, designator: Designator) -> Designator:
+    if designator.depth() > MAX_DEPTH:
+        raise DesignatorSyntaxError(text, 0, f"designators nested deeper than {MAX_DEPTH} levels")
+    return designator
 
 
 def _print_value(value) -> str:

@@ -79,8 +79,12 @@ class Answer:
 class RobotMemory:
     """A memory written by :mod:`memory_builder`, opened for queries."""
 
-    def __init__(self, path: str | Path, method: str = "FastExact", **params):
+    def __init__(self, path: str | Path, method: str = "FastExact", reduce: bool = True, **params):
+        """Open the memory at ``path`` for queries answered by pracmln's
+        ``method``; ``reduce=False`` keeps property objects no formula can use
+        in the evidence (same answers, slower; :mod:`queries.reduction`)."""
         self.memory = Memory.open(path)
+        self.reduce = reduce
         damaged = self.memory.damaged((MLN_FILE, TASKLESS_MLN_FILE))
         if damaged:
             raise MemoryFormatError(f"{path}: {', '.join(damaged)} does not match memory.json (damaged or edited); "
@@ -126,7 +130,8 @@ class RobotMemory:
             if literal is None:
                 literal = self._literals[atom] = logic.parse_literal(atom)
             literals.append(literal)
-        unused, domains = unused_properties(literals, self._known_properties(taskless))
+        unused, domains = (unused_properties(literals, self._known_properties(taskless)) if self.reduce
+                           else (set(), {}))
         for true, predname, args in literals:
             if not unused.intersection(args):
                 db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
@@ -164,10 +169,12 @@ class RobotMemory:
         atoms = [a for i, (key, d) in enumerate(parameters.items())
                  for a in ev.parameter_atoms(key, d, i, with_task=with_task)]
         answer = self.infer(evidence + atoms, queries, taskless=taskless)
-        if answer.experience or not parameters:
+        keys = {unquote(k) for k, _ in self._known_properties(taskless)}
+        unnamed = [a for i, d in enumerate(parameters.values()) if keys - {k for k, _ in d.flatten()}
+                   for a in ev.unnamed_property_atoms(i, d)]  # only where a key is left for it
+        if answer.experience or not unnamed:
             return answer
-        atoms += [a for i, d in enumerate(parameters.values()) for a in ev.unnamed_property_atoms(i, d)]
-        return self.infer(evidence + atoms, queries, taskless=taskless)
+        return self.infer(evidence + atoms + unnamed, queries, taskless=taskless)
 
     def success_probability(self, task: str, goal_pattern: str,
                             parameters: Mapping[str, Designator] | None = None) -> SuccessEstimate:
