@@ -8,9 +8,10 @@ Public API::
     Memory.open(memory_dir) -> Memory      # NotAMemoryError if there is none
     merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
     quote(text) / unquote(constant)        # the one escaping rule for pracmln constants
-"""
-import pracmln_fastexact  # noqa: F401  (applies the pracmln compatibility layer)
 
+Importing it does not import pracmln: only :meth:`Memory.load_mln` and
+:meth:`Memory.load_databases` need it (and apply the compatibility layer).
+"""
 from .designator import Designator
 from .errors import LogError, MemoryFormatError, NotAMemoryError
 from .escaping import quote, unquote

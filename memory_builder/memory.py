@@ -273,12 +273,14 @@ class Memory:
 
     def load_mln(self, taskless: bool = False):
         """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
+        import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
         from pracmln import MLN
         return MLN.load(str(self.taskless_mln_path if taskless else self.mln_path),
                         logic="FirstOrderLogic", grammar="PRACGrammar")
 
     def load_databases(self, taskless: bool = False) -> list:
         """The distinct training databases as pracmln ``Database`` objects."""
+        import pracmln_fastexact  # noqa: F401
         from pracmln import Database
         return Database.load(self.load_mln(taskless), str(self.taskless_db_path if taskless else self.db_path))
 

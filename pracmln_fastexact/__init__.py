@@ -12,10 +12,18 @@ from .inference import FastExact
 
 __version__ = "0.1.0"
 __all__ = ["FastExact", "ConjunctionGrounder", "FastExactGrounding", "NotConjunctiveError",
-           "register"]
+           "example_path", "register"]
 
 METHOD_ID = "FastExact"
 METHOD_NAME = "FastExact (exact, conjunctive MLNs)"
+
+
+def example_path(name: str) -> str:
+    """The path of an MLN or database bundled with this package (``pizza.mln``,
+    ``pizza.db``: thesis listing 2.5)."""
+    from importlib import resources
+
+    return str(resources.files(__name__) / "examples" / name)
 
 
 def register() -> None:

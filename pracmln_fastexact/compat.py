@@ -48,6 +48,11 @@ class PracmlnUnavailable(ImportError):
     """pracmln cannot be imported in this environment."""
 
 
+#: What to do when pracmln is missing (its own installer fails on modern pip).
+INSTALL_HINT = ("pracmln 1.2.4 is not installed (its own installer fails on modern pip); install it with "
+                "`robot-memory install-pracmln` (or `python -m robot_memory_cli.install_pracmln`)")
+
+
 def _patch_tkinter_stringvar() -> None:
     """C1: pracmln.mlnquery imports StringVar from tkinter.filedialog."""
     try:
@@ -392,7 +397,12 @@ def apply() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         _quiet_pracmln_import()
-        import pracmln  # noqa: F401  (imports every module we patch)
+        try:
+            import pracmln  # noqa: F401  (imports every module we patch)
+        except ModuleNotFoundError as exc:
+            if exc.name != "pracmln":
+                raise
+            raise PracmlnUnavailable(INSTALL_HINT, name="pracmln") from None
         import pracmln.mlnlearn  # noqa: F401
     _patch_collections()
     _patch_hashing()

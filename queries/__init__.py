@@ -6,9 +6,9 @@
   :class:`SuccessEstimate`, :class:`Completion`), with the CLI's JSON;
 * :func:`parse_designator` / :func:`to_cram` -- CRAM's designator notation;
 * :func:`with_completed_designator` -- try completions until a plan succeeds.
-"""
-import pracmln_fastexact  # noqa: F401  (applies the pracmln compatibility layer)
 
+Importing it does not import pracmln; opening a :class:`RobotMemory` does.
+"""
 from memory_builder.designator import Designator
 
 from .answers import Completion, CompletionStep, Distribution, SuccessEstimate

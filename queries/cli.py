@@ -1,8 +1,9 @@
 """``robot-memory success|expect|complete``: the plan queries from the shell.
 
 Designators are written in CRAM notation; a bare property list such as
-``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless the
-parameter's name says otherwise (``?LOC...`` → location).  With ``--json``
+``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless a
+word of the parameter's name says otherwise (``?LOC``, ``?GOAL-LOCATION`` →
+location, ``?ACTION-DESIGNATOR`` → action; ``?BLOCK`` stays an object).  With ``--json``
 each command prints one JSON object on stdout, for scripts and for plans in
 other languages.
 """
@@ -18,13 +19,16 @@ from .notation import DesignatorSyntaxError, parse_designator, to_cram
 from .robot_memory import QueryError, RobotMemory
 
 
+#: The kind of a goal parameter's designator by the words of its variable, as
+#: CRAM names them (``?LOC``, ``?PUTDOWN-LOCATION``, ``?ACTION-DESIGNATOR``, ...).
+KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human",
+                "PERSON": "human"}
+
+
 def _kind_for(parameter: str) -> str:
-    name = parameter.upper()
-    if "LOC" in name:
-        return "location"
-    if "ACTION" in name:
-        return "action"
-    return "object"
+    """``?OBJ``, ``?BLOCK`` -> object; ``?LOC``, ``?GOAL-LOC`` -> location; ..."""
+    words = parameter.lstrip("?").upper().split("-")
+    return next((KIND_BY_WORD[w] for w in words if w in KIND_BY_WORD), "object")
 
 
 #: The most flattened properties a designator given on the command line may have

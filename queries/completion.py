@@ -36,13 +36,18 @@ had any experience of the starting designator.
 """
 from __future__ import annotations
 
-from typing import Callable, Iterator, Optional, TypeVar
+from typing import TYPE_CHECKING, Callable, Iterator, Optional, TypeVar
 
 from memory_builder.designator import Designator
-from memory_builder.mln_design import HARD_CODED_POSE
+from memory_builder.mln_design import HARD_CODED_POSE, NO_OTHER_PROPERTY, NO_PROPERTY
 
 from .answers import Completion, CompletionStep
-from .robot_memory import MARKER_KEYS, RobotMemory
+
+if TYPE_CHECKING:  # the memory calls this module; this module only calls the memory back
+    from .robot_memory import RobotMemory
+
+#: Keys the memory uses for designators with fewer than two properties.
+MARKER_KEYS = frozenset({NO_PROPERTY[0], NO_OTHER_PROPERTY[0]})
 
 T = TypeVar("T")
 
@@ -51,7 +56,7 @@ class NoCompletionLeft(RuntimeError):
     """Every completion was tried and none made the attempt succeed."""
 
 
-def complete(memory: RobotMemory, designator: Designator, task: Optional[str] = None,
+def complete(memory: "RobotMemory", designator: Designator, task: Optional[str] = None,
              goal_pattern: Optional[str] = None, parameter: Optional[str] = None, *,
              min_probability: float = 1e-6, max_properties: int = 32) -> Iterator[Completion]:
     """Yield completions of ``designator`` for a task's goal parameter, best first.
@@ -104,7 +109,7 @@ def complete(memory: RobotMemory, designator: Designator, task: Optional[str] = 
     return walk(tuple(designator.flatten()), ())
 
 
-def with_completed_designator(memory: RobotMemory, designator: Designator,
+def with_completed_designator(memory: "RobotMemory", designator: Designator,
                               attempt: Callable[[Designator], T], task: Optional[str] = None,
                               goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
                               *, max_tries: Optional[int] = None,

@@ -7,7 +7,14 @@ Three spellings are read (thesis listings 2.4, 7.1-7.11 and the CLI):
   (``cram-designators::make-designator`` prefixes, quotes and commas are accepted);
 * a bare property list ``(:type :mug) (:at ((:on "Cupboard") (:name "kitchen_sink_block")))``,
   whose kind is given by the caller (``default_kind``); a nested bare list takes
-  its kind from its key (``AT`` → location, ``OBJ`` → object, ...).
+  its kind from its key (``AT`` → location, ``OBJ`` → object, ...);
+* a designator as CRAM prints it, ``#<OBJECT-DESIGNATOR ((:TYPE :MUG)
+  (:AT #<LOCATION-DESIGNATOR ((:ON "Cupboard")) {1008F3B113}>)) {1008F3B2E3}>``.
+
+A value that is a list but not a designator, such as a pose
+``(pose ((1.0 2.0 0.0) (0 0 0 1)))``, is kept as its text
+(``"((1.0 2.0 0.0) (0 0 0 1))"``), and ``;`` starts a comment to the end
+of the line.
 
 Keys and symbols are upper-cased without their colon (``:type`` → ``TYPE``,
 ``mug`` → ``MUG``), as the logs store them; strings keep their case.  A key
@@ -59,6 +66,10 @@ class _Bars(str):
     """A symbol written between bars: taken as it is, never a keyword."""
 
 
+#: The token that opens a designator in CRAM's print form ``#<...>``.
+PRINTED = object()
+
+
 #: Parentheses may nest this deep (a designator level takes two to four).
 MAX_NESTING = 4 * MAX_DEPTH
 
@@ -77,11 +88,27 @@ def _delimited(text: str, i: int, end: str) -> tuple[str, int]:
 
 
 def _tokenize(text: str) -> list[tuple[object, int]]:
-    tokens, i, n = [], 0, len(text)
+    tokens, i, n, printed = [], 0, len(text), 0
     while i < n:
         ch = text[i]
         if ch.isspace() or ch in "',`":
             i += 1
+        elif ch == ";":  # a Lisp comment, to the end of the line
+            while i < n and text[i] != "\n":
+                i += 1
+        elif text.startswith("#<", i):  # a designator as CRAM prints it: #<OBJECT-DESIGNATOR (...) {1008F3B2E3}>
+            tokens.append((PRINTED, i))
+            printed += 1
+            i += 2
+        elif ch == ">" and printed:
+            tokens.append((")", i))
+            printed -= 1
+            i += 1
+        elif ch == "{" and printed:  # the printed object's address
+            j = text.find("}", i)
+            if j < 0:
+                raise DesignatorSyntaxError(text, i, "unterminated {address}")
+            i = j + 1
         elif ch in "()":
             tokens.append((ch, i))
             i += 1
@@ -91,7 +118,7 @@ def _tokenize(text: str) -> list[tuple[object, int]]:
             i = j
         else:
             j = i
-            while j < n and not text[j].isspace() and text[j] not in "()\"'|":
+            while j < n and not text[j].isspace() and text[j] not in "()\"'|;" and not (printed and text[j] in "{>"):
                 j += 1
             tokens.append((text[i:j], i))
             i = j
@@ -104,6 +131,11 @@ def _read(text: str) -> list:
     stack: list[list] = [[]]
     opens: list[int] = []
     for tok, pos in tokens:
+        if tok is PRINTED:
+            tok = "("
+            stack.append([(PRINTED, pos)])
+            opens.append(pos)
+            continue
         if tok == "(" and type(tok) is str:
             if len(stack) > MAX_NESTING:
                 raise DesignatorSyntaxError(text, pos, f"nested deeper than {MAX_NESTING} parentheses "
@@ -128,10 +160,54 @@ def _symbol(tok) -> str:
     return tok.lstrip(":").split("::")[-1].upper()
 
 
+def _is_number(tok) -> bool:
+    try:
+        float(tok)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _is_designator(items: list) -> bool:
+    """Whether a list value is a designator (else it is a list value, such as a pose)."""
+    if not items:
+        return False
+    head = items[0][0]
+    if head is PRINTED:
+        return True
+    if type(head) is str and (_symbol(head) in ("A", "AN", "MAKE-DESIGNATOR") or
+                              head.startswith(":") and _symbol(head).lower() in KINDS):
+        return True
+    if _properties_only(items):
+        return True
+    return len(items) == 1 and isinstance(head, list) and _properties_only(head)  # (((:on "x") ...))
+
+
+def _properties_only(items: list) -> bool:
+    """Every item is a ``(key value)`` list with a symbol for its key."""
+    return bool(items) and all(isinstance(t, list) and len(t) >= 2 and type(t[0][0]) in (str, _Bars)
+                               and not _is_number(t[0][0]) for t, _ in items)
+
+
+def _list_text(items: list) -> str:
+    """A list value as text, e.g. ``((1.0 2.0 0.0) (0 0 0 1))``."""
+    parts = []
+    for tok, _ in items:
+        if isinstance(tok, list):
+            parts.append(_list_text(tok))
+        elif isinstance(tok, _Str):
+            parts.append('"' + tok.replace("\\", "\\\\").replace('"', '\\"') + '"')
+        else:
+            parts.append(str(tok) if _is_number(tok) else _symbol(tok))
+    return "(" + " ".join(parts) + ")"
+
+
 def _value(text: str, item, key: str):
     tok, pos = item
     if isinstance(tok, list):
-        return _designator_from(text, tok, pos, KIND_BY_KEY.get(key))
+        if _is_designator(tok):
+            return _designator_from(text, tok, pos, KIND_BY_KEY.get(key))
+        return _list_text(tok)
     if isinstance(tok, _Str):
         return str(tok)
     return _symbol(tok)
@@ -162,6 +238,17 @@ def _designator_from(text: str, items: list, pos: int, default_kind: Optional[st
     if not items:
         raise DesignatorSyntaxError(text, pos, "empty designator")
     head, head_pos = items[0]
+    if head is PRINTED:  # #<OBJECT-DESIGNATOR ((:TYPE :MUG)) {...}> or #<A LOCATION (ON "x")>
+        rest = items[1:]
+        if rest and type(rest[0][0]) is str and _symbol(rest[0][0]).endswith("-DESIGNATOR"):
+            kind = _symbol(rest[0][0])[:-len("-DESIGNATOR")].lower()
+            if kind not in KINDS:
+                raise DesignatorSyntaxError(text, rest[0][1], f"unknown designator kind {kind!r}")
+            props = rest[1:]
+            if len(props) == 1 and isinstance(props[0][0], list):
+                props = props[0][0]
+            return _properties(text, props, kind)
+        return _designator_from(text, rest, head_pos, default_kind)
     if isinstance(head, (_Str, _Bars)):
         raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
     if not isinstance(head, list):
@@ -191,14 +278,14 @@ def _designator_from(text: str, items: list, pos: int, default_kind: Optional[st
 
 
 def parse_designator(text: str, default_kind: Optional[str] = None) -> Designator:
-    """Parse any of the three spellings; ``default_kind`` for a bare property list."""
+    """Parse any of the spellings (module docstring); ``default_kind`` for a bare property list."""
     if not text or not text.strip():
         raise DesignatorSyntaxError(text or "", 0, "empty designator text")
     items = _read(text)
     if len(items) == 1 and isinstance(items[0][0], list) and items[0][0] and \
             not isinstance(items[0][0][0][0], list):
-        first = _symbol(items[0][0][0][0])
-        if first in ("A", "AN", "MAKE-DESIGNATOR"):
+        head = items[0][0][0][0]
+        if head is PRINTED or type(head) is str and _symbol(head) in ("A", "AN", "MAKE-DESIGNATOR"):
             return _checked(text, _designator_from(text, items[0][0], items[0][1], default_kind))
     return _checked(text, _designator_from(text, items, 0, default_kind))
 

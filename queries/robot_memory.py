@@ -38,18 +38,12 @@ from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote, unquote
 from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PARAMETER, NO_PROPERTY
-from pracmln import Database
-from pracmln.mln.errors import NoSuchPredicateError
-from pracmln.mln.methods import InferenceMethods
-from pracmln_fastexact import NotConjunctiveError
-from pracmln_fastexact.inference import GroundProblem
 
 from . import evidence as ev
-from .answers import Distribution, SuccessEstimate
+from .answers import Completion, Distribution, SuccessEstimate
+from .completion import complete
 from .reduction import unused_properties
 
-#: Keys the memory uses for designators with fewer than two properties.
-MARKER_KEYS = frozenset({NO_PROPERTY[0], NO_OTHER_PROPERTY[0]})
 _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
 
@@ -83,6 +77,9 @@ class RobotMemory:
         """Open the memory at ``path`` for queries answered by pracmln's
         ``method``; ``reduce=False`` keeps property objects no formula can use
         in the evidence (same answers, slower; :mod:`queries.reduction`)."""
+        import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
+        from pracmln.mln.methods import InferenceMethods
+
         self.memory = Memory.open(path)
         self.reduce = reduce
         damaged = self.memory.damaged((MLN_FILE, TASKLESS_MLN_FILE))
@@ -106,6 +103,8 @@ class RobotMemory:
         """The memory's MLN, materialised once (it has no template formulas, so
         every query's domains come from its evidence alone)."""
         if taskless not in self._mlns:
+            from pracmln import Database
+
             mln = self.memory.load_mln(taskless=taskless)
             self._mlns[taskless] = mln.materialize(Database(mln))
         return self._mlns[taskless]
@@ -122,6 +121,8 @@ class RobotMemory:
         """A pracmln database of evidence atoms, without the property objects no
         formula can use (:mod:`queries.reduction`); each distinct atom text is
         parsed once per memory (a completion asks many queries with the same atoms)."""
+        from pracmln import Database
+
         db = Database(mln)
         logic = mln.logic
         literals = []
@@ -141,6 +142,10 @@ class RobotMemory:
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str,
               taskless: bool = False) -> Answer:
         """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
+        from pracmln.mln.errors import NoSuchPredicateError
+        from pracmln_fastexact import NotConjunctiveError
+        from pracmln_fastexact.inference import GroundProblem
+
         mln = self._mln(taskless)
         queries = [queries] if isinstance(queries, str) else list(queries)
         try:
@@ -220,11 +225,9 @@ class RobotMemory:
 
     def complete(self, designator: Designator, task: Optional[str] = None,
                  goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
-                 **options) -> Iterator[Designator]:
+                 **options) -> Iterator[Completion]:
         """Completions (:class:`~queries.answers.Completion`), best first (thesis
         section 6.3); see :func:`queries.completion.complete`."""
-        from .completion import complete
-
         return complete(self, designator, task, goal_pattern, parameter, **options)
 
     # -- used by the completion ------------------------------------------------------------

@@ -7,15 +7,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import sys
 from typing import Sequence
 
-from pracmln_fastexact import __version__
-
-#: Modules providing ``register(subparsers)``; one line per package.
+#: Modules providing ``register(subparsers)``; one line per package.  Registering
+#: imports neither pracmln nor pybullet: a subcommand does when it runs.
 SUBCOMMAND_MODULES: tuple[str, ...] = (
     "robot_memory_cli.demo",
     "robot_memory_cli.gui",
+    "robot_memory_cli.install_pracmln",
     "memory_builder.cli",
     "queries.cli",
     "sim_eval.cli",
@@ -28,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Robot memory for everyday manipulation: learn Markov logic "
                     "networks from CRAM plan logs and query them with FastExact.")
     parser.add_argument("--version", action="version",
-                        version=f"%(prog)s {__version__}")
+                        version=f"%(prog)s {importlib.metadata.version('robot-memory')}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).register(subparsers)
@@ -46,6 +47,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # pracmln (or pybullet for the simulation) is not installed
+        missing = getattr(exc, "name", None) or ""
+        if missing.split(".")[0] not in ("pracmln", "pybullet", "matplotlib") and "pracmln" not in str(exc):
+            raise
+        print(f"robot-memory {args.command}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,20 +1,24 @@
 """``robot-memory sim run`` and ``sim report``: the simulated evaluation of thesis section 7.1
-(see :mod:`sim_eval.protocol`, :mod:`sim_eval.report`)."""
+(see :mod:`sim_eval.protocol`, :mod:`sim_eval.report`).  The simulation (pybullet) is
+imported when a subcommand runs, not when the command line is built."""
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
 
-from sim_eval.protocol import PHASES, Config, run
-from sim_eval.report import report
-from sim_eval.timing import DEFAULT_TIMEOUT, table_7_4
+#: seconds one table 7.4 completion may take (:func:`sim_eval.timing.table_7_4`)
+TIMING_TIMEOUT = 120.0
 
 #: The column counted per phase where it is not ``success``, and what it counts.
 SUCCESS = {"theory": ("mln_success", "MLN completions in theory hit the training location")}
 
 
 def run_command(args: argparse.Namespace) -> int:
+    from sim_eval.protocol import PHASES, Config, run
+    from sim_eval.report import report
+    from sim_eval.timing import table_7_4
+
     out = Path(args.out)
     config = Config(n_train=args.train, n_test=args.test, n_objects=args.objects, seed=args.seed)
     results = run(out, config, progress=not args.quiet)
@@ -30,6 +34,8 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def report_command(args: argparse.Namespace) -> int:
+    from sim_eval.report import report
+
     try:
         print(report(Path(args.out)))
     except FileNotFoundError as exc:
@@ -48,8 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--test", type=int, default=5, help="test kitchens (default 5)")
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the kitchen sampler (default 0)")
-    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT,
-                        help=f"seconds one table 7.4 completion may take (default {DEFAULT_TIMEOUT:g})")
+    parser.add_argument("--timeout", type=float, default=TIMING_TIMEOUT,
+                        help=f"seconds one table 7.4 completion may take (default {TIMING_TIMEOUT:g})")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_command)
     parser = commands.add_parser("report", help="print table 7.3 (and 7.4) of a run from its CSVs")

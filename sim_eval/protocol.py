@@ -10,8 +10,10 @@
   completed with the rows of table 7.2 in table order until a displacement
   succeeds; the CSV has the number of tries;
 * **mln** completion test and **theory** (the theoretical test) -- they ask
-  the learned memory (:mod:`sim_eval.evaluation`); the theoretical test runs
-  no plans, so its kitchens have no world and no log.
+  the learned memory; the theoretical test runs no plans, so its kitchens
+  have no world and no log.
+
+The strategies are :mod:`sim_eval.strategies`; this module runs them.
 
 Every phase writes ``OUT/<phase>/<kitchen>/`` (the episode's ``log.owl`` and
 designator files, then ``results.csv``) and finally ``OUT/<phase>.csv``.  A
@@ -22,23 +24,19 @@ that was interrupted after learning changes nothing.
 """
 from __future__ import annotations
 
-import csv
-import functools
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 from tqdm import tqdm
 
-from memory_builder.designator import Designator
 from memory_builder.log_writer import Episode
-from sim_eval.plans import Outcome, Plans, SimClock
-from sim_eval.robot import Robot
-from sim_eval.sampling import (Kitchen, SampledObject, load_kitchens, location_designator,
-                               sample_kitchens, save_kitchens)
-from sim_eval.tables import TARGET_LOCATION_NAME, TARGET_LOCATION_TYPE, THESIS_TABLES, Tables
-from sim_eval.world import KitchenWorld
+from sim_eval.csv_files import read_csv, write_csv
+from sim_eval.plans import Plans, SimClock
+from sim_eval.sampling import Kitchen, SampledObject, load_kitchens, sample_kitchens, save_kitchens
+from sim_eval.strategies import Strategy, strategy_for
+from sim_eval.tables import THESIS_TABLES, Tables
 
 RESULTS = "results.csv"
 PHASES = ("training", "informed", "naive", "mln", "theory")
@@ -46,8 +44,6 @@ PHASES = ("training", "informed", "naive", "mln", "theory")
 INFERENCE_PHASES = frozenset({"theory"})
 MEMORY = "memory"
 
-#: One object's test: run plans for it, return its CSV row (without the kitchen columns).
-Strategy = Callable[[Optional[Plans], SampledObject, Tables], dict[str, Any]]
 #: Learn episode folders into a memory directory (``memory_builder.learn``).
 Learner = Callable[[Sequence[Path], Path], Any]
 
@@ -62,69 +58,6 @@ class Config:
     seed: int = 0
 
 
-def target_designator() -> Designator:
-    """The location every object is displaced to (section 7.1.1)."""
-    return Designator("location", (("ON", TARGET_LOCATION_TYPE), ("NAME", TARGET_LOCATION_NAME)))
-
-
-def designator_text(d: Designator) -> str:
-    """A designator as CRAM prints it, e.g. ``(an object (TYPE MUG) (AT (a location (ON "Drawer"))))``."""
-    article = "an" if d.kind[0] in "aeiou" else "a"
-    parts = []
-    for key, value in d.properties:
-        parts.append(f"({key} {designator_text(value)})" if isinstance(value, Designator)
-                     else f'({key} "{value}")' if key != "TYPE" else f"({key} {value})")
-    return f"({article} {d.kind} {' '.join(parts)})"
-
-
-def _outcome_columns(outcome: Outcome) -> dict[str, Any]:
-    return {"success": int(outcome.success), "failure": outcome.failure or "",
-            "found_at": outcome.found_at or ""}
-
-
-def informed(plans: Plans, obj: SampledObject, tables: Tables) -> dict[str, Any]:
-    """Training and informed test: displace with the training object designator."""
-    designator = obj.training_designator(tables)
-    return {"designator": designator_text(designator),
-            **_outcome_columns(plans.displace(designator, target_designator()))}
-
-
-def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any]:
-    """Displace with each candidate designator until one succeeds; count the tries."""
-    tries, outcome, designator = 0, Outcome(False, "no candidate"), None
-    for designator in candidates:
-        tries += 1
-        outcome = plans.displace(designator, target_designator())
-        if outcome.success:
-            break
-    return {"designator": designator_text(designator) if designator else "", "tries": tries,
-            **_outcome_columns(outcome)}
-
-
-def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
-    """The naive completion: the test designator with each row of table 7.2, in table order."""
-    test = obj.test_designator(tables)
-    return (test.with_property("AT", location_designator(loc.name, tables)) for loc in tables.locations)
-
-
-def naive(plans: Plans, obj: SampledObject, tables: Tables) -> dict[str, Any]:
-    """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
-    return try_in_turn(plans, naive_candidates(obj, tables))
-
-
-STRATEGIES: dict[str, Strategy] = {"training": informed, "informed": informed, "naive": naive}
-
-
-def strategy_for(phase: str, out: Path) -> Strategy:
-    """The strategy of ``phase``; the memory's are made on first use, after the training."""
-    if phase in STRATEGIES:
-        return STRATEGIES[phase]
-    from sim_eval.evaluation import MEMORY_STRATEGIES  # it builds on this module
-
-    make = functools.cache(lambda: MEMORY_STRATEGIES[phase](out / MEMORY))
-    return lambda plans, obj, tables: make()(plans, obj, tables)
-
-
 def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
     return {"kitchen": kitchen.name, "object": obj.index, "type": obj.type,
             "location": obj.location, "x": obj.position[0], "y": obj.position[1],
@@ -135,6 +68,9 @@ def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Optional[Episode]
                 tables: Tables = THESIS_TABLES) -> list[dict[str, Any]]:
     """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn;
     without an ``episode`` no world is spawned and the strategy gets no plans."""
+    from sim_eval.robot import Robot  # pybullet, only where a kitchen is simulated
+    from sim_eval.world import KitchenWorld
+
     world = KitchenWorld() if episode is not None else None
     try:
         plans = None
@@ -146,21 +82,6 @@ def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Optional[Episode]
     finally:
         if world is not None:
             world.close()
-
-
-def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["kitchen"])
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(path)
-
-
-def read_csv(path: Path) -> list[dict[str, str]]:
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def episode_seed(config: Config, phase: str, index: int) -> int:
@@ -221,6 +142,6 @@ def run(out: Path, config: Config = Config(), phases: Sequence[str] = PHASES,
     results = {}
     for phase in phases:
         subset = [k for k in kitchens if k.test == (phase != "training")]
-        results[phase] = run_phase(out, phase, subset, config, strategy_for(phase, out),
+        results[phase] = run_phase(out, phase, subset, config, strategy_for(phase, out / MEMORY),
                                    learner if phase == "training" else None, tables, progress)
     return results

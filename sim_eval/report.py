@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
-from sim_eval.protocol import read_csv, write_csv
+from sim_eval.csv_files import read_csv, write_csv
 from sim_eval.statistics import Statistic, table_7_3
 from sim_eval.timing import TABLE
 

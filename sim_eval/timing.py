@@ -23,14 +23,14 @@ from typing import Any, Sequence
 
 from tqdm import tqdm
 
-from sim_eval.evaluation import DISPLACE, OBJECT_PARAMETER
-from sim_eval.protocol import MEMORY, read_csv, write_csv
+from sim_eval.csv_files import read_csv, write_csv
+from sim_eval.protocol import MEMORY
+from sim_eval.strategies import DISPLACE, OBJECT_PARAMETER
 from sim_eval.sampling import load_kitchens
 
 TABLE = "table74.csv"
 PERFORM_MEMORY = "memory-perform"
 METHODS = ("FastExact", "EnumerationAsk")
-DEFAULT_TIMEOUT = 120.0
 #: Table 7.4 and section 7.1.3: formulas and seconds without / with GOAL-PERFORM.
 THESIS_FORMULAS = {False: 547, True: 5169}
 THESIS_SECONDS = {(False, "FastExact"): 3, (False, "EnumerationAsk"): 8,
@@ -59,7 +59,7 @@ def measure(memory_dir: Path, method: str, designator: str, timeout: float) -> d
     return {"status": "ok", **json.loads(done.stdout.strip().splitlines()[-1])}
 
 
-def table_7_4(out: Path, timeout: float = DEFAULT_TIMEOUT, progress: bool = False) -> list[dict[str, Any]]:
+def table_7_4(out: Path, timeout: float, progress: bool = False) -> list[dict[str, Any]]:
     """Measure (or, if ``OUT/table74.csv`` exists, read) table 7.4; no rows without a test object."""
     if (out / TABLE).exists():
         return read_csv(out / TABLE)

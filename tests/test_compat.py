@@ -16,7 +16,7 @@ from pracmln import MLN, Database, MLNQuery
 from pracmln.mln.database import parse_db
 from pracmln.mln.errors import MLNParsingError
 from pracmln_fastexact import compat
-from robot_memory_cli.demo import example_path
+from pracmln_fastexact import example_path
 
 W_CS_LIKES, W_CS_NOT, W_NOT_LIKES, W_NOT_NOT = 6.197, 4.0, 9.794, 9.794
 

@@ -9,7 +9,7 @@ import pytest
 from query_episodes import Experience
 
 from memory_builder.mln_design import HARD_CODED_POSE, NO_FAILURE
-from queries import RobotMemory, parse_designator
+from queries import RobotMemory, parse_designator, to_cram
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
@@ -155,3 +155,20 @@ def test_python_answers_and_cli_json_agree(posed, capsys):
     assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
         '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))']
+
+
+def test_cram_forms_of_designators_are_read():
+    """Issue 17 item 6: list values, comments, CRAM's print form; kinds by the variable's words."""
+    from queries.cli import _kind_for
+    from queries.notation import DesignatorSyntaxError
+
+    printed = parse_designator('#<OBJECT-DESIGNATOR ((:TYPE :MUG) (:AT #<LOCATION-DESIGNATOR ((:ON "Cupboard")) '
+                               '{1008F3B113}>)) {1008F3B2E3}>')
+    assert printed == parse_designator('(an object (type mug) (at (a location (on "Cupboard"))))')
+    posed = parse_designator('(an object (type mug) ; perceived\n (pose ((1.0 2.0 0.0) (0 0 0 1))))')
+    assert posed.get("POSE") == "((1.0 2.0 0.0) (0 0 0 1))" and posed.get("TYPE") == "MUG"
+    assert parse_designator(to_cram(posed)) == posed
+    assert [_kind_for(v) for v in ("?OBJ", "?BLOCK", "?LOC", "?PUTDOWN-LOCATION", "?ACTION-DESIGNATOR")] == [
+        "object", "object", "location", "location", "action"]
+    with pytest.raises(DesignatorSyntaxError, match="more than one value"):
+        parse_designator("(an object (type mug) (x 1 2))")

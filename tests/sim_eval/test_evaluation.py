@@ -2,10 +2,10 @@
 import pytest
 
 from memory_builder.designator import Designator
-from queries import Completion, Distribution, SuccessEstimate
+from queries import Completion, Distribution, SuccessEstimate, parse_designator
 from robot_memory_cli.main import main
-from sim_eval.evaluation import same_location, theoretical, tries_until
-from sim_eval.protocol import read_csv
+from sim_eval.csv_files import read_csv
+from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.report import format_statistics
 from sim_eval.sampling import SampledObject, location_designator
 from sim_eval.statistics import THESIS_TABLE_7_3, table_7_3
@@ -31,7 +31,7 @@ def test_two_kitchen_run_writes_every_csv(cli_run, capsys):
     assert [r["object"] for r in theory] == [r["object"] for r in informed]
     for row in mln:
         assert int(row["tries"]) >= 1 and row["success"] in ("0", "1")
-        assert "DUMMY-KEY" in row["designator"]       # the completed test designator
+        assert any(k.startswith("DUMMY-KEY") for k in parse_designator(row["designator"]).keys())
     for row in theory:
         assert 0.0 <= float(row["estimated_success"]) <= 1.0
         assert row["naive_success"] == "1"

@@ -2,7 +2,8 @@
 from memory_builder.log_writer import Episode
 from memory_builder.owl_reader import read_owl
 from memory_builder.task_tree import build_tree
-from sim_eval.protocol import informed, run_kitchen
+from sim_eval.protocol import run_kitchen
+from sim_eval.strategies import informed
 from sim_eval.sampling import sample_kitchens
 
 

@@ -1,8 +1,10 @@
 """A small run of the protocol: every CSV, the learned memory, resuming (the CLI: test_evaluation)."""
 import pytest
 
+from queries import parse_designator
 from sim_eval import protocol
-from sim_eval.protocol import Config, read_csv, run
+from sim_eval.csv_files import read_csv
+from sim_eval.protocol import Config, run
 
 SMALL = Config(n_train=1, n_test=1, n_objects=3, seed=0)
 
@@ -24,7 +26,7 @@ def test_two_kitchen_run_writes_every_csv_and_learns(small_run):
     naive = read_csv(out / "naive.csv")
     assert all(1 <= int(r["tries"]) <= 7 for r in naive)
     assert all(int(r["success"]) or int(r["tries"]) == 7 for r in naive)
-    assert "DUMMY-KEY" in read_csv(out / "informed.csv")[0]["designator"]
+    assert any(k.startswith("DUMMY-KEY") for k in parse_designator(read_csv(out / "informed.csv")[0]["designator"]).keys())
     assert (out / "memory" / "memory.mln").exists()
     assert "LOC ?OBJ ?LOC" in (out / "memory" / "memory.mln").read_text()
 

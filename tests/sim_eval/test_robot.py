@@ -3,7 +3,7 @@ import pytest
 
 from memory_builder.log_writer import Episode
 from sim_eval.plans import OBJECT_NOT_FOUND, POSE_UNREACHABLE, Plans, SimClock
-from sim_eval.protocol import target_designator
+from sim_eval.strategies import target_designator
 from sim_eval.robot import Robot
 from sim_eval.sampling import SampledObject
 from sim_eval.world import EAST, KitchenWorld

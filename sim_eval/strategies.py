@@ -1,5 +1,11 @@
-"""The tests that ask the learned memory (thesis section 7.1.1): MLN completion and theory.
+"""The strategies of the evaluation (thesis section 7.1.1): what the robot
+does with each object of a kitchen, one CSV row per object.
 
+* **training** and the **informed** test -- displace the object to the
+  ``pancake_table`` with its training object designator;
+* **naive** completion test -- the test object designator (no location) is
+  completed with the rows of table 7.2 in table order until a displacement
+  succeeds, counting the tries;
 * **mln** completion test -- the test object designator (no location, a
   dummy property) is completed by the memory for the ``?OBJ`` parameter of
   ``achieve (loc ?obj ?loc)`` (section 6.3, with backtracking); the robot
@@ -11,24 +17,69 @@
   the objects expected for ``perceive-object (a ?obj-desig)`` given only the
   training object's location; the MLN and the naive completion, a try
   succeeding when its location equals the training designator's.
+
+Designators go into the CSV files in CRAM notation (:func:`queries.to_cram`).
 """
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Optional
 
 from memory_builder.designator import Designator
-from queries import RobotMemory
-from sim_eval.plans import Plans
-from sim_eval.protocol import Strategy, designator_text, naive_candidates, target_designator, try_in_turn
-from sim_eval.sampling import SampledObject
-from sim_eval.tables import Tables
+from queries import RobotMemory, to_cram
+from sim_eval.plans import Outcome, Plans
+from sim_eval.sampling import SampledObject, location_designator
+from sim_eval.tables import TARGET_LOCATION_NAME, TARGET_LOCATION_TYPE, Tables
 
+#: One object's test: run plans for it, return its CSV row (without the kitchen columns).
+Strategy = Callable[[Optional[Plans], SampledObject, Tables], dict[str, Any]]
 #: The top-level plan of the evaluation as the memory names it, and its object parameter.
 DISPLACE = ("ACHIEVE", "LOC ?OBJ ?LOC")
 OBJECT_PARAMETER = "?OBJ"
 #: The perception plan whose parameter the expected objects are asked for.
 PERCEIVE = ("PERCEIVE-OBJECT", "A ?OBJ-DESIG")
+
+
+def target_designator() -> Designator:
+    """The location every object is displaced to (section 7.1.1)."""
+    return Designator("location", (("ON", TARGET_LOCATION_TYPE), ("NAME", TARGET_LOCATION_NAME)))
+
+
+def _outcome_columns(outcome: Outcome) -> dict[str, Any]:
+    return {"success": int(outcome.success), "failure": outcome.failure or "",
+            "found_at": outcome.found_at or ""}
+
+
+def informed(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+    """Training and informed test: displace with the training object designator."""
+    assert plans is not None, "the informed test runs plans"
+    designator = obj.training_designator(tables)
+    return {"designator": to_cram(designator), **_outcome_columns(plans.displace(designator, target_designator()))}
+
+
+def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any]:
+    """Displace with each candidate designator until one succeeds; count the tries."""
+    tries, outcome, designator = 0, Outcome(False, "no candidate"), None
+    for designator in candidates:
+        tries += 1
+        outcome = plans.displace(designator, target_designator())
+        if outcome.success:
+            break
+    return {"designator": to_cram(designator) if designator else "", "tries": tries,
+            **_outcome_columns(outcome)}
+
+
+def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
+    """The naive completion: the test designator with each row of table 7.2, in table order."""
+    test = obj.test_designator(tables)
+    return (test.with_property("AT", location_designator(loc.name, tables)) for loc in tables.locations)
+
+
+def naive(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+    """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
+    assert plans is not None, "the naive completion test runs plans"
+    return try_in_turn(plans, naive_candidates(obj, tables))
 
 
 def mln_candidates(memory: RobotMemory, obj: SampledObject, tables: Tables) -> Iterator[Designator]:
@@ -73,7 +124,7 @@ def theoretical(memory: RobotMemory) -> Strategy:
         rank = expected.rank(tables.object_type(obj.type).symbol)
         mln_success, mln_tries = tries_until(mln_candidates(memory, obj, tables), location)
         naive_success, naive_tries = tries_until(naive_candidates(obj, tables), location)
-        return {"designator": designator_text(training),
+        return {"designator": to_cram(training),
                 "estimated_success": estimate.success, "experience": int(estimate.experience),
                 "type_rank": rank if rank is not None else "", "types_expected": len(expected.ranking),
                 "best_type": expected.best or "",
@@ -82,8 +133,17 @@ def theoretical(memory: RobotMemory) -> Strategy:
     return strategy
 
 
+STRATEGIES: dict[str, Strategy] = {"training": informed, "informed": informed, "naive": naive}
 #: Phases whose strategy is made from the memory directory, once the training is done.
 MEMORY_STRATEGIES: dict[str, Callable[[Path], Strategy]] = {
     "mln": lambda directory: mln_completion(RobotMemory(directory)),
     "theory": lambda directory: theoretical(RobotMemory(directory)),
 }
+
+
+def strategy_for(phase: str, memory_dir: Path) -> Strategy:
+    """The strategy of ``phase``; the memory's are made on first use, after the training."""
+    if phase in STRATEGIES:
+        return STRATEGIES[phase]
+    make = functools.cache(lambda: MEMORY_STRATEGIES[phase](memory_dir))
+    return lambda plans, obj, tables: make()(plans, obj, tables)
