@@ -5,24 +5,34 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.robot-memory-installed
+PACKAGES := pracmln_fastexact memory_builder queries sim_eval robot_memory_cli
 
-.PHONY: demo test bench clean
+.PHONY: demo test lint fast bench clean
 
-$(STAMP): setup.cfg pyproject.toml tools/install_pracmln.sh
+$(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade 'pip>=23' 'setuptools>=70.1,<81' wheel
-	$(BIN)/python -m pip install -q -e '.[test]'
-	bash tools/install_pracmln.sh $(VENV)
-	$(BIN)/python -c "import pracmln_fastexact; print('pracmln 1.2.4 and robot-memory are ready')"
+	$(BIN)/python -m pip install -q --upgrade 'pip>=23' 'setuptools>=77,<81' wheel
+	$(BIN)/python -m pip install -q -e '.[sim,test]'
+	$(BIN)/robot-memory install-pracmln
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/python -m robot_memory_cli.demo
 	$(BIN)/robot-memory sim run --out out/sim-demo --train 3 --test 1 --quiet
 
-test: $(STAMP)
+# style first (seconds), then the whole suite, doctests included
+test: $(STAMP) lint
 	bash tools/ensure_xvfb.sh
 	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+
+# what a developer runs between changes: everything but the tests marked slow
+fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fastexact_vs_enumeration.py

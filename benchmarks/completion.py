@@ -13,6 +13,7 @@ cold caches, is shown too); the memory is loaded before the clock starts.
 Targets: 0.3 s or less per completion with FastExact, at least 20x faster
 than EnumerationAsk (the thesis: 3 s vs 8 s).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,8 +44,7 @@ def worker(memory_dir: str, method: str, repeat: int) -> None:
 
 
 def measure(memory_dir: Path, method: str, repeat: int, timeout: float) -> dict:
-    cmd = [sys.executable, __file__, "--worker", method, "--memory", str(memory_dir),
-           "--repeat", str(repeat)]
+    cmd = [sys.executable, __file__, "--worker", method, "--memory", str(memory_dir), "--repeat", str(repeat)]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     except subprocess.TimeoutExpired:
@@ -78,23 +78,22 @@ def main() -> int:
     from memory_builder import Memory
 
     formulas = Memory.open(memory_dir).formula_count
-    print(f"memory {memory_dir}: {formulas} formulas; completing {DESIGNATOR} "
-          f"for {TASK} ({GOAL}) {PARAMETER}")
+    print(f"memory {memory_dir}: {formulas} formulas; completing {DESIGNATOR} for {TASK} ({GOAL}) {PARAMETER}")
     fast = measure(memory_dir, "FastExact", args.repeat, args.timeout)
     enum = measure(memory_dir, "EnumerationAsk", args.repeat, args.timeout)
-    print(f"  best of {args.repeat} completions in one process (the first one in brackets: "
-          f"FastExact's per-formula caches are cold)")
+    print(
+        f"  best of {args.repeat} completions in one process (the first one in brackets: "
+        f"FastExact's per-formula caches are cold)"
+    )
     for name, r in (("FastExact", fast), ("EnumerationAsk", enum)):
-        shown = (f"{r['seconds']:.3f} s ({r['first']:.3f} s)" if r["seconds"] is not None
-                 else r["note"])
+        shown = f"{r['seconds']:.3f} s ({r['first']:.3f} s)" if r["seconds"] is not None else r["note"]
         print(f"  {name:<15} {shown:>22}   {r.get('candidate', '')}")
     if fast["seconds"] is not None:
         verdict = "met" if fast["seconds"] <= 0.3 else "MISSED"
         print(f"  target FastExact <= 0.3 s: {verdict}")
         if enum["seconds"] is not None:
             ratio = enum["seconds"] / fast["seconds"]
-            print(f"  EnumerationAsk / FastExact = {ratio:.1f}x "
-                  f"(target >= 20x: {'met' if ratio >= 20 else 'MISSED'})")
+            print(f"  EnumerationAsk / FastExact = {ratio:.1f}x (target >= 20x: {'met' if ratio >= 20 else 'MISSED'})")
     return 0
 
 

@@ -34,6 +34,7 @@ pracmln's materialisation and evidence handling faster for both;
 ``--pracmln-speedups off`` measures with pracmln's own versions of those
 steps instead.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,9 +62,9 @@ THESIS = {  # reference figures, 2 cores (EnumerationAsk, thesis FastExact), sec
     'example-taxonomies': '0.7 / 35',
     'example-object-recognition': '1.5 / 18',
 }
-ABSOLUTE = {'final-500-open3': 0.5, 'final-5000-open3': 5.0}   # FastExact must finish within
-SPEEDUP = 20.0          # where EnumerationAsk takes >= 1 s
-REPEAT_FOR, REPEATS = 1.0, 5   # each method is run until 1 s has passed, at most 5 times; the best counts
+ABSOLUTE = {'final-500-open3': 0.5, 'final-5000-open3': 5.0}  # FastExact must finish within
+SPEEDUP = 20.0  # where EnumerationAsk takes >= 1 s
+REPEAT_FOR, REPEATS = 1.0, 5  # each method is run until 1 s has passed, at most 5 times; the best counts
 EXAMPLE_SLOWDOWN = 1.5  # pracmln examples: FastExact <= 1.5 x EnumerationAsk
 
 # --------------------------------------------------------------------------- final design (section 4.6)
@@ -73,28 +74,58 @@ TYPE, ON, NAME = 'object.TYPE', 'object.AT::location.ON', 'object.AT::location.N
 
 # table 7.1: object type -> location types
 OBJECTS = {
-    'PLATE': ['Oven', 'Drawer', 'Dishwasher'], 'FORK': ['Drawer', 'Dishwasher'],
-    'KNIFE': ['Drawer', 'Dishwasher'], 'MUG': ['Drawer', 'Dishwasher'],
-    'POT': ['Oven', 'Refrigerator'], 'BOWL': ['Oven', 'Refrigerator'],
-    'MONDAMIN': ['Refrigerator', 'CounterTop'], 'SPATULA': ['Drawer', 'CounterTop'],
-    'PANCAKE-MAKER': ['Drawer', 'CounterTop'], 'ORANGE': ['CounterTop', 'Refrigerator'],
-    'APPLE': ['CounterTop', 'Refrigerator'], 'SUGAR-BOX': ['CounterTop'], 'CEREAL': ['CounterTop'],
+    'PLATE': ['Oven', 'Drawer', 'Dishwasher'],
+    'FORK': ['Drawer', 'Dishwasher'],
+    'KNIFE': ['Drawer', 'Dishwasher'],
+    'MUG': ['Drawer', 'Dishwasher'],
+    'POT': ['Oven', 'Refrigerator'],
+    'BOWL': ['Oven', 'Refrigerator'],
+    'MONDAMIN': ['Refrigerator', 'CounterTop'],
+    'SPATULA': ['Drawer', 'CounterTop'],
+    'PANCAKE-MAKER': ['Drawer', 'CounterTop'],
+    'ORANGE': ['CounterTop', 'Refrigerator'],
+    'APPLE': ['CounterTop', 'Refrigerator'],
+    'SUGAR-BOX': ['CounterTop'],
+    'CEREAL': ['CounterTop'],
 }
 # table 7.2: location type -> location names
 LOCATIONS = {
     'Dishwasher': ['drawer_sinkblock_dishwasher'],
     'Drawer': ['drawer_island_left_upper', 'drawer_island_right_upper'],
-    'Oven': ['drawer_oven_upper'], 'Refrigerator': ['drawer_fridge_upper'],
+    'Oven': ['drawer_oven_upper'],
+    'Refrigerator': ['drawer_fridge_upper'],
     'CounterTop': ['kitchen_island_counter_top', 'kitchen_sink_block_counter_top'],
 }
-PLANS = ['ACHIEVE', 'PERCEIVE-OBJECT', 'PERFORM', 'ACHIEVE-LOC', 'GRASP', 'PUT-DOWN', 'PICK-UP',
-         'NAVIGATE', 'SEARCH', 'FETCH']
-FAILURES = [' ', 'OBJECT-NOT-FOUND', 'MANIPULATION-FAILURE', 'NAVIGATION-FAILURE', 'GRASP-FAILED',
-            'LOCATION-NOT-REACHED', 'LOST-OBJECT']
-PATTERNS = [('OBJECT-IN-HAND ?OBJ', '?OBJ'), ('A ?OBJ-DESIG', '?OBJ-DESIG'),
-            ('OBJECT-PLACED-AT ?OBJ ?LOC', '?OBJ'), ('LOC ?OBJ ?LOC', '?OBJ'),
-            ('OBJECT-PICKED ?OBJ', '?OBJ'), ('OBJECT-OPENED ?OBJ', '?OBJ')]
-QUERY_CONTEXT = ('ACHIEVE', ' ', 'OBJECT-IN-HAND ?OBJ', '?OBJ')   # listing 4.31
+PLANS = [
+    'ACHIEVE',
+    'PERCEIVE-OBJECT',
+    'PERFORM',
+    'ACHIEVE-LOC',
+    'GRASP',
+    'PUT-DOWN',
+    'PICK-UP',
+    'NAVIGATE',
+    'SEARCH',
+    'FETCH',
+]
+FAILURES = [
+    ' ',
+    'OBJECT-NOT-FOUND',
+    'MANIPULATION-FAILURE',
+    'NAVIGATION-FAILURE',
+    'GRASP-FAILED',
+    'LOCATION-NOT-REACHED',
+    'LOST-OBJECT',
+]
+PATTERNS = [
+    ('OBJECT-IN-HAND ?OBJ', '?OBJ'),
+    ('A ?OBJ-DESIG', '?OBJ-DESIG'),
+    ('OBJECT-PLACED-AT ?OBJ ?LOC', '?OBJ'),
+    ('LOC ?OBJ ?LOC', '?OBJ'),
+    ('OBJECT-PICKED ?OBJ', '?OBJ'),
+    ('OBJECT-OPENED ?OBJ', '?OBJ'),
+]
+QUERY_CONTEXT = ('ACHIEVE', ' ', 'OBJECT-IN-HAND ?OBJ', '?OBJ')  # listing 4.31
 C = 40.0
 
 
@@ -135,7 +166,7 @@ def final_design_mln(nformulas, seed):
                 elif len(counts) < nformulas:
                     counts[k] = 1
         stale = stale + 1 if len(counts) == before else 0
-        if stale > 500:   # the contexts are exhausted: add one
+        if stale > 500:  # the contexts are exhausted: add one
             pattern, key = rng.choice(PATTERNS)
             ctx2 = (rng.choice(PLANS), rng.choice(FAILURES), pattern, key)
             if ctx2 not in contexts:
@@ -148,7 +179,8 @@ def final_design_mln(nformulas, seed):
             '^ goalParameterKey(?d,%s) ^ designatorProperty(?dp0,?d) ^ propertyKey(?dp0,%s) '
             '^ propertyValue(?dp0,%s) ^ designatorProperty(?dp1,?d) ^ propertyKey(?dp1,%s) '
             '^ propertyValue(?dp1,%s)'
-            % (C + math.log(n), q(plan), q(failure), q(pattern), q(key), q(k0), q(v0), q(k1), q(v1)))
+            % (C + math.log(n), q(plan), q(failure), q(pattern), q(key), q(k0), q(v0), q(k1), q(v1))
+        )
     return '\n'.join(lines) + '\n'
 
 
@@ -156,10 +188,17 @@ def completion_db(open_values):
     """Listing 4.31 evidence; 1 open value: ON of OtherProperty; 2: also the NAME
     of a second property object; 3: also the TYPE value of MugProperty."""
     plan, failure, pattern, key = QUERY_CONTEXT
-    ev = ['name(Task,%s)' % q(plan), 'failure(Task,%s)' % q(failure), 'goalPattern(Task,%s)' % q(pattern),
-          'goalParameter(Designator,Task)', 'goalParameterKey(Designator,%s)' % q(key),
-          'designatorProperty(MugProperty,Designator)', 'propertyKey(MugProperty,%s)' % q(TYPE),
-          'designatorProperty(OtherProperty,Designator)', 'propertyKey(OtherProperty,%s)' % q(ON)]
+    ev = [
+        'name(Task,%s)' % q(plan),
+        'failure(Task,%s)' % q(failure),
+        'goalPattern(Task,%s)' % q(pattern),
+        'goalParameter(Designator,Task)',
+        'goalParameterKey(Designator,%s)' % q(key),
+        'designatorProperty(MugProperty,Designator)',
+        'propertyKey(MugProperty,%s)' % q(TYPE),
+        'designatorProperty(OtherProperty,Designator)',
+        'propertyKey(OtherProperty,%s)' % q(ON),
+    ]
     if open_values < 3:
         ev.append('propertyValue(MugProperty,%s)' % q('MUG'))
     if open_values >= 2:
@@ -168,6 +207,7 @@ def completion_db(open_values):
 
 
 # --------------------------------------------------------------------------- cases
+
 
 def synthetic_cases(sizes, tmp, seed):
     out = []
@@ -179,14 +219,26 @@ def synthetic_cases(sizes, tmp, seed):
             dbfile = os.path.join(tmp, 'final-%d-open%d.db' % (n, k))
             with open(dbfile, 'w') as f:
                 f.write(completion_db(k))
-            out.append(dict(name='final-%d-open%d' % (n, k), kind='final', mln=mlnfile, db=dbfile,
-                            grammar='PRACGrammar', logic='FirstOrderLogic', queries='propertyValue',
-                            cw=False, cw_preds=[], formulas=n))
+            out.append(
+                dict(
+                    name='final-%d-open%d' % (n, k),
+                    kind='final',
+                    mln=mlnfile,
+                    db=dbfile,
+                    grammar='PRACGrammar',
+                    logic='FirstOrderLogic',
+                    queries='propertyValue',
+                    cw=False,
+                    cw_preds=[],
+                    formulas=n,
+                )
+            )
     return out
 
 
 def example_cases(tmp, only=None):
     from pracmln.utils import locs
+
     out = []
     for name in sorted(os.listdir(locs.examples)):
         if only and name not in only:
@@ -195,7 +247,7 @@ def example_cases(tmp, only=None):
         if not os.path.exists(path):
             continue
         with zipfile.ZipFile(path) as z:
-            conf = eval(z.read('query.conf').decode())     # pracmln reads it with eval, too
+            conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
             members = z.namelist()
             if 'mlns/' + conf['mln'] not in members or 'dbs/' + conf['db'] not in members:
                 # vegetarians' query.conf names a db the project does not hold: take its first db
@@ -207,29 +259,45 @@ def example_cases(tmp, only=None):
                     f.write(z.read(member))
                 conf[kind + 'file'] = target
         cw_preds = [p.strip() for p in str(conf.get('cw_preds', '')).split(',') if p.strip()]
-        out.append(dict(name='example-' + name, kind='example', mln=conf['mlnfile'], db=conf['dbfile'],
-                        grammar=conf.get('grammar', 'PRACGrammar'), logic=conf.get('logic', 'FirstOrderLogic'),
-                        queries=conf.get('queries', ''), cw=bool(conf.get('cw', 0)), cw_preds=cw_preds,
-                        source='%s:%s + %s' % (name, conf['mln'], conf['db'])))
+        out.append(
+            dict(
+                name='example-' + name,
+                kind='example',
+                mln=conf['mlnfile'],
+                db=conf['dbfile'],
+                grammar=conf.get('grammar', 'PRACGrammar'),
+                logic=conf.get('logic', 'FirstOrderLogic'),
+                queries=conf.get('queries', ''),
+                cw=bool(conf.get('cw', 0)),
+                cw_preds=cw_preds,
+                source='%s:%s + %s' % (name, conf['mln'], conf['db']),
+            )
+        )
     return out
 
 
 # --------------------------------------------------------------------------- worker
 
+
 def worker(method, casefile):
     import resource
+
     limit = int(os.environ.get('FE_BENCH_MEMORY_GB', '6')) << 30
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     import warnings
+
     warnings.simplefilter('ignore')
     sys.path.insert(0, ROOT)
     import numpy as np
+
     import pracmln_fastexact  # noqa: F401  (compat layer, registers FastExact)
     from pracmln_fastexact import speedups
+
     if os.environ.get('FE_BENCH_SPEEDUPS') == 'off':
         speedups.uninstall()
     from pracmln import MLN, MLNQuery
     from pracmln.mln.database import parse_db
+
     with open(casefile) as f:
         case = json.load(f)
     out = {'method': method}
@@ -239,27 +307,36 @@ def worker(method, casefile):
             mln << f.read()
         with open(case['db']) as f:
             dbs = parse_db(mln, f.read())
-        params = dict(mln=mln, db=dbs[0], method=method, queries=case['queries'], multicore=False,
-                      verbose=False, cw=case['cw'], cw_preds=case['cw_preds'])
+        params = dict(
+            mln=mln,
+            db=dbs[0],
+            method=method,
+            queries=case['queries'],
+            multicore=False,
+            verbose=False,
+            cw=case['cw'],
+            cw_preds=case['cw_preds'],
+        )
         if method == 'FastExact':
             params['fallback'] = True
         times = []
         with np.errstate(all='ignore'):
-            while True:   # short runs: the best of a few, as timeit does
+            while True:  # short runs: the best of a few, as timeit does
                 t = time.perf_counter()
                 inf = MLNQuery(**params).run()
                 times.append(time.perf_counter() - t)
                 if sum(times) >= REPEAT_FOR or len(times) >= REPEATS:
                     break
         out['time'], out['runs'] = min(times), len(times)
-        try:   # Inference.run() alone, without pracmln's materialize/ground in MLNQuery.run()
+        try:  # Inference.run() alone, without pracmln's materialize/ground in MLNQuery.run()
             out['infer'] = float(inf._watch['inference'].elapsedtime)
         except Exception:
             pass
         out['results'] = {k: float(v) for k, v in inf.results.items()}
         stats = getattr(inf, 'stats', None) or {}
-        out['stats'] = {k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v))
-                        for k, v in stats.items()}
+        out['stats'] = {
+            k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v)) for k, v in stats.items()
+        }
     except MemoryError:
         out['error'] = 'MemoryError (> %d GB)' % (limit >> 30)
     except Exception as e:  # reported in the table
@@ -273,18 +350,25 @@ def run_worker(method, case, tmp, timeout):
         json.dump(case, f)
     env = dict(os.environ, PYTHONHASHSEED='0')
     try:
-        proc = subprocess.run([sys.executable, os.path.abspath(__file__), '--worker', method, casefile],
-                              capture_output=True, text=True, timeout=timeout, env=env, cwd=tmp)
+        proc = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), '--worker', method, casefile],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env=env,
+            cwd=tmp,
+        )
     except subprocess.TimeoutExpired:
         return {'timeout': timeout}
     for line in proc.stdout.splitlines():
         if line.startswith('@@RESULT@@'):
-            return json.loads(line[len('@@RESULT@@'):])
+            return json.loads(line[len('@@RESULT@@') :])
     tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ['exit %d' % proc.returncode]
     return {'error': 'worker died (exit %d): %s' % (proc.returncode, tail[0][:120])}
 
 
 # --------------------------------------------------------------------------- table
+
 
 def fmt_time(r):
     if 'timeout' in r:
@@ -319,7 +403,7 @@ def verdict(case, fe, en):
     if case['kind'] == 'example':
         texts.append('FE <= %.1fx EA' % EXAMPLE_SLOWDOWN)
         if 'error' in en and ok_fe:
-            checks.append(True)   # EA cannot do it at all
+            checks.append(True)  # EA cannot do it at all
         elif en_time is None:
             checks.append(False)
         else:
@@ -340,14 +424,19 @@ def main(argv=None):
     ap.add_argument('--fe-timeout', type=float, default=None, help='seconds per FastExact run (300; quick 60)')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--json', default=None, help='also write all measurements to this file')
-    ap.add_argument('--pracmln-speedups', choices=('on', 'off'), default='on',
-                    help="pracmln_fastexact.speedups for both methods (default on)")
+    ap.add_argument(
+        '--pracmln-speedups',
+        choices=('on', 'off'),
+        default='on',
+        help="pracmln_fastexact.speedups for both methods (default on)",
+    )
     ap.add_argument('--worker', nargs=2, metavar=('METHOD', 'CASEFILE'), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         return worker(*args.worker)
     sys.path.insert(0, ROOT)
     import pracmln_fastexact  # noqa: F401
+
     os.environ['FE_BENCH_SPEEDUPS'] = args.pracmln_speedups
     enum_timeout = args.enum_timeout or (60 if args.quick else 300)
     fe_timeout = args.fe_timeout or (60 if args.quick else 300)
@@ -358,11 +447,23 @@ def main(argv=None):
         cases = synthetic_cases(sizes, tmp, args.seed) + example_cases(tmp, quick_examples if args.quick else None)
         if args.cases:
             cases = [c for c in cases if re.search(args.cases, c['name'])]
-        header = ('case', 'EnumAsk s', 'FastExact s', 'ratio', 'run() EA/FE s', 'route', 'max|diff|',
-                  'thesis EA/FE s', 'target', 'verdict')
-        print('FastExact vs EnumerationAsk -- %d cases, timeouts EA %gs / FE %gs, single core each, seed %d, '
-              'pracmln speed-ups %s' % (len(cases), enum_timeout, fe_timeout, args.seed, args.pracmln_speedups),
-              flush=True)
+        header = (
+            'case',
+            'EnumAsk s',
+            'FastExact s',
+            'ratio',
+            'run() EA/FE s',
+            'route',
+            'max|diff|',
+            'thesis EA/FE s',
+            'target',
+            'verdict',
+        )
+        print(
+            'FastExact vs EnumerationAsk -- %d cases, timeouts EA %gs / FE %gs, single core each, seed %d, '
+            'pracmln speed-ups %s' % (len(cases), enum_timeout, fe_timeout, args.seed, args.pracmln_speedups),
+            flush=True,
+        )
         for case in cases:
             fe = run_worker('FastExact', case, tmp, fe_timeout)
             en = run_worker('EnumerationAsk', case, tmp, enum_timeout)
@@ -374,11 +475,24 @@ def main(argv=None):
             target, ok = verdict(case, fe, en)
             route = fe.get('stats', {}).get('route', '-') if 'stats' in fe else '-'
             inner = '%s / %s' % tuple('%.3f' % r['infer'] if 'infer' in r else '-' for r in (en, fe))
-            row = (case['name'], fmt_time(en), fmt_time(fe), ratio, inner, route, compare(fe, en),
-                   THESIS.get(case['name'], ''), target, ok)
+            row = (
+                case['name'],
+                fmt_time(en),
+                fmt_time(fe),
+                ratio,
+                inner,
+                route,
+                compare(fe, en),
+                THESIS.get(case['name'], ''),
+                target,
+                ok,
+            )
             rows.append((row, fe, en, case))
-            print('  %-28s EA %-9s FE %-9s %-8s %-15s %-13s %s %s'
-                  % (row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[9]), flush=True)
+            print(
+                '  %-28s EA %-9s FE %-9s %-8s %-15s %-13s %s %s'
+                % (row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[9]),
+                flush=True,
+            )
             for label, r in (('FastExact', fe), ('EnumerationAsk', en)):
                 if 'error' in r:
                     print('      %s: %s' % (label, r['error']), flush=True)
@@ -387,30 +501,54 @@ def main(argv=None):
     print()
     print(line)
     print('-' * len(line))
-    for row, fe, en, case in rows:
+    for row, _, _, _ in rows:
         print('  '.join('%-*s' % (w, c) for w, c in zip(widths, row)))
     print()
-    print('targets: final-500-open3 FE <= 0.5 s; final-5000-open3 FE <= 5 s; >= 20x faster than EnumerationAsk '
-          'where it takes >= 1 s; every pracmln example FE <= 1.5x EnumerationAsk.')
+    print(
+        'targets: final-500-open3 FE <= 0.5 s; final-5000-open3 FE <= 5 s; >= 20x faster than EnumerationAsk '
+        'where it takes >= 1 s; every pracmln example FE <= 1.5x EnumerationAsk.'
+    )
     print('"timeout" counts as the timeout for the ratio (a lower bound); "EA NaN": EnumerationAsk overflowed.')
-    print('times are MLNQuery.run() (pracmln materialize + ground + inference; the targets use these),'
-          ' the best of up to %d runs within %.0f s; "run() EA/FE" is Inference.run() alone.'
-          % (REPEATS, REPEAT_FOR))
-    for row, fe, en, case in rows:
+    print(
+        'times are MLNQuery.run() (pracmln materialize + ground + inference; the targets use these),'
+        ' the best of up to %d runs within %.0f s; "run() EA/FE" is Inference.run() alone.' % (REPEATS, REPEAT_FOR)
+    )
+    for _, fe, _, case in rows:
         if 'stats' in fe:
             s = fe['stats']
-            print('  %-28s components=%s ground_formulas=%s combinations=%s split_formulas=%s '
-                  'definitions=%s ln Z=%s'
-                  % (case['name'], s.get('components'), s.get('ground_formulas'), s.get('combinations'),
-                     s.get('split_formulas', 0), s.get('definitions', 0), s.get('log_partition')))
+            print(
+                '  %-28s components=%s ground_formulas=%s combinations=%s split_formulas=%s '
+                'definitions=%s ln Z=%s'
+                % (
+                    case['name'],
+                    s.get('components'),
+                    s.get('ground_formulas'),
+                    s.get('combinations'),
+                    s.get('split_formulas', 0),
+                    s.get('definitions', 0),
+                    s.get('log_partition'),
+                )
+            )
     if args.json:
         with open(args.json, 'w') as f:
-            json.dump([{'case': c['name'], 'fastexact': {k: v for k, v in fe.items() if k != 'results'},
-                        'enumeration': {k: v for k, v in en.items() if k != 'results'}, 'row': r}
-                       for r, fe, en, c in rows], f, indent=1)
+            json.dump(
+                [
+                    {
+                        'case': c['name'],
+                        'fastexact': {k: v for k, v in fe.items() if k != 'results'},
+                        'enumeration': {k: v for k, v in en.items() if k != 'results'},
+                        'row': r,
+                    }
+                    for r, fe, en, c in rows
+                ],
+                f,
+                indent=1,
+            )
     misses = [r[0][0] for r in rows if r[0][9] == 'MISS']
-    print('\n%d PASS, %d MISS%s' % (sum(r[0][9] == 'PASS' for r in rows), len(misses),
-                                    (': ' + ', '.join(misses)) if misses else ''))
+    print(
+        '\n%d PASS, %d MISS%s'
+        % (sum(r[0][9] == 'PASS' for r in rows), len(misses), (': ' + ', '.join(misses)) if misses else '')
+    )
     return 0
 
 

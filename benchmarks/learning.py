@@ -16,6 +16,7 @@ With ``--real`` it learns the public semrec runs instead (issue 12 item 6):
 per run the OWL tasks, the tasks learned, their formulas and unresolved
 designator links, then all runs together with one process and one per core.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,22 +50,40 @@ def make_episode(seed: int, tasks: int) -> Episode:
     root = ep.begin_task("ANONYMOUS-TOP-LEVEL", t)
     while len(ep.tasks) < tasks:
         t += 1.0
-        obj = Designator("object", (("TYPE", rng.choice(OBJECTS)), ("COLOR", rng.choice(COLORS)),
-                                    ("AT", Designator("location", (("ON", rng.choice(PLACES)),
-                                                                   ("NAME", rng.choice(NAMES)))))))
+        obj = Designator(
+            "object",
+            (
+                ("TYPE", rng.choice(OBJECTS)),
+                ("COLOR", rng.choice(COLORS)),
+                ("AT", Designator("location", (("ON", rng.choice(PLACES)), ("NAME", rng.choice(NAMES))))),
+            ),
+        )
         loc = Designator("location", (("ON", rng.choice(PLACES)), ("NAME", rng.choice(NAMES))))
-        goal = ep.begin_task("GOAL-ACHIEVE", t, parent=root, goal_pattern=[["LOC", "?OBJ", "?LOC"]],
-                             parameters={"?OBJ": obj, "?LOC": loc})
+        goal = ep.begin_task(
+            "GOAL-ACHIEVE",
+            t,
+            parent=root,
+            goal_pattern=[["LOC", "?OBJ", "?LOC"]],
+            parameters={"?OBJ": obj, "?LOC": loc},
+        )
         handler = ep.begin_task("WITH-FAILURE-HANDLING", t + 0.1, parent=goal)
-        perceive = ep.begin_task("GOAL-PERCEIVE-OBJECT", t + 0.2, parent=handler,
-                                 goal_pattern=["A", "?OBJ-DESIG"], parameters={"?OBJ-DESIG": obj})
+        perceive = ep.begin_task(
+            "GOAL-PERCEIVE-OBJECT",
+            t + 0.2,
+            parent=handler,
+            goal_pattern=["A", "?OBJ-DESIG"],
+            parameters={"?OBJ-DESIG": obj},
+        )
         uima = ep.begin_task("UIMA-PERCEIVE", t + 0.3, parent=perceive)
         ep.attach(uima, obj, role="perceptionRequest")
         ep.end_task(uima, t + 0.4)
         ep.end_task(perceive, t + 0.5)
         perform = ep.begin_task("GOAL-PERFORM", t + 0.6, parent=handler)
-        ep.attach(perform, Designator("action", (("TO", "GRASP"), ("OBJ", obj))),
-                  poses={"POSE": PoseStamped("map", (rng.random(), rng.random(), 0.9))})
+        ep.attach(
+            perform,
+            Designator("action", (("TO", "GRASP"), ("OBJ", obj))),
+            poses={"POSE": PoseStamped("map", (rng.random(), rng.random(), 0.9))},
+        )
         if rng.random() < 0.3:
             ep.fail(perform, "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE", t + 0.7)
             ep.catch(handler, perform)
@@ -87,8 +106,10 @@ def real_logs(folder: Path) -> None:
         print(f"{'run':32} {'OWL tasks':>9} {'learned':>8} {'formulas':>8} {'unresolved links':>16}")
         for owl in owls:
             summary = learn([owl], Path(tmp) / owl.parent.name, jobs=1)
-            print(f"{owl.parent.name:32} {owl_tasks[owl]:9d} {summary.tasks:8d} "
-                  f"{summary.stats['formulas']:8d} {summary.unresolved_designators:16d}")
+            print(
+                f"{owl.parent.name:32} {owl_tasks[owl]:9d} {summary.tasks:8d} "
+                f"{summary.stats['formulas']:8d} {summary.unresolved_designators:16d}"
+            )
         total = sum(owl_tasks.values())
         print(f"all {len(owls)} runs, {total} OWL tasks, into a new memory:")
         rates = {}
@@ -97,21 +118,31 @@ def real_logs(folder: Path) -> None:
             summary = learn(owls, Path(tmp) / f"all-{jobs}", jobs=jobs)
             elapsed = time.perf_counter() - start
             rates[jobs] = total / elapsed
-            print(f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s, "
-                  f"{summary.tasks / elapsed:,.0f} learned tasks/s ({summary.tasks} tasks, "
-                  f"{summary.stats['formulas']} formulas, {summary.unresolved_designators} unresolved links)"
-                  + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else ""))
+            print(
+                f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s, "
+                f"{summary.tasks / elapsed:,.0f} learned tasks/s ({summary.tasks} tasks, "
+                f"{summary.stats['formulas']} formulas, {summary.unresolved_designators} unresolved links)"
+                + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else "")
+            )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--real", nargs="?", const=str(Path(__file__).resolve().parents[2] / "shared" / "reallogs"
-                                                       / "semrec"), metavar="DIR",
-                        help="learn the public real logs in DIR instead (default ../shared/reallogs/semrec)")
+    parser.add_argument(
+        "--real",
+        nargs="?",
+        const=str(Path(__file__).resolve().parents[2] / "shared" / "reallogs" / "semrec"),
+        metavar="DIR",
+        help="learn the public real logs in DIR instead (default ../shared/reallogs/semrec)",
+    )
     parser.add_argument("--tasks-per-episode", type=int, default=60)
-    parser.add_argument("--episodes", type=int, default=100,
-                        help="episodes for the throughput run (100: a few seconds, so that starting "
-                             "the worker processes and writing the memory are amortised)")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=100,
+        help="episodes for the throughput run (100: a few seconds, so that starting "
+        "the worker processes and writing the memory are amortised)",
+    )
     parser.add_argument("--sizes", default="10,100,1000")
     args = parser.parse_args()
     if args.real:
@@ -120,8 +151,10 @@ def main() -> None:
     sizes = [int(s) for s in args.sizes.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        owls = [make_episode(i, args.tasks_per_episode).write(root / f"episode-{i}", json_file=False)
-                for i in range(args.episodes)]
+        owls = [
+            make_episode(i, args.tasks_per_episode).write(root / f"episode-{i}", json_file=False)
+            for i in range(args.episodes)
+        ]
         owl_tasks = args.episodes * args.tasks_per_episode
         print(f"throughput: learn() of {args.episodes} episodes, {owl_tasks} OWL tasks, into a new memory")
         rates = {}
@@ -130,29 +163,35 @@ def main() -> None:
             summary = learn(owls, root / f"throughput-{jobs}", jobs=jobs)
             elapsed = time.perf_counter() - start
             rates[jobs] = owl_tasks / elapsed
-            print(f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s "
-                  f"({summary.tasks / elapsed:,.0f} kept tasks/s; {summary.tasks} kept after the filter)"
-                  + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else ""))
+            print(
+                f"  {jobs} process(es): {elapsed:.2f} s = {rates[jobs]:,.0f} OWL tasks/s "
+                f"({summary.tasks / elapsed:,.0f} kept tasks/s; {summary.tasks} kept after the filter)"
+                + (f", {rates[jobs] / rates[1]:.2f}x the single process" if jobs > 1 else "")
+            )
         best = max(rates.values())
         print(f"  target >= 2,000 OWL tasks/s: {'met' if best >= 2000 else 'MISSED'} ({best:,.0f})")
         cache = DocumentCache()
-        results = [read_episode(EpisodeSource(owl, owl.parent / "logged_designators.bson"), cache=cache)
-                   for owl in owls]
+        results = [
+            read_episode(EpisodeSource(owl, owl.parent / "logged_designators.bson"), cache=cache) for owl in owls
+        ]
 
         start = time.perf_counter()
         for owl in owls:
             owl_reader._parse(owl)
         parse = time.perf_counter() - start
-        print(f"  rdflib's RDF/XML parser alone, one process: {parse:.2f} s "
-              f"(ceiling {owl_tasks / parse:,.0f} OWL tasks/s per process)")
+        print(
+            f"  rdflib's RDF/XML parser alone, one process: {parse:.2f} s "
+            f"(ceiling {owl_tasks / parse:,.0f} OWL tasks/s per process)"
+        )
 
         print("adding one episode to a memory of N episodes (median of 5):")
         for size in sizes:
             memory = Memory(root / f"memory-{size}")
             for i in range(size):  # distinct episodes: vary the content hash of the read results
                 r = results[i % len(results)]
-                record = EpisodeRecord(f"{i:064x}", f"{r.record.source}#{i}", r.record.tasks,
-                                       r.record.designators, r.record.databases, 0)
+                record = EpisodeRecord(
+                    f"{i:064x}", f"{r.record.source}#{i}", r.record.tasks, r.record.designators, r.record.databases, 0
+                )
                 memory.add_episode(record, r.task_counts, r.taskless_counts)
             extra = make_episode(10_000 + size, args.tasks_per_episode).write(root / f"extra-{size}", json_file=False)
             new = read_episode(EpisodeSource(extra, extra.parent / "logged_designators.bson"))
@@ -167,8 +206,10 @@ def main() -> None:
                 add_times.append(t1 - t0)
                 save_times.append(t2 - t1)
             add, save = sorted(add_times)[2], sorted(save_times)[2]
-            print(f"  N = {size:5d}: update {add * 1e3:8.3f} ms, writing files {save * 1e3:8.1f} ms "
-                  f"({memory.formula_count} formulas)")
+            print(
+                f"  N = {size:5d}: update {add * 1e3:8.3f} ms, writing files {save * 1e3:8.1f} ms "
+                f"({memory.formula_count} formulas)"
+            )
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ objects left out of the evidence, :mod:`queries.reduction`) and as the
 baseline (pracmln's own evidence handling, the full evidence).  The answers
 must agree; the target is 2 s or less at 400 properties.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,8 +36,9 @@ def worker(memory_dir: str, mode: str, size: int) -> None:
         speedups.uninstall()
     memory = RobotMemory(memory_dir, reduce=mode != "baseline")
     memory._mln(False)
-    designator = Designator("object", (("TYPE", "MUG"), ("COLOR", "RED"))
-                            + tuple((f"K{i}", f"v{i}") for i in range(size)))
+    designator = Designator(
+        "object", (("TYPE", "MUG"), ("COLOR", "RED")) + tuple((f"K{i}", f"v{i}") for i in range(size))
+    )
     start = time.perf_counter()
     estimate = memory.success_probability(TASK, GOAL, {"?OBJ": designator})
     print(json.dumps({"seconds": time.perf_counter() - start, "success": estimate.success}))
@@ -71,15 +73,18 @@ def main() -> None:
 
     mug = {"?OBJ": Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")))}
     with tempfile.TemporaryDirectory() as tmp:
-        episode = write_goals(Path(tmp) / "episode", [Goal([["OBJECT-IN-HAND", "?OBJ"]], mug),
-                                                      Goal([["OBJECT-IN-HAND", "?OBJ"]], mug, "DROPPED")])
+        episode = write_goals(
+            Path(tmp) / "episode",
+            [Goal([["OBJECT-IN-HAND", "?OBJ"]], mug), Goal([["OBJECT-IN-HAND", "?OBJ"]], mug, "DROPPED")],
+        )
         learn([episode], Path(tmp) / "memory")
         print(f"{'properties':>10} {'project':>10} {'baseline':>10} {'ratio':>8}")
         baseline_done = True
         for size in (int(s) for s in args.sizes.split(",")):
             project = measure(Path(tmp) / "memory", "project", size, args.timeout)
-            baseline = (measure(Path(tmp) / "memory", "baseline", size, args.timeout) if baseline_done
-                        else {"seconds": None})
+            baseline = (
+                measure(Path(tmp) / "memory", "baseline", size, args.timeout) if baseline_done else {"seconds": None}
+            )
             baseline_done = baseline["seconds"] is not None  # larger sizes would time out too
             if baseline_done:
                 assert abs(project["success"] - baseline["success"]) < 1e-9, (project, baseline)

@@ -12,13 +12,35 @@ Public API::
 Importing it does not import pracmln: only :meth:`Memory.load_mln` and
 :meth:`Memory.load_databases` need it (and apply the compatibility layer).
 """
+
 from .designator import Designator
 from .errors import LogError, MemoryFormatError, NotAMemoryError
 from .escaping import quote, unquote
-from .learn import (EpisodeSkipped, EpisodeSource, LearnSummary, UnresolvedDesignators, find_episodes, learn,
-                    learn_sources)
+from .learn import (
+    EpisodeSkipped,
+    EpisodeSource,
+    LearnSummary,
+    UnresolvedDesignators,
+    find_episodes,
+    learn,
+    learn_sources,
+)
 from .memory import Memory, merge
 
-__all__ = ["Designator", "EpisodeSkipped", "EpisodeSource", "LearnSummary", "LogError", "Memory",
-           "MemoryFormatError", "NotAMemoryError", "UnresolvedDesignators", "find_episodes", "learn",
-           "learn_sources", "merge", "quote", "unquote"]
+__all__ = [
+    "Designator",
+    "EpisodeSkipped",
+    "EpisodeSource",
+    "LearnSummary",
+    "LogError",
+    "Memory",
+    "MemoryFormatError",
+    "NotAMemoryError",
+    "UnresolvedDesignators",
+    "find_episodes",
+    "learn",
+    "learn_sources",
+    "merge",
+    "quote",
+    "unquote",
+]

@@ -1,4 +1,5 @@
 """``robot-memory learn`` and ``robot-memory info`` (issue 4 item 8)."""
+
 from __future__ import annotations
 
 import argparse
@@ -15,22 +16,29 @@ from .storage import LOCK_TIMEOUT, StorageError
 
 def _learn(args: argparse.Namespace) -> int:
     if not args.episodes and not (Path(args.memory) / "memory.json").exists():
-        print(f"robot-memory learn: error: no episodes given, and {args.memory} holds no memory to check",
-              file=sys.stderr)
+        print(
+            f"robot-memory learn: error: no episodes given, and {args.memory} holds no memory to check", file=sys.stderr
+        )
         return 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", EpisodeSkipped)  # reported below, once each
         warnings.simplefilter("ignore", UnresolvedDesignators)
         try:
-            summary = learn(args.episodes, args.memory, constant=args.constant,
-                            keep_goal_perform=args.keep_goal_perform,
-                            on_error="abort" if args.abort_on_error else "skip",
-                            progress=sys.stderr.isatty(), jobs=args.jobs, strict=args.strict,
-                            lock_timeout=args.lock_timeout)
+            summary = learn(
+                args.episodes,
+                args.memory,
+                constant=args.constant,
+                keep_goal_perform=args.keep_goal_perform,
+                on_error="abort" if args.abort_on_error else "skip",
+                progress=sys.stderr.isatty(),
+                jobs=args.jobs,
+                strict=args.strict,
+                lock_timeout=args.lock_timeout,
+            )
         except (LogError, NotAMemoryError, MemoryFormatError, StorageError, ValueError) as exc:
             print(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
-    for source, problem in summary.failed:
+    for _, problem in summary.failed:
         print(f"warning: skipped {problem}", file=sys.stderr)
     for notice in summary.notices:
         print(f"note: {notice}", file=sys.stderr)
@@ -53,37 +61,56 @@ def _info(args: argparse.Namespace) -> int:
         print(json.dumps(stats, sort_keys=True))
     else:
         largest = "-" if stats["largest_weight"] is None else f"{stats['largest_weight']:.3f}"
-        print(f"{args.memory}: {stats['episodes']} episodes, {stats['tasks']} tasks, "
-              f"{stats['designators']} designators ({stats['unresolved_designators']} links "
-              f"unresolved), {stats['formulas']} formulas "
-              f"({stats['taskless_formulas']} task-less), c = {stats['constant']:g}"
-              f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}")
+        print(
+            f"{args.memory}: {stats['episodes']} episodes, {stats['tasks']} tasks, "
+            f"{stats['designators']} designators ({stats['unresolved_designators']} links "
+            f"unresolved), {stats['formulas']} formulas "
+            f"({stats['taskless_formulas']} task-less), c = {stats['constant']:g}"
+            f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}"
+        )
         if stats["damaged_files"]:
-            print(f"warning: {', '.join(stats['damaged_files'])} do not match memory.json; "
-                  f"run 'robot-memory learn --memory {args.memory}' to regenerate them", file=sys.stderr)
+            print(
+                f"warning: {', '.join(stats['damaged_files'])} do not match memory.json; "
+                f"run 'robot-memory learn --memory {args.memory}' to regenerate them",
+                file=sys.stderr,
+            )
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``learn`` and ``info`` to the ``robot-memory`` command line."""
-    p = subparsers.add_parser("learn", help="learn CRAM plan logs into a memory",
-                              description="Learn episodes (OWL files, episode folders or directories "
-                                          "of them; designators next to each OWL file) into a memory.")
-    p.add_argument("episodes", nargs="*", metavar="EPISODE_OR_DIR",
-                   help="episodes to learn; none: only check the memory and regenerate damaged files")
+    p = subparsers.add_parser(
+        "learn",
+        help="learn CRAM plan logs into a memory",
+        description="Learn episodes (OWL files, episode folders or directories "
+        "of them; designators next to each OWL file) into a memory.",
+    )
+    p.add_argument(
+        "episodes",
+        nargs="*",
+        metavar="EPISODE_OR_DIR",
+        help="episodes to learn; none: only check the memory and regenerate damaged files",
+    )
     p.add_argument("--memory", required=True, metavar="DIR", help="the memory directory (created if needed)")
     p.add_argument("--constant", type=float, metavar="C", help="the c of w = c + ln(count) (default: chosen)")
-    p.add_argument("--keep-goal-perform", action="store_true",
-                   help="keep GOAL-PERFORM tasks (thesis table 7.4)")
-    p.add_argument("--abort-on-error", action="store_true",
-                   help="abort (memory unchanged) instead of skipping unreadable episodes")
-    p.add_argument("--strict", action="store_true",
-                   help="treat an episode with an unresolved designator link (no or conflicting "
-                        "documents) as unreadable instead of learning it without that designator")
-    p.add_argument("--jobs", type=int, metavar="N",
-                   help="worker processes reading episodes (default: one per core)")
-    p.add_argument("--lock-timeout", type=float, default=LOCK_TIMEOUT, metavar="SECONDS",
-                   help=f"how long to wait for another writer of the memory (default {LOCK_TIMEOUT:g})")
+    p.add_argument("--keep-goal-perform", action="store_true", help="keep GOAL-PERFORM tasks (thesis table 7.4)")
+    p.add_argument(
+        "--abort-on-error", action="store_true", help="abort (memory unchanged) instead of skipping unreadable episodes"
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="treat an episode with an unresolved designator link (no or conflicting "
+        "documents) as unreadable instead of learning it without that designator",
+    )
+    p.add_argument("--jobs", type=int, metavar="N", help="worker processes reading episodes (default: one per core)")
+    p.add_argument(
+        "--lock-timeout",
+        type=float,
+        default=LOCK_TIMEOUT,
+        metavar="SECONDS",
+        help=f"how long to wait for another writer of the memory (default {LOCK_TIMEOUT:g})",
+    )
     p.add_argument("-v", "--verbose", action="store_true", help="print every reader warning")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(handler=_learn)

@@ -16,11 +16,13 @@ and ``%`` are percent-encoded, :func:`flat_key`), e.g.::
     >>> mug.flatten()
     (('object.TYPE', 'MUG'), ('object.AT::location.ON', 'Cupboard'), ('object.AT::location.NAME', 'kitchen_sink_block'))
 """
+
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator, Union
+from typing import Union
 
 KINDS = ("object", "location", "action", "human", "unknown")
 #: How deep designators may nest (a location of an object is depth 2); deeper
@@ -56,8 +58,7 @@ class Designator:
         props = tuple((str(k), v) for k, v in self.properties)
         for key, value in props:
             if not isinstance(value, (str, Designator)):
-                raise TypeError(f"property {key!r}: value must be str or Designator, "
-                                f"not {type(value).__name__}")
+                raise TypeError(f"property {key!r}: value must be str or Designator, not {type(value).__name__}")
         object.__setattr__(self, "properties", props)
 
     def get(self, key: str, default: Value | None = None) -> Value | None:
@@ -74,7 +75,7 @@ class Designator:
         """1 for a designator without nested designators, else one more than its deepest."""
         return 1 + max((v.depth() for _, v in self.properties if isinstance(v, Designator)), default=0)
 
-    def with_property(self, key: str, value: Value) -> "Designator":
+    def with_property(self, key: str, value: Value) -> Designator:
         """A copy with ``(key, value)`` appended."""
         return Designator(self.kind, self.properties + ((key, value),))
 
@@ -91,7 +92,7 @@ class Designator:
         return tuple(self.iter_flat())
 
     @classmethod
-    def from_flat(cls, pairs: "list[tuple[str, str]] | tuple[tuple[str, str], ...]") -> "Designator":
+    def from_flat(cls, pairs: list[tuple[str, str]] | tuple[tuple[str, str], ...]) -> Designator:
         """Rebuild a designator from flattened pairs (inverse of :meth:`flatten`).
 
         Nested designators are merged by path, so the result has one

@@ -2,6 +2,7 @@
 live MongoDB collection (spec §2.7), as ordered, duplicate-preserving
 :class:`Pairs` documents, indexed by ``designator._id`` (spec §3).
 """
+
 from __future__ import annotations
 
 import json
@@ -65,8 +66,7 @@ class Pairs(MutableMapping):
 
 
 CODEC_OPTIONS = CodecOptions(document_class=Pairs, tz_aware=True)
-_JSON_OPTIONS = json_util.JSONOptions(json_mode=json_util.JSONMode.RELAXED,
-                                      document_class=Pairs, tz_aware=True)
+_JSON_OPTIONS = json_util.JSONOptions(json_mode=json_util.JSONMode.RELAXED, document_class=Pairs, tz_aware=True)
 
 
 def _json_hook(pairs: list[tuple[str, Any]]) -> Any:
@@ -116,8 +116,7 @@ def read_collection(collection: Any, ids: Iterable[str] | None = None) -> list[P
     return [bson.decode(doc.raw, codec_options=CODEC_OPTIONS) for doc in raw.find(query)]
 
 
-def read_mongodb(uri: str, ids: Iterable[str] | None = None,
-                 collection: str = "logged_designators") -> list[Pairs]:
+def read_mongodb(uri: str, ids: Iterable[str] | None = None, collection: str = "logged_designators") -> list[Pairs]:
     """Documents from a MongoDB URI ``mongodb://host[:port]/database`` (default
     database ``roslog``, mongodb_log's default)."""
     import pymongo

@@ -1,6 +1,7 @@
 """From a designator document to :class:`Designator` values (spec §2.4, §2.5,
 §5.2, §5.4 and §5.5): goal pattern strings, folding of empty-key
 ``PARAMETERS`` and designator extraction."""
+
 from __future__ import annotations
 
 from datetime import datetime
@@ -29,8 +30,7 @@ def goal_pattern(pattern: Pairs) -> str:
 
 
 def _is_pair_document(doc: Pairs) -> bool:
-    return (len(doc.pairs) == 2 and all(k == "" for k, _ in doc.pairs)
-            and isinstance(doc.pairs[0][1], str))
+    return len(doc.pairs) == 2 and all(k == "" for k, _ in doc.pairs) and isinstance(doc.pairs[0][1], str)
 
 
 def fold_parameters(doc: Pairs) -> Pairs:
@@ -103,7 +103,9 @@ def extract_designator(doc: Pairs, warnings: list[str], where: str, depth: int =
         if isinstance(value, Pairs):
             if designator_kind(value) is not None:
                 if depth >= MAX_DEPTH:
-                    warnings.append(f"{where}: property {key!r} nests designators deeper than {MAX_DEPTH} levels; ignored")
+                    warnings.append(
+                        f"{where}: property {key!r} nests designators deeper than {MAX_DEPTH} levels; ignored"
+                    )
                     continue
                 properties.append((key, extract_designator(value, warnings, f"{where}/{key}", depth + 1)))
             elif (pose := pose_text(value)) is not None:

@@ -1,4 +1,5 @@
 """The exceptions of memory_builder."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -21,6 +21,7 @@ The rule:
 * the empty text becomes ``"%"`` -- a lone ``%`` never occurs otherwise, so
   the encoding is unambiguous.
 """
+
 from __future__ import annotations
 
 import re

@@ -19,6 +19,7 @@ in order, each with the message a user reads:
     >>> looks_like_cram_context("WITH-FAILURE-HANDLING"), looks_like_cram_context("Contact-Table-Cup")
     (True, False)
 """
+
 from __future__ import annotations
 
 import re
@@ -29,8 +30,10 @@ from .owl_reader import OwlLog
 
 _CRAM_CONTEXT = re.compile(r"[A-Z0-9][A-Z0-9*+/<>=:.!?_-]*")
 #: namespace fragment -> what a file using it is (first match wins: Unreal logs use knowrob_sim too)
-_OTHER_LOGGERS = (("unreal_log.owl", "an Unreal (RobCoG) log of a human VR episode"),
-                  ("knowrob_sim.owl", "a knowrob_sim (Gazebo) log of a human demonstration"))
+_OTHER_LOGGERS = (
+    ("unreal_log.owl", "an Unreal (RobCoG) log of a human VR episode"),
+    ("knowrob_sim.owl", "a knowrob_sim (Gazebo) log of a human demonstration"),
+)
 
 
 def looks_like_cram_context(context: str) -> bool:
@@ -48,20 +51,39 @@ def check_cram_log(log: OwlLog) -> None:
     what = "not a semrec CRAM log"
     if not log.tasks:
         classes = [c for c, _ in Counter(log.classes).most_common() if c != "TimePoint"]
-        raise LogError(log.path, what, "no individual has a knowrob:taskContext, so there is no task to learn"
-                       + (f" (its individuals are of the classes {_examples(classes)}; a pre-semrec "
-                          "execution log?)" if classes else ""))
+        raise LogError(
+            log.path,
+            what,
+            "no individual has a knowrob:taskContext, so there is no task to learn"
+            + (
+                f" (its individuals are of the classes {_examples(classes)}; a pre-semrec execution log?)"
+                if classes
+                else ""
+            ),
+        )
     contexts = Counter(t.context for t in log.tasks.values())
     for fragment, description in _OTHER_LOGGERS:
         namespace = next((ns for ns in sorted(log.namespaces) if fragment in ns), None)
         if namespace:
-            raise LogError(log.path, what, f"this looks like {description}: it uses the namespace {namespace} "
-                           f"and its {len(log.tasks)} 'tasks' are events such as "
-                           f"{_examples(sorted(contexts))}, not CRAM plan contexts")
+            raise LogError(
+                log.path,
+                what,
+                f"this looks like {description}: it uses the namespace {namespace} "
+                f"and its {len(log.tasks)} 'tasks' are events such as "
+                f"{_examples(sorted(contexts))}, not CRAM plan contexts",
+            )
     if len(log.tasks) > 1 and len(contexts) == 1 and not looks_like_cram_context(next(iter(contexts))):
-        raise LogError(log.path, what, f"all {len(log.tasks)} tasks have the taskContext "
-                       f"{next(iter(contexts))!r}: this looks like a cram_cloud_logger episode (NEEM), "
-                       "whose taskContext is the experiment name and whose action types are only classes")
+        raise LogError(
+            log.path,
+            what,
+            f"all {len(log.tasks)} tasks have the taskContext "
+            f"{next(iter(contexts))!r}: this looks like a cram_cloud_logger episode (NEEM), "
+            "whose taskContext is the experiment name and whose action types are only classes",
+        )
     if not any(looks_like_cram_context(c) for c in contexts):
-        raise LogError(log.path, what, f"none of its {len(contexts)} task contexts is a CRAM context "
-                       f"(an upper-case Lisp symbol such as GOAL-ACHIEVE); they are {_examples(sorted(contexts))}")
+        raise LogError(
+            log.path,
+            what,
+            f"none of its {len(contexts)} task contexts is a CRAM context "
+            f"(an upper-case Lisp symbol such as GOAL-ACHIEVE); they are {_examples(sorted(contexts))}",
+        )

@@ -13,6 +13,7 @@ processes, one per core (rdflib's RDF/XML parser is most of the time); the
 memory is updated in the order the episodes were given, so the result does
 not depend on the number of workers.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -27,21 +28,21 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from . import storage
 from .designator_reader import Pairs, index_documents, read_bson, read_json_lines, read_mongodb
 from .errors import LogError
-from . import storage
-from .memory import MEMORY_FILE, EpisodeRecord, Memory
 from .format_check import check_cram_log
+from .memory import MEMORY_FILE, EpisodeRecord, Memory
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
 from .owl_reader import read_owl
 from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
-from .xml_guard import time_limit
 from .training import count_formulas
 from .weights import check_constant
+from .xml_guard import time_limit
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
 PROGRESS_THRESHOLD = 10
-PARALLEL_THRESHOLD = 8   # episodes; fewer are read in this process
+PARALLEL_THRESHOLD = 8  # episodes; fewer are read in this process
 
 
 class EpisodeSkipped(UserWarning):
@@ -92,19 +93,28 @@ class LearnSummary:
     def line(self) -> str:
         """The one-line summary of the CLI."""
         s = self.stats
-        return (f"learned {len(self.learned)} episode(s) ({self.tasks} tasks, {self.databases} training "
-                f"databases, {self.unresolved_designators} unresolved designator links), "
-                f"{len(self.already_known)} already known, {len(self.failed)} skipped; "
-                f"memory {self.memory_dir}: {s.get('episodes', 0)} episodes, {s.get('formulas', 0)} formulas, "
-                f"c = {s.get('constant', 0):g}")
+        return (
+            f"learned {len(self.learned)} episode(s) ({self.tasks} tasks, {self.databases} training "
+            f"databases, {self.unresolved_designators} unresolved designator links), "
+            f"{len(self.already_known)} already known, {len(self.failed)} skipped; "
+            f"memory {self.memory_dir}: {s.get('episodes', 0)} episodes, {s.get('formulas', 0)} formulas, "
+            f"c = {s.get('constant', 0):g}"
+        )
 
     def to_json(self) -> dict:
         """The summary as one JSON object (``robot-memory learn --json``)."""
-        return {"memory": self.memory_dir, "learned": self.learned, "already_known": self.already_known,
-                "skipped": [{"episode": source, "problem": problem} for source, problem in self.failed],
-                "tasks": self.tasks, "training_databases": self.databases,
-                "unresolved_designators": self.unresolved_designators,
-                "notices": self.notices, "warnings": self.warnings, "stats": self.stats}
+        return {
+            "memory": self.memory_dir,
+            "learned": self.learned,
+            "already_known": self.already_known,
+            "skipped": [{"episode": source, "problem": problem} for source, problem in self.failed],
+            "tasks": self.tasks,
+            "training_databases": self.databases,
+            "unresolved_designators": self.unresolved_designators,
+            "notices": self.notices,
+            "warnings": self.warnings,
+            "stats": self.stats,
+        }
 
 
 def _next_to(owl: Path) -> Path | None:
@@ -181,24 +191,32 @@ def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
     return digest.hexdigest()
 
 
-def _unresolved_notices(owl: Path, source: EpisodeSource, unresolved: list[Unresolved],
-                        links: int) -> list[str]:
+def _unresolved_notices(owl: Path, source: EpisodeSource, unresolved: list[Unresolved], links: int) -> list[str]:
     """One notice for the episode, plus one per designator with conflicting documents."""
     if source.designators is None:
-        return [f"{owl}: no designator documents ({' or '.join(DESIGNATOR_FILES)} next to it): "
-                f"its {links} designator links are unresolved; learned from the OWL file alone"]
+        return [
+            f"{owl}: no designator documents ({' or '.join(DESIGNATOR_FILES)} next to it): "
+            f"its {links} designator links are unresolved; learned from the OWL file alone"
+        ]
     missing = sum(u.problem == NO_DOCUMENT for u in unresolved)
     conflicting = sorted({u.ident: u.problem for u in unresolved if u.problem != NO_DOCUMENT}.items())
-    notices = [f"{owl}: {len(unresolved)} of {links} designator links unresolved ({missing} without a "
-               f"document in {source.designators}, {len(unresolved) - missing} with conflicting ones); "
-               "learned without them"]
+    notices = [
+        f"{owl}: {len(unresolved)} of {links} designator links unresolved ({missing} without a "
+        f"document in {source.designators}, {len(unresolved) - missing} with conflicting ones); "
+        "learned without them"
+    ]
     notices += [f"{owl}: designator {ident}: {problem}; left unresolved" for ident, problem in conflicting]
     return notices
 
 
-def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
-                 contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-                 cache: DocumentCache | None = None, strict: bool = False) -> EpisodeResult:
+def read_episode(
+    source: EpisodeSource,
+    *,
+    keep_goal_perform: bool = False,
+    contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
+    cache: DocumentCache | None = None,
+    strict: bool = False,
+) -> EpisodeResult:
     """One episode's formula counts; :class:`LogError` if it cannot be learned
     (with ``strict``, also if a designator link cannot be resolved)."""
     owl = Path(source.owl)
@@ -208,20 +226,31 @@ def read_episode(source: EpisodeSource, *, keep_goal_perform: bool = False,
     except OSError as exc:
         raise LogError(owl, "file", f"cannot read ({exc})") from exc
     except RecursionError as exc:
-        raise LogError(owl, "episode", "nested too deeply to read (a designator or task tree thousands of "
-                                       "levels deep?)") from exc
+        raise LogError(
+            owl, "episode", "nested too deeply to read (a designator or task tree thousands of levels deep?)"
+        ) from exc
 
 
-def _read_episode(owl: Path, source: EpisodeSource, keep_goal_perform: bool, contexts: tuple[str, ...],
-                  cache: DocumentCache | None, strict: bool) -> EpisodeResult:
+def _read_episode(
+    owl: Path,
+    source: EpisodeSource,
+    keep_goal_perform: bool,
+    contexts: tuple[str, ...],
+    cache: DocumentCache | None,
+    strict: bool,
+) -> EpisodeResult:
     """:func:`read_episode` without the budget and error translation."""
     log = read_owl(owl)
     check_cram_log(log)
     dropped = dropped_contexts(keep_goal_perform, contexts)
     roots = filter_tasks(build_tree(log), dropped, log.warnings)
     if not roots:
-        raise LogError(owl, "task tree", f"none of its {len(log.tasks)} tasks is left after dropping the "
-                       f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn")
+        raise LogError(
+            owl,
+            "task tree",
+            f"none of its {len(log.tasks)} tasks is left after dropping the "
+            f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn",
+        )
     links = [ident for task in iter_tasks(roots) for _, ident in task.designator_links]
     ids = set(links)
     index: dict[str, list[Pairs]] = {}
@@ -231,18 +260,29 @@ def _read_episode(owl: Path, source: EpisodeSource, keep_goal_perform: bool, con
     unresolved = attach_designators(roots, index, str(owl), log.warnings)
     if unresolved and strict:
         first = unresolved[0]
-        problem = (f"no designator documents: none of {', '.join(DESIGNATOR_FILES)} is next to it"
-                   if source.designators is None else first.problem)
-        raise LogError(owl, f"designator {first.ident} of task {first.task}",
-                       f"{problem} ({len(unresolved)} unresolved link(s); strict mode)")
+        problem = (
+            f"no designator documents: none of {', '.join(DESIGNATOR_FILES)} is next to it"
+            if source.designators is None
+            else first.problem
+        )
+        raise LogError(
+            owl,
+            f"designator {first.ident} of task {first.task}",
+            f"{problem} ({len(unresolved)} unresolved link(s); strict mode)",
+        )
     notices = _unresolved_notices(owl, source, unresolved, len(links)) if unresolved else []
     normalise_values(roots)
     task_counts, taskless_counts = count_formulas(roots)
     tasks = list(iter_tasks(roots))
-    record = EpisodeRecord(hash=_hash(owl, index, ids), source=str(owl), tasks=len(tasks),
-                           designators=sum(len(t.parameters) for t in tasks),
-                           databases=sum(task_counts.values()), warnings=len(log.warnings) + len(notices),
-                           unresolved=len(unresolved))
+    record = EpisodeRecord(
+        hash=_hash(owl, index, ids),
+        source=str(owl),
+        tasks=len(tasks),
+        designators=sum(len(t.parameters) for t in tasks),
+        databases=sum(task_counts.values()),
+        warnings=len(log.warnings) + len(notices),
+        unresolved=len(unresolved),
+    )
     return EpisodeResult(record, task_counts, taskless_counts, log.warnings, notices)
 
 
@@ -271,8 +311,9 @@ def default_jobs() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
-def read_episodes(sources: list[EpisodeSource], options: dict,
-                  jobs: int | None = None) -> Iterator[EpisodeResult | LogError]:
+def read_episodes(
+    sources: list[EpisodeSource], options: dict, jobs: int | None = None
+) -> Iterator[EpisodeResult | LogError]:
     """Each source's result (or its :class:`LogError`), in the order given;
     read by ``jobs`` worker processes (default: one per core) when there are
     at least ``PARALLEL_THRESHOLD`` episodes."""
@@ -289,11 +330,19 @@ def read_episodes(sources: list[EpisodeSource], options: dict,
         yield from pool.map(_read_in_worker, sources, [options] * len(sources), chunksize=chunk)
 
 
-def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, constant: float | None = None,
-                  keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
-                  contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-                  jobs: int | None = None, strict: bool = False,
-                  lock_timeout: float = storage.LOCK_TIMEOUT) -> LearnSummary:
+def learn_sources(
+    sources: list[EpisodeSource],
+    memory_dir: str | Path,
+    *,
+    constant: float | None = None,
+    keep_goal_perform: bool = False,
+    on_error: str = "skip",
+    progress: bool = False,
+    contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
+    jobs: int | None = None,
+    strict: bool = False,
+    lock_timeout: float = storage.LOCK_TIMEOUT,
+) -> LearnSummary:
     """Learn explicit sources (designators given per episode, or a MongoDB URI);
     ``jobs`` worker processes read them (default: one per core); ``strict``
     treats an unresolved designator link as an unreadable episode; another
@@ -307,8 +356,13 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
     results = []
     options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
     read = read_episodes(sources, options, jobs)
-    bar = tqdm(zip(sources, read), total=len(sources), desc="learning", unit="episode",
-               disable=not progress or len(sources) < PROGRESS_THRESHOLD)
+    bar = tqdm(
+        zip(sources, read),
+        total=len(sources),
+        desc="learning",
+        unit="episode",
+        disable=not progress or len(sources) < PROGRESS_THRESHOLD,
+    )
     for source, result in bar:
         if isinstance(result, LogError):
             if on_error == "abort":
@@ -324,15 +378,19 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
         changed = not memory.memory_path.exists()
         damaged = memory.damaged()
         if damaged:
-            summary.notices.append(f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or "
-                                   "edited); regenerated from it")
+            summary.notices.append(
+                f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or "
+                "edited); regenerated from it"
+            )
             changed = True
         dropped = tuple(sorted(dropped_contexts(keep_goal_perform, contexts)))
         if memory.dropped_contexts is None:
             memory.dropped_contexts = dropped
         elif memory.dropped_contexts != dropped:
-            raise ValueError(f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
-                             f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory")
+            raise ValueError(
+                f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
+                f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory"
+            )
         if constant is not None and constant != memory.user_constant:
             memory.user_constant, changed = constant, True
         for result in results:
@@ -357,14 +415,30 @@ def learn_sources(sources: list[EpisodeSource], memory_dir: str | Path, *, const
     return summary
 
 
-def learn(paths: Iterable[str | Path], memory_dir: str | Path, *, constant: float | None = None,
-          keep_goal_perform: bool = False, on_error: str = "skip", progress: bool = False,
-          jobs: int | None = None, strict: bool = False,
-          lock_timeout: float = storage.LOCK_TIMEOUT) -> LearnSummary:
+def learn(
+    paths: Iterable[str | Path],
+    memory_dir: str | Path,
+    *,
+    constant: float | None = None,
+    keep_goal_perform: bool = False,
+    on_error: str = "skip",
+    progress: bool = False,
+    jobs: int | None = None,
+    strict: bool = False,
+    lock_timeout: float = storage.LOCK_TIMEOUT,
+) -> LearnSummary:
     """Learn OWL files, episode folders or directories of them into ``memory_dir``
     (created if needed); designators are read from the files next to each OWL
     file, and an episode without them is learned from its OWL alone (unless
     ``strict``)."""
-    return learn_sources(find_episodes(paths), memory_dir, constant=constant,
-                         keep_goal_perform=keep_goal_perform, on_error=on_error, progress=progress,
-                         jobs=jobs, strict=strict, lock_timeout=lock_timeout)
+    return learn_sources(
+        find_episodes(paths),
+        memory_dir,
+        constant=constant,
+        keep_goal_perform=keep_goal_perform,
+        on_error=on_error,
+        progress=progress,
+        jobs=jobs,
+        strict=strict,
+        lock_timeout=lock_timeout,
+    )

@@ -39,6 +39,7 @@ Deterministic: IDs (16 / 14 alphanumerics), ObjectIds and memory addresses
 come from ``random.Random(seed)``, times are given by the caller, so equal
 inputs give byte-identical files.
 """
+
 from __future__ import annotations
 
 import json
@@ -47,9 +48,9 @@ import re
 import string
 import struct
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 from xml.sax.saxutils import escape
 
 import bson
@@ -62,15 +63,26 @@ from .designator_reader import Pairs
 ALNUM = string.ascii_letters + string.digits
 KNOWROB = "http://knowrob.org/kb/knowrob.owl#"
 LOG = "http://knowrob.org/kb/cram_log.owl#"
-ENTITIES = (("owl", "http://www.w3.org/2002/07/owl#"), ("xsd", "http://www.w3.org/2001/XMLSchema#"),
-            ("knowrob", KNOWROB), ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
-            ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"), ("log", LOG))
-TASK_CLASSES = {"GOAL-ACHIEVE": "CRAMAchieve", "GOAL-PERCEIVE-OBJECT": "CRAMPerceive",
-                "GOAL-PERFORM": "CRAMPerform", "GOAL-MONITOR-ACTION": "CRAMMonitor",
-                "WITH-DESIGNATORS": "WithDesignators", "WITH-FAILURE-HANDLING": "WithFailureHandling",
-                "UIMA-PERCEIVE": "UIMAPerception", "AT-LOCATION": "AtLocation",
-                "PERFORM-ACTION-DESIGNATOR": "PerformActionDesignator"}
-RECORDED = datetime(2023, 11, 14, 22, 13, 30, tzinfo=timezone.utc)
+ENTITIES = (
+    ("owl", "http://www.w3.org/2002/07/owl#"),
+    ("xsd", "http://www.w3.org/2001/XMLSchema#"),
+    ("knowrob", KNOWROB),
+    ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
+    ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
+    ("log", LOG),
+)
+TASK_CLASSES = {
+    "GOAL-ACHIEVE": "CRAMAchieve",
+    "GOAL-PERCEIVE-OBJECT": "CRAMPerceive",
+    "GOAL-PERFORM": "CRAMPerform",
+    "GOAL-MONITOR-ACTION": "CRAMMonitor",
+    "WITH-DESIGNATORS": "WithDesignators",
+    "WITH-FAILURE-HANDLING": "WithFailureHandling",
+    "UIMA-PERCEIVE": "UIMAPerception",
+    "AT-LOCATION": "AtLocation",
+    "PERFORM-ACTION-DESIGNATOR": "PerformActionDesignator",
+}
+RECORDED = datetime(2023, 11, 14, 22, 13, 30, tzinfo=UTC)
 _XML_NAME = re.compile(r"[A-Za-z_][\w.-]*")
 
 
@@ -83,13 +95,23 @@ class PoseStamped:
     orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
     def document(self) -> Pairs:
-        return Pairs([("header", Pairs([("seq", 0), ("stamp", datetime(1970, 1, 1, tzinfo=timezone.utc)),
-                                        ("frame_id", self.frame)])),
-                      ("pose", Pairs([("position", Pairs(zip("xyz", map(float, self.position)))),
-                                      ("orientation", Pairs(zip("xyzw", map(float, self.orientation))))]))])
+        return Pairs(
+            [
+                ("header", Pairs([("seq", 0), ("stamp", datetime(1970, 1, 1, tzinfo=UTC)), ("frame_id", self.frame)])),
+                (
+                    "pose",
+                    Pairs(
+                        [
+                            ("position", Pairs(zip("xyz", map(float, self.position)))),
+                            ("orientation", Pairs(zip("xyzw", map(float, self.orientation)))),
+                        ]
+                    ),
+                ),
+            ]
+        )
 
 
-ParameterValue = Union[Designator, PoseStamped, str]
+ParameterValue = Designator | PoseStamped | str
 
 
 @dataclass
@@ -128,12 +150,19 @@ class Episode:
         return "".join(self._rng.choice(ALNUM) for _ in range(n))
 
     def _address(self) -> str:
-        return str(self._rng.randrange(10 ** 10, 10 ** 11))
+        return str(self._rng.randrange(10**10, 10**11))
 
     # -- building ------------------------------------------------------------
-    def begin_task(self, context: str, start: float, parent: str | None = None,
-                   goal_pattern: list | None = None, parameters: dict[str, ParameterValue] | None = None,
-                   keyed_parameters: bool = False, poses: dict[str, dict[str, PoseStamped]] | None = None) -> str:
+    def begin_task(
+        self,
+        context: str,
+        start: float,
+        parent: str | None = None,
+        goal_pattern: list | None = None,
+        parameters: dict[str, ParameterValue] | None = None,
+        keyed_parameters: bool = False,
+        poses: dict[str, dict[str, PoseStamped]] | None = None,
+    ) -> str:
         """Start a plan context; with ``goal_pattern`` a task-details designator is attached."""
         ident = f"{TASK_CLASSES.get(context, 'CRAMAction')}_{self._alnum(16)}"
         task = _Task(ident, context, start, parent)
@@ -147,16 +176,22 @@ class Episode:
             if keyed_parameters:
                 encoded = Pairs((k, self._keyed_value(v, extra.get(k, {}))) for k, v in params.items())
             else:
-                encoded = Pairs(("", Pairs([("", k), ("", self._list_value(v, extra.get(k, {})))]))
-                                for k, v in params.items())
+                encoded = Pairs(
+                    ("", Pairs([("", k), ("", self._list_value(v, extra.get(k, {})))])) for k, v in params.items()
+                )
             name = context[5:] if context.startswith("GOAL-") else context
-            description = [("NAME", name), ("PATTERN", _list(goal_pattern)), ("PARAMETERS", encoded),
-                           ("BODY-CODE", Pairs([("", Pairs([("", "PROGN")]))]))]
+            description = [
+                ("NAME", name),
+                ("PATTERN", _list(goal_pattern)),
+                ("PARAMETERS", encoded),
+                ("BODY-CODE", Pairs([("", Pairs([("", "PROGN")]))])),
+            ]
             self._add_document(task, "designator", "action", description, "task-details")
         return ident
 
-    def attach(self, task: str, designator: Designator, role: str = "designator",
-               poses: dict[str, PoseStamped] | None = None) -> str:
+    def attach(
+        self, task: str, designator: Designator, role: str = "designator", poses: dict[str, PoseStamped] | None = None
+    ) -> str:
         """Attach a (keyed) designator document under the OWL property ``role``."""
         description = [(k, self._keyed_value(v)) for k, v in designator.properties]
         description += [(k, p.document()) for k, p in (poses or {}).items()]
@@ -190,17 +225,27 @@ class Episode:
             meta.append(("_annotation", annotation))
         meta.append(("_designator_type", kind))
         oid = ObjectId(bytes(self._rng.getrandbits(8) for _ in range(12)))
-        self.documents.append(Pairs([("_id", oid), ("designator", Pairs(description + meta)),
-                                     ("__recorded", RECORDED), ("__topic", "/logged_designators")]))
+        self.documents.append(
+            Pairs(
+                [
+                    ("_id", oid),
+                    ("designator", Pairs(description + meta)),
+                    ("__recorded", RECORDED),
+                    ("__topic", "/logged_designators"),
+                ]
+            )
+        )
         task.links.append((role, ident))
         self._designator_ids.append(ident)
         return ident
 
     def _keyed_value(self, value: ParameterValue, poses: dict[str, PoseStamped] | None = None) -> Any:
         if isinstance(value, Designator):
-            return Pairs([(k, self._keyed_value(v)) for k, v in value.properties]
-                         + [(k, pose.document()) for k, pose in (poses or {}).items()]
-                         + [("_DESIGNATOR_TYPE", value.kind.upper()), ("_DESIGNATOR_MEMORY_ADDRESS", self._address())])
+            return Pairs(
+                [(k, self._keyed_value(v)) for k, v in value.properties]
+                + [(k, pose.document()) for k, pose in (poses or {}).items()]
+                + [("_DESIGNATOR_TYPE", value.kind.upper()), ("_DESIGNATOR_MEMORY_ADDRESS", self._address())]
+            )
         return value.document() if isinstance(value, PoseStamped) else value
 
     def _list_value(self, value: ParameterValue, poses: dict[str, PoseStamped] | None = None) -> Any:
@@ -219,9 +264,11 @@ class Episode:
         out += ["]>", f'<rdf:RDF xmlns="{LOG}"', '     xml:base="http://knowrob.org/kb/cram_log.owl"']
         out += [f'     xmlns:{p}="{iri}"' for p, iri in ENTITIES]
         out[-1] += ">"
-        out += ['    <owl:Ontology rdf:about="http://knowrob.org/kb/cram_log.owl">',
-                '        <owl:imports rdf:resource="package://knowrob_common/owl/knowrob.owl"/>',
-                "    </owl:Ontology>"]
+        out += [
+            '    <owl:Ontology rdf:about="http://knowrob.org/kb/cram_log.owl">',
+            '        <owl:imports rdf:resource="package://knowrob_common/owl/knowrob.owl"/>',
+            "    </owl:Ontology>",
+        ]
         times: set[str] = set()
 
         def individual(ident: str, cls: str, body: list[str]) -> None:
@@ -243,9 +290,12 @@ class Episode:
             task = self.tasks[ident]
             siblings = self.tasks[task.parent].children if task.parent else self.roots
             position = siblings.index(ident)
-            body = [literal("taskContext", task.context),
-                    literal("taskSuccess", "false" if task.failures or not task.success else "true", "boolean"),
-                    link("startTime", _time_point(task.start)), link("endTime", _time_point(task.end))]
+            body = [
+                literal("taskContext", task.context),
+                literal("taskSuccess", "false" if task.failures or not task.success else "true", "boolean"),
+                link("startTime", _time_point(task.start)),
+                link("endTime", _time_point(task.end)),
+            ]
             if task.goal_context:
                 body.append(literal("goalContext", task.goal_context))
             body += [link("subAction", child) for child in task.children]
@@ -259,9 +309,13 @@ class Episode:
             body += [link("caughtFailure", caught) for caught in task.caught]
             body += [link(role, target) for role, target in task.links]
             for name, value, designator in task.annotations:
-                body += [f"<knowrob:{name}>{escape(value)}</knowrob:{name}>", literal("annotatedParameterType", name),
-                         f"<knowrob:_time_created>{task.start:.3f}</knowrob:_time_created>",
-                         literal("annotatedParameterType", "_time_created"), link("parameterAnnotation", designator)]
+                body += [
+                    f"<knowrob:{name}>{escape(value)}</knowrob:{name}>",
+                    literal("annotatedParameterType", name),
+                    f"<knowrob:_time_created>{task.start:.3f}</knowrob:_time_created>",
+                    literal("annotatedParameterType", "_time_created"),
+                    link("parameterAnnotation", designator),
+                ]
             individual(ident, TASK_CLASSES.get(task.context, "CRAMAction"), body)
         for ident in self._designator_ids:
             individual(ident, "CRAMDesignator", [])
@@ -272,16 +326,21 @@ class Episode:
         starts = [t.start for t in self.tasks.values()]
         ends = [t.end for t in self.tasks.values() if t.end is not None]
         experiment = [link("subAction", root) for root in self.roots]
-        experiment += [link("startTime", _time_point(min(starts, default=None))),
-                       link("endTime", _time_point(max(ends, default=None))),
-                       literal("experimentName", self.experiment)]
+        experiment += [
+            link("startTime", _time_point(min(starts, default=None))),
+            link("endTime", _time_point(max(ends, default=None))),
+            literal("experimentName", self.experiment),
+        ]
         for time in sorted(times):
             individual(time, "TimePoint", [])
         individual(f"RobotExperiment_{self._alnum(16)}", "RobotExperiment", experiment)
         names = sorted({name for t in self.tasks.values() for name, _, _ in t.annotations})
         if names:
-            individual(f"AnnotationInformation_{self._alnum(16)}", "AnnotationInformation",
-                       [literal("annotatedParameterType", n) for n in names + ["_time_created"]])
+            individual(
+                f"AnnotationInformation_{self._alnum(16)}",
+                "AnnotationInformation",
+                [literal("annotatedParameterType", n) for n in names + ["_time_created"]],
+            )
         out.append("</rdf:RDF>")
         return "\n".join(out) + "\n"
 
@@ -305,8 +364,9 @@ class Episode:
         """The documents as mongoexport relaxed Extended JSON, one per line."""
         return "".join(encode_json(doc) + "\n" for doc in self.documents)
 
-    def write(self, folder: str | Path, *, owl_name: str = "log.owl", bson_file: bool = True,
-              json_file: bool = True) -> Path:
+    def write(
+        self, folder: str | Path, *, owl_name: str = "log.owl", bson_file: bool = True, json_file: bool = True
+    ) -> Path:
         """Write the episode folder; returns the OWL file's path."""
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -339,8 +399,14 @@ def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
     t = 0.0
     for goal in goals:
         handler = ep.begin_task("WITH-FAILURE-HANDLING", start=t)
-        task = ep.begin_task(goal.context, start=t + 0.1, parent=handler,
-                             goal_pattern=goal.pattern, parameters=goal.parameters, poses=goal.poses)
+        task = ep.begin_task(
+            goal.context,
+            start=t + 0.1,
+            parent=handler,
+            goal_pattern=goal.pattern,
+            parameters=goal.parameters,
+            poses=goal.poses,
+        )
         if goal.failure:
             ep.fail(task, goal.failure, time=t + 0.5)
             ep.catch(handler, task)
@@ -381,5 +447,5 @@ def encode_json(value: Any) -> str:
     if isinstance(value, ObjectId):
         return json.dumps({"$oid": str(value)})
     if isinstance(value, datetime):
-        return json.dumps({"$date": value.astimezone(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")})
+        return json.dumps({"$date": value.astimezone(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")})
     return json.dumps(value, ensure_ascii=False)

@@ -21,6 +21,7 @@ links into it).  ``memory.json`` is validated on open
 file, so a damaged or edited derived file is detected: ``learn`` regenerates
 it, queries say how to.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -32,11 +33,18 @@ from typing import Any
 
 from . import memory_schema, storage
 from .errors import MemoryFormatError, NotAMemoryError
+from .mln_design import (
+    PREDICATES,
+    TASKLESS_PREDICATES,
+    TaskFormula,
+    TasklessFormula,
+    task_database,
+    task_formula,
+    taskless_database,
+    taskless_formula,
+)
 from .project import project_bytes
-from .mln_design import (PREDICATES, TASKLESS_PREDICATES, TaskFormula, TasklessFormula,
-                         task_database, task_formula, taskless_database, taskless_formula)
-from .weights import (ConstantCheck, choose_constant, log_world_count, log_world_count_taskless,
-                      weight)
+from .weights import ConstantCheck, choose_constant, log_world_count, log_world_count_taskless, weight
 
 FORMAT = "robot-memory"
 FORMAT_VERSION = 1
@@ -107,7 +115,7 @@ class Memory:
 
     # -- loading -------------------------------------------------------------
     @classmethod
-    def open(cls, directory: str | Path) -> "Memory":
+    def open(cls, directory: str | Path) -> Memory:
         """The memory in ``directory``; :class:`NotAMemoryError` if there is none,
         :class:`MemoryFormatError` naming the field if ``memory.json`` is damaged."""
         directory = Path(directory)
@@ -115,8 +123,10 @@ class Memory:
         path = memory.memory_path
         if not path.is_file():
             if (directory / storage.CURRENT).is_symlink():
-                raise MemoryFormatError(f"{directory}: {storage.CURRENT} names {memory.generation}, which holds no "
-                                        f"{MEMORY_FILE}; the memory is damaged")
+                raise MemoryFormatError(
+                    f"{directory}: {storage.CURRENT} names {memory.generation}, which holds no "
+                    f"{MEMORY_FILE}; the memory is damaged"
+                )
             raise NotAMemoryError(f"{directory}: not a robot memory (no {MEMORY_FILE})")
         try:
             text = path.read_text(encoding="utf-8")
@@ -131,12 +141,13 @@ class Memory:
         memory.dropped_contexts = tuple(data["dropped_contexts"])
         memory.episodes = {e["hash"]: EpisodeRecord(**e) for e in data["episodes"]}
         memory.task_counts = Counter({_task_key(r[:-1]): r[-1] for r in data["task_formulas"]})
-        memory.taskless_counts = Counter({TasklessFormula((r[0], r[1]), (r[2], r[3])): r[4]
-                                          for r in data["taskless_formulas"]})
+        memory.taskless_counts = Counter(
+            {TasklessFormula((r[0], r[1]), (r[2], r[3])): r[4] for r in data["taskless_formulas"]}
+        )
         return memory
 
     @classmethod
-    def open_or_create(cls, directory: str | Path) -> "Memory":
+    def open_or_create(cls, directory: str | Path) -> Memory:
         """The memory in ``directory``, or a new empty one if there is none yet;
         a directory with memory files but no ``memory.json`` is refused, never
         overwritten."""
@@ -147,8 +158,10 @@ class Memory:
             return cls.open(directory)
         traces = [name for name in DERIVED_FILES + (storage.GENERATIONS,) if (directory / name).exists()]
         if traces:
-            raise MemoryFormatError(f"{directory}: holds {', '.join(traces)} but no {MEMORY_FILE}: a damaged memory; "
-                                    f"restore {MEMORY_FILE} or learn into a new directory (nothing was changed)")
+            raise MemoryFormatError(
+                f"{directory}: holds {', '.join(traces)} but no {MEMORY_FILE}: a damaged memory; "
+                f"restore {MEMORY_FILE} or learn into a new directory (nothing was changed)"
+            )
         return cls(directory)
 
     # -- learning ------------------------------------------------------------
@@ -219,8 +232,12 @@ class Memory:
     def mln_text(self, taskless: bool = False) -> str:
         c = self.constant
         kind = "task-less MLN (thesis 6.2, footnote 4)" if taskless else "task MLN (thesis 4.6)"
-        lines = [f"// robot memory: {kind}; generated from {MEMORY_FILE}, do not edit",
-                 f"// weights: c + ln(count) with c = {c:g}", "", "// predicate declarations"]
+        lines = [
+            f"// robot memory: {kind}; generated from {MEMORY_FILE}, do not edit",
+            f"// weights: c + ln(count) with c = {c:g}",
+            "",
+            "// predicate declarations",
+        ]
         lines += TASKLESS_PREDICATES if taskless else PREDICATES
         lines += ["", "// formulas"]
         # full precision (shortest round-trip repr): probabilities follow the counts to 1e-9
@@ -233,8 +250,10 @@ class Memory:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "format": FORMAT, "version": FORMAT_VERSION,
-            "constant": self.constant, "constant_user_set": self.user_constant is not None,
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "constant": self.constant,
+            "constant_user_set": self.user_constant is not None,
             "dropped_contexts": sorted(self.dropped_contexts or ()),
             "episodes": [asdict(e) for _, e in sorted(self.episodes.items())],
             "task_formulas": [_task_row(k) + [n] for k, n in sorted(self.task_counts.items())],
@@ -261,8 +280,12 @@ class Memory:
         """Regenerate every file from the counts as a new generation, in one
         atomic step (the caller holds :meth:`lock`); raises
         :class:`~memory_builder.storage.StorageError` with the memory unchanged."""
-        texts = {MLN_FILE: self.mln_text(), TASKLESS_MLN_FILE: self.mln_text(taskless=True),
-                 DB_FILE: self.db_text(), TASKLESS_DB_FILE: self.db_text(taskless=True)}
+        texts = {
+            MLN_FILE: self.mln_text(),
+            TASKLESS_MLN_FILE: self.mln_text(taskless=True),
+            DB_FILE: self.db_text(),
+            TASKLESS_DB_FILE: self.db_text(taskless=True),
+        }
         files = {name: text.encode("utf-8") for name, text in texts.items()}
         files[PROJECT_FILE] = project_bytes(self, texts, MLN_FILE, DB_FILE)
         digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
@@ -273,15 +296,20 @@ class Memory:
 
     def load_mln(self, taskless: bool = False):
         """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
-        import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
         from pracmln import MLN
-        return MLN.load(str(self.taskless_mln_path if taskless else self.mln_path),
-                        logic="FirstOrderLogic", grammar="PRACGrammar")
+
+        import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
+
+        return MLN.load(
+            str(self.taskless_mln_path if taskless else self.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar"
+        )
 
     def load_databases(self, taskless: bool = False) -> list:
         """The distinct training databases as pracmln ``Database`` objects."""
-        import pracmln_fastexact  # noqa: F401
         from pracmln import Database
+
+        import pracmln_fastexact  # noqa: F401
+
         return Database.load(self.load_mln(taskless), str(self.taskless_db_path if taskless else self.db_path))
 
 
@@ -296,8 +324,10 @@ def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Pat
             raise FileExistsError(f"{out_dir}: already holds a memory; merge into a new directory")
         shared = a.episodes.keys() & b.episodes.keys()
         if shared:
-            raise ValueError(f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes; "
-                             f"adding their counts would count them twice")
+            raise ValueError(
+                f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes; "
+                f"adding their counts would count them twice"
+            )
         if a.dropped_contexts != b.dropped_contexts:
             raise ValueError(f"{memory_a_dir} and {memory_b_dir} were learned with different task filters")
         out.dropped_contexts = a.dropped_contexts

@@ -13,6 +13,7 @@ when the JSON is parsed.
     ...
     memory_builder.errors.MemoryFormatError: memory.json: field $: 'version' is a required property
 """
+
 from __future__ import annotations
 
 import json
@@ -30,26 +31,44 @@ _TEXT = {"type": "string"}
 
 
 def _row(texts: int) -> dict:
-    return {"type": "array", "prefixItems": [_TEXT] * texts + [_COUNT], "minItems": texts + 1,
-            "maxItems": texts + 1}
+    return {"type": "array", "prefixItems": [_TEXT] * texts + [_COUNT], "minItems": texts + 1, "maxItems": texts + 1}
 
 
 SCHEMA: dict[str, Any] = {
     "type": "object",
-    "required": ["format", "version", "constant", "constant_user_set", "dropped_contexts", "episodes",
-                 "task_formulas", "taskless_formulas"],
+    "required": [
+        "format",
+        "version",
+        "constant",
+        "constant_user_set",
+        "dropped_contexts",
+        "episodes",
+        "task_formulas",
+        "taskless_formulas",
+    ],
     "properties": {
         "format": {"const": "robot-memory"},
         "version": {"const": 1},
         "constant": {"type": "number", "exclusiveMinimum": 0, "maximum": MAX_CONSTANT},
         "constant_user_set": {"type": "boolean"},
         "dropped_contexts": {"type": "array", "items": _TEXT},
-        "episodes": {"type": "array", "items": {
-            "type": "object",
-            "required": ["hash", "source", "tasks", "designators", "databases", "warnings"],
-            "properties": {"hash": {"type": "string", "minLength": 1}, "source": _TEXT, "tasks": _SIZE,
-                           "designators": _SIZE, "databases": _SIZE, "warnings": _SIZE, "unresolved": _SIZE},
-            "additionalProperties": False}},
+        "episodes": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["hash", "source", "tasks", "designators", "databases", "warnings"],
+                "properties": {
+                    "hash": {"type": "string", "minLength": 1},
+                    "source": _TEXT,
+                    "tasks": _SIZE,
+                    "designators": _SIZE,
+                    "databases": _SIZE,
+                    "warnings": _SIZE,
+                    "unresolved": _SIZE,
+                },
+                "additionalProperties": False,
+            },
+        },
         "task_formulas": {"type": "array", "items": _row(8)},
         "taskless_formulas": {"type": "array", "items": _row(4)},
         "files": {"type": "object", "additionalProperties": {"type": "string", "pattern": "^[0-9a-f]{64}$"}},
@@ -57,8 +76,12 @@ SCHEMA: dict[str, Any] = {
     },
 }
 #: counts and sizes are integers, not floats with an integral value (JSON ``1.0``) nor booleans
-VALIDATOR = validators.extend(Draft202012Validator, type_checker=Draft202012Validator.TYPE_CHECKER.redefine(
-    "integer", lambda _, value: isinstance(value, int) and not isinstance(value, bool)))(SCHEMA)
+VALIDATOR = validators.extend(
+    Draft202012Validator,
+    type_checker=Draft202012Validator.TYPE_CHECKER.redefine(
+        "integer", lambda _, value: isinstance(value, int) and not isinstance(value, bool)
+    ),
+)(SCHEMA)
 
 
 def _refuse_constant(name: str) -> float:
@@ -78,8 +101,11 @@ def validate(data: Any, where: str) -> None:
     error = best_match(VALIDATOR.iter_errors(data))
     if error is not None:
         raise MemoryFormatError(f"{where}: field {error.json_path}: {error.message}")
-    for field, key in (("episodes", lambda e: e["hash"]), ("task_formulas", lambda r: tuple(r[:-1])),
-                       ("taskless_formulas", lambda r: tuple(r[:-1]))):
+    for field, key in (
+        ("episodes", lambda e: e["hash"]),
+        ("task_formulas", lambda r: tuple(r[:-1])),
+        ("taskless_formulas", lambda r: tuple(r[:-1])),
+    ):
         seen = set()
         for i, item in enumerate(data[field]):
             if key(item) in seen:

@@ -30,6 +30,7 @@ properties) and every formula fixes all their atoms -- see :mod:`training`:
 The task-less MLN (thesis section 6.2, footnote 4) keeps only the three
 designator-property predicates and the property part of each formula.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -85,24 +86,27 @@ def property_atoms(properties, objects, designator: str) -> list[str]:
     ``objects[i]`` of ``designator`` (listing 4.28)."""
     atoms = []
     for obj, (key, value) in zip(objects, properties):
-        atoms += [f"designatorProperty({obj},{designator})",
-                  f"propertyKey({obj},{quote(key)})",
-                  f"propertyValue({obj},{quote(value)})"]
+        atoms += [
+            f"designatorProperty({obj},{designator})",
+            f"propertyKey({obj},{quote(key)})",
+            f"propertyValue({obj},{quote(value)})",
+        ]
     return atoms
 
 
 def _task_atoms(f: TaskFormula, task: str, designator: str) -> list[str]:
-    return [f"name({task},{quote(f.name)})",
-            f"failure({task},{quote(f.failure)})",
-            f"goalPattern({task},{quote(f.goal_pattern)})",
-            f"goalParameter({designator},{task})",
-            f"goalParameterKey({designator},{quote(f.parameter)})"]
+    return [
+        f"name({task},{quote(f.name)})",
+        f"failure({task},{quote(f.failure)})",
+        f"goalPattern({task},{quote(f.goal_pattern)})",
+        f"goalParameter({designator},{task})",
+        f"goalParameterKey({designator},{quote(f.parameter)})",
+    ]
 
 
 def task_formula(f: TaskFormula) -> str:
     """The formula text (without weight) of listing 4.26."""
-    return " ^ ".join(_task_atoms(f, "?t", "?d")
-                      + property_atoms(f.properties, ("?p0", "?p1"), "?d"))
+    return " ^ ".join(_task_atoms(f, "?t", "?d") + property_atoms(f.properties, ("?p0", "?p1"), "?d"))
 
 
 def task_database(f: TaskFormula) -> list[str]:

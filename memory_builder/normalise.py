@@ -1,4 +1,5 @@
 """Normalisation of the task tree (thesis section 6.2; spec §5.7-5.9)."""
+
 from __future__ import annotations
 
 import re
@@ -9,15 +10,23 @@ from .task_tree import Task, iter_tasks
 
 #: Spec §5.7 / thesis 6.2: contexts removed from the tree (compared case-insensitively).
 DEFAULT_DROPPED_CONTEXTS: tuple[str, ...] = (
-    "WITH-FAILURE-HANDLING", "WITH-DESIGNATORS", "PERFORM-ACTION-DESIGNATOR",
-    "ANONYMOUS-TOP-LEVEL", "MOTION-PLANNING", "FIND-OBJECTS", "AT-LOCATION",
-    "GOAL-MONITOR-ACTION", "GOAL-PERFORM")
+    "WITH-FAILURE-HANDLING",
+    "WITH-DESIGNATORS",
+    "PERFORM-ACTION-DESIGNATOR",
+    "ANONYMOUS-TOP-LEVEL",
+    "MOTION-PLANNING",
+    "FIND-OBJECTS",
+    "AT-LOCATION",
+    "GOAL-MONITOR-ACTION",
+    "GOAL-PERFORM",
+)
 #: "one digit, a dot, and a digit"; the spec leaves ``12.5``, ``-0.3``, ``1`` and ``2.0e-3`` alone
 _ROUNDED = re.compile(r"[0-9]\.[0-9]+")
 
 
-def dropped_contexts(keep_goal_perform: bool = False,
-                     contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS) -> frozenset[str]:
+def dropped_contexts(
+    keep_goal_perform: bool = False, contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS
+) -> frozenset[str]:
     """The contexts to drop; ``keep_goal_perform`` keeps GOAL-PERFORM (thesis table 7.4)."""
     chosen = {c.upper() for c in contexts}
     if keep_goal_perform:
@@ -25,8 +34,7 @@ def dropped_contexts(keep_goal_perform: bool = False,
     return frozenset(chosen)
 
 
-def filter_tasks(roots: list[Task], dropped: frozenset[str],
-                 warnings: list[str] | None = None) -> list[Task]:
+def filter_tasks(roots: list[Task], dropped: frozenset[str], warnings: list[str] | None = None) -> list[Task]:
     """Spec §5.7: remove dropped tasks; their children take their place, in order.
     A removed task's designators and failure go with it; its annotated
     parameters move to its nearest kept ancestor (semrec logs them on the
@@ -34,8 +42,9 @@ def filter_tasks(roots: list[Task], dropped: frozenset[str],
     describe).  Annotations of a dropped root are lost, with a warning."""
     kept, lifted = _filter(roots, dropped)
     if lifted and warnings is not None:
-        warnings.append(f"{len(lifted)} annotated parameter set(s) of dropped root tasks have no "
-                        "kept ancestor; not learned")
+        warnings.append(
+            f"{len(lifted)} annotated parameter set(s) of dropped root tasks have no kept ancestor; not learned"
+        )
     return kept
 
 

@@ -15,12 +15,12 @@ or on the file's ``AnnotationInformation`` individual), e.g.
 (``_time_created``) are not parameters; a leading ``parameter-`` is not part
 of the key (``parameter-OBJECT`` -> ``OBJECT``).  See docs/real-logs.md.
 """
+
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-
 from xml.sax import handler as sax_handler
 
 from defusedxml.expatreader import DefusedExpatParser
@@ -31,15 +31,29 @@ from rdflib.plugins.parsers.rdfxml import ErrorHandler, RDFXMLHandler
 from .errors import LogError
 from .xml_guard import check_entities, check_size
 
-KNOWROB_NAMESPACES = ("http://knowrob.org/kb/knowrob.owl#",
-                      "http://ias.cs.tum.edu/kb/knowrob.owl#", "http://knowrob.org#")
+KNOWROB_NAMESPACES = (
+    "http://knowrob.org/kb/knowrob.owl#",
+    "http://ias.cs.tum.edu/kb/knowrob.owl#",
+    "http://knowrob.org#",
+)
 #: Task properties that are structure, not designator links (§1.4).
 #: Task properties with exactly one value (§1.4).
 SINGLE_VALUED = ("taskContext", "goalContext", "taskSuccess", "startTime", "endTime")
-STRUCTURE_PROPERTIES = frozenset({"subAction", "nextAction", "previousAction", "eventFailure",
-                                  "caughtFailure", "startTime", "endTime", "startTimeSystem"})
-DESIGNATOR_CLASSES = frozenset({"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator",
-                                "CRAMLocationDesignator", "CRAMHumanDesignator"})
+STRUCTURE_PROPERTIES = frozenset(
+    {
+        "subAction",
+        "nextAction",
+        "previousAction",
+        "eventFailure",
+        "caughtFailure",
+        "startTime",
+        "endTime",
+        "startTimeSystem",
+    }
+)
+DESIGNATOR_CLASSES = frozenset(
+    {"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator", "CRAMLocationDesignator", "CRAMHumanDesignator"}
+)
 IGNORED_CLASSES = frozenset({"NamedIndividual", "namedIndividual"})
 #: semrec's property for the designators of annotated parameters (spec §1.7); a
 #: task whose annotations are literals has them twice, so these links are not looked up
@@ -126,8 +140,8 @@ def _escape_literals(text: str) -> str:
         closing = next((m for m in _CLOSING.finditer(text, start.end(), limit) if m.group(1) == start.group(1)), None)
         if closing is None:
             continue
-        body = _BARE_AMPERSAND.sub("&amp;", text[start.end():closing.start()]).replace("<", "&lt;")
-        out += [text[done:start.end()], body]
+        body = _BARE_AMPERSAND.sub("&amp;", text[start.end() : closing.start()]).replace("<", "&lt;")
+        out += [text[done : start.end()], body]
         done = closing.start()
     return "".join(out) + text[done:]
 
@@ -147,8 +161,9 @@ def repair_xml(text: str) -> str:
         if "<!DOCTYPE" in text:
             text = re.sub(r"(<!DOCTYPE\s+[\w:]+\s*\[)", lambda m: m.group(1) + entities, text, count=1)
         else:
-            text = re.sub(r"(<\?xml[^>]*\?>)", lambda m: m.group(1) + f"\n<!DOCTYPE rdf:RDF [{entities}\n]>",
-                          text, count=1)
+            text = re.sub(
+                r"(<\?xml[^>]*\?>)", lambda m: m.group(1) + f"\n<!DOCTYPE rdf:RDF [{entities}\n]>", text, count=1
+            )
     if unbound:
         xmlns = "".join(f' xmlns:{name}="{iri(name)}"' for name in unbound)
         text = re.sub(r"<rdf:RDF\b", lambda m: m.group(0) + xmlns, text, count=1)
@@ -203,8 +218,9 @@ def _parse(path: Path) -> tuple[Graph, bool]:
         try:
             text = repair_xml(data.decode("utf-8", errors="replace"))
             check_entities(text.encode("utf-8"), path)
-            return _rdf_xml(create_input_source(data=text, format="xml",
-                                                publicID="http://knowrob.org/kb/cram_log.owl")), True
+            return _rdf_xml(
+                create_input_source(data=text, format="xml", publicID="http://knowrob.org/kb/cram_log.owl")
+            ), True
         except LogError:
             raise
         except Exception:
@@ -217,7 +233,7 @@ def _knowrob(predicate: URIRef) -> str | None:
     text = str(predicate)
     for ns in KNOWROB_NAMESPACES:
         if text.startswith(ns):
-            return text[len(ns):]
+            return text[len(ns) :]
     return None
 
 
@@ -226,15 +242,14 @@ def _namespace(iri: str) -> str:
 
 
 def _annotation_key(name: str) -> str:
-    return name[len("parameter-"):] if name.startswith("parameter-") and len(name) > 10 else name
+    return name[len("parameter-") :] if name.startswith("parameter-") and len(name) > 10 else name
 
 
 def _annotations(triples, listed: set[str]) -> list[tuple[str, str]]:
     """The task's annotated parameters (module docstring), sorted by key and value."""
     names = {str(o) for prop, _, o in triples if prop == "annotatedParameterType" and isinstance(o, Literal)}
     names = {n for n in names | listed if n and not n.startswith("_")}
-    found = [(_annotation_key(prop), str(o)) for prop, _, o in triples
-             if prop in names and isinstance(o, Literal)]
+    found = [(_annotation_key(prop), str(o)) for prop, _, o in triples if prop in names and isinstance(o, Literal)]
     return sorted(set(found))
 
 
@@ -245,8 +260,11 @@ def _check_single_values(path: Path, name: str, triples) -> None:
         values = sorted({str(o) for p, _, o in triples if p == prop})
         if len(values) > 1:
             shown = ", ".join(repr(v[:60]) for v in values[:3])
-            raise LogError(path, f"task {name}", f"{len(values)} different {prop} values ({shown}): two "
-                                                 "individuals with one ID?; refused")
+            raise LogError(
+                path,
+                f"task {name}",
+                f"{len(values)} different {prop} values ({shown}): two individuals with one ID?; refused",
+            )
 
 
 def read_owl(path: str | Path) -> OwlLog:
@@ -276,13 +294,24 @@ def read_owl(path: str | Path) -> OwlLog:
             _check_single_values(path, name, by_subject[name])
             tasks[name] = RawTask(name, next(str(o) for prop, _, o in by_subject[name] if prop == "taskContext"))
     designators = {n for n, c in classes.items() if c & DESIGNATOR_CLASSES}
-    objects = {n: local_name(str(o)) for n, triples in by_subject.items() if n not in tasks
-               for prop, _, o in triples if prop == "designator" and isinstance(o, URIRef)}
-    listed = {str(o) for n, c in classes.items() if "AnnotationInformation" in c
-              for prop, _, o in by_subject.get(n, []) if prop == "annotatedParameterType"}
+    objects = {
+        n: local_name(str(o))
+        for n, triples in by_subject.items()
+        if n not in tasks
+        for prop, _, o in triples
+        if prop == "designator" and isinstance(o, URIRef)
+    }
+    listed = {
+        str(o)
+        for n, c in classes.items()
+        if "AnnotationInformation" in c
+        for prop, _, o in by_subject.get(n, [])
+        if prop == "annotatedParameterType"
+    }
     failures: dict[str, RawFailure] = {}
-    log = OwlLog(str(path), tasks, failures, designators, repaired=repaired,
-                 classes=class_counts, namespaces=namespaces)
+    log = OwlLog(
+        str(path), tasks, failures, designators, repaired=repaired, classes=class_counts, namespaces=namespaces
+    )
     if repaired:
         log.warnings.append(f"{path}: not well-formed; read after repair (Q4/Q6)")
     for name, task in tasks.items():
@@ -319,8 +348,8 @@ def read_owl(path: str | Path) -> OwlLog:
     for name in sorted({f for t in tasks.values() for f in t.event_failures}):
         triples = by_subject.get(name, [])
         failures[name] = RawFailure(
-            name, sorted(str(o) for _, p, o in triples if p == RDFS.label),
-            sorted(classes.get(name, ())))
+            name, sorted(str(o) for _, p, o in triples if p == RDFS.label), sorted(classes.get(name, ()))
+        )
     if designators and not any(t.designator_links for t in tasks.values()):
         log.warnings.append(f"{path}: no designator links (Q11); tasks are learned without designators")
     return log

@@ -8,6 +8,7 @@ designator, the query is ``failure`` and the method FastExact, so that a user
 of ``robot-memory gui`` presses Start and sees P(failure | task, designator).
 Conf values are strings and 0/1 only: pracmln reads them back with ``eval``.
 """
+
 from __future__ import annotations
 
 import io
@@ -19,8 +20,13 @@ from .mln_design import DESIGNATOR, NO_FAILURE, NO_PARAMETER, TASK, property_ato
 
 SUCCESS_DB = "success-query.db"
 #: The query preset of a memory's project.
-QUERY_PRESET = {"method": "FastExact", "queries": "failure", "db": SUCCESS_DB,
-                "grammar": "PRACGrammar", "logic": "FirstOrderLogic"}
+QUERY_PRESET = {
+    "method": "FastExact",
+    "queries": "failure",
+    "db": SUCCESS_DB,
+    "grammar": "PRACGrammar",
+    "logic": "FirstOrderLogic",
+}
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
@@ -40,9 +46,15 @@ def success_evidence(memory) -> str:
     if not counts:
         raise ValueError(f"{memory.directory}: the memory has learned nothing yet")
     failed = {(f.name, f.goal_pattern, f.parameter) for f in counts if f.failure != NO_FAILURE}
-    ranked = sorted(counts.items(), key=lambda kv: (
-        (kv[0].name, kv[0].goal_pattern, kv[0].parameter) not in failed,
-        kv[0].parameter == NO_PARAMETER, -kv[1], kv[0]))
+    ranked = sorted(
+        counts.items(),
+        key=lambda kv: (
+            (kv[0].name, kv[0].goal_pattern, kv[0].parameter) not in failed,
+            kv[0].parameter == NO_PARAMETER,
+            -kv[1],
+            kv[0],
+        ),
+    )
     top = ranked[0][0]
     context = (top.name, top.goal_pattern, top.parameter)
     chosen = list(top.properties)
@@ -60,32 +72,67 @@ def success_evidence(memory) -> str:
                     break
             if added:
                 break
-    atoms = [f"name({TASK},{quote(top.name)})",
-             f"goalPattern({TASK},{quote(top.goal_pattern)})",
-             f"goalParameter({DESIGNATOR},{TASK})",
-             f"goalParameterKey({DESIGNATOR},{quote(top.parameter)})"]
+    atoms = [
+        f"name({TASK},{quote(top.name)})",
+        f"goalPattern({TASK},{quote(top.goal_pattern)})",
+        f"goalParameter({DESIGNATOR},{TASK})",
+        f"goalParameterKey({DESIGNATOR},{quote(top.parameter)})",
+    ]
     atoms += property_atoms(chosen, [f"Property{i}" for i in range(len(chosen))], DESIGNATOR)
-    header = ["// Evidence for a success query (thesis listing 4.30): query failure,",
-              f"// i.e. P(failure({TASK},?f) | this task and its goal parameter designator)."]
+    header = [
+        "// Evidence for a success query (thesis listing 4.30): query failure,",
+        f"// i.e. P(failure({TASK},?f) | this task and its goal parameter designator).",
+    ]
     return "\n".join(header + atoms) + "\n"
 
 
 def project_bytes(memory, texts: dict[str, str], mln_file: str, db_file: str) -> bytes:
     """The ``.pracmln`` archive of ``memory`` holding the files in ``texts``."""
-    common = {"grammar": "PRACGrammar", "logic": "FirstOrderLogic", "multicore": 0,
-              "verbose": 0, "profile": 0, "ignore_unknown_preds": 0, "save": 0}
-    query = dict(common, mln=mln_file, db=db_file, emln="", use_emln=0, params="", cw=0,
-                 cw_preds="", output_filename="success-query.result")
+    common = {
+        "grammar": "PRACGrammar",
+        "logic": "FirstOrderLogic",
+        "multicore": 0,
+        "verbose": 0,
+        "profile": 0,
+        "ignore_unknown_preds": 0,
+        "save": 0,
+    }
+    query = dict(
+        common,
+        mln=mln_file,
+        db=db_file,
+        emln="",
+        use_emln=0,
+        params="",
+        cw=0,
+        cw_preds="",
+        output_filename="success-query.result",
+    )
     dbs = {}
     if memory.task_counts:
         query.update(QUERY_PRESET)
         dbs[SUCCESS_DB] = success_evidence(memory)
     else:
         query.update(method="EnumerationAsk", queries="failure")
-    learn = dict(common, mln=mln_file, db=db_file, method="LL", params="", pattern="", qpreds="",
-                 epreds="", discr_preds=0, use_prior=0, prior_mean=0, prior_stdev=5,
-                 use_initial_weights=0, incremental=0, shuffle=0, ignore_zero_weight_formulas=0,
-                 output_filename="learnt.mln")
+    learn = dict(
+        common,
+        mln=mln_file,
+        db=db_file,
+        method="LL",
+        params="",
+        pattern="",
+        qpreds="",
+        epreds="",
+        discr_preds=0,
+        use_prior=0,
+        prior_mean=0,
+        prior_stdev=5,
+        use_initial_weights=0,
+        incremental=0,
+        shuffle=0,
+        ignore_zero_weight_formulas=0,
+        output_filename="learnt.mln",
+    )
     entries = {"learn.conf": json.dumps(learn, indent=4), "query.conf": json.dumps(query, indent=4)}
     for name, text in texts.items():
         entries[f"mlns/{name}" if name.endswith(".mln") else f"dbs/{name}"] = text

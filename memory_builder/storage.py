@@ -20,6 +20,7 @@ generation is kept for readers that resolved it just before the switch.
 Memories written before this layout (the files directly in ``DIR``) are read
 as they are and moved to it by their next save.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -67,7 +68,7 @@ def _write_named(path: Path, data: bytes) -> None:
     try:
         view = memoryview(data)
         while view:
-            view = view[os.write(fd, view):]
+            view = view[os.write(fd, view) :]
         os.fsync(fd)
     finally:
         os.close(fd)
@@ -86,7 +87,7 @@ def _write_unnamed(directory: Path, data: bytes) -> int | None:
     try:
         view = memoryview(data)
         while view:
-            view = view[os.write(fd, view):]
+            view = view[os.write(fd, view) :]
         os.fsync(fd)
     except BaseException:
         os.close(fd)
@@ -154,8 +155,9 @@ def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
         clean(directory)
         return final
     except OSError as exc:
-        raise StorageError(exc.errno, f"{directory}: could not save the memory ({exc.strerror or exc}); "
-                                      "the memory is unchanged") from exc
+        raise StorageError(
+            exc.errno, f"{directory}: could not save the memory ({exc.strerror or exc}); the memory is unchanged"
+        ) from exc
 
 
 def clean(directory: Path) -> None:
@@ -186,15 +188,25 @@ def lock(directory: Path, timeout: float = LOCK_TIMEOUT):
         try:
             file_lock.acquire(timeout=1.0)
         except Timeout:
-            _log.warning("waiting for %s: another process is writing this memory (a running or stopped "
-                         "robot-memory learn?); giving up after %g s", path, timeout)
+            _log.warning(
+                "waiting for %s: another process is writing this memory (a running or stopped "
+                "robot-memory learn?); giving up after %g s",
+                path,
+                timeout,
+            )
             file_lock.acquire(timeout=timeout)
     except Timeout:
-        raise StorageError(errno.EAGAIN, f"{directory}: the memory stayed locked for {timeout:g} s by another "
-                                         f"process ({path}); try again when it is done") from None
+        raise StorageError(
+            errno.EAGAIN,
+            f"{directory}: the memory stayed locked for {timeout:g} s by another "
+            f"process ({path}); try again when it is done",
+        ) from None
     except OSError as exc:
-        raise StorageError(exc.errno, f"{directory}: cannot lock the memory for writing ({path}: "
-                                      f"{exc.strerror or exc}); is the directory writable?") from exc
+        raise StorageError(
+            exc.errno,
+            f"{directory}: cannot lock the memory for writing ({path}: "
+            f"{exc.strerror or exc}); is the directory writable?",
+        ) from exc
     try:
         yield
     finally:

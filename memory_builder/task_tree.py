@@ -12,6 +12,7 @@ and the task's annotated parameters (:mod:`owl_reader`).  A task whose
 12): if §5.6 gave it no failure it gets its own ``eventFailure``'s, else
 :data:`UNNAMED_FAILURE`.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,7 +47,7 @@ class Task:
     #: goal parameters ``(variable, designator)``, or ``(OWL property, designator)``
     #: for tasks without goal pattern (§5.3)
     parameters: list[tuple[str, Designator]] = field(default_factory=list)
-    children: list["Task"] = field(default_factory=list)
+    children: list[Task] = field(default_factory=list)
     designator_links: list[tuple[str, str]] = field(default_factory=list)
     #: the goal pattern of the ``goalContext`` literal (§5.2), used when no document gives one
     goal_context: str | None = None
@@ -70,8 +71,7 @@ def iter_tasks(roots: list[Task]) -> Iterator[Task]:
 
 
 def _contains(parent: RawTask, child: RawTask) -> bool:
-    return (None not in (parent.start, parent.end, child.start)
-            and parent.start <= child.start <= parent.end)
+    return None not in (parent.start, parent.end, child.start) and parent.start <= child.start <= parent.end
 
 
 def _parents(log: OwlLog) -> dict[str, str]:
@@ -98,9 +98,8 @@ def _parents(log: OwlLog) -> dict[str, str]:
         node = start
         while node in parents and node not in done:
             if node in seen:
-                cycle = seen[seen.index(node):]
-                raise LogError(log.path, f"task {node}",
-                               f"subAction cycle {' -> '.join(cycle + [node])}")
+                cycle = seen[seen.index(node) :]
+                raise LogError(log.path, f"task {node}", f"subAction cycle {' -> '.join(cycle + [node])}")
             seen.append(node)
             node = parents[node]
         done.update(seen)
@@ -135,8 +134,7 @@ def _failure_name(log: OwlLog, failure: str) -> str:
             return UNKNOWN_FAILURE
     if labels:
         if len(set(labels)) > 1:
-            log.warnings.append(f"{log.path}: {failure}: merged failure with labels {labels} (Q8); "
-                                f"using {labels[0]}")
+            log.warnings.append(f"{log.path}: {failure}: merged failure with labels {labels} (Q8); using {labels[0]}")
         return labels[0]
     log.warnings.append(f"{log.path}: {failure}: failure without label (Q8)")
     return raw.classes[0] if raw and raw.classes else UNKNOWN_FAILURE
@@ -146,8 +144,7 @@ def _emitter(failure: str) -> str:
     return failure.split("_failure_", 1)[0]
 
 
-def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog,
-                        parents: dict[str, str]) -> None:
+def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog, parents: dict[str, str]) -> None:
     """Spec §5.6 (thesis mode): a failure goes to every task on the path from
     its emitter up to, excluding, the topmost catcher; uncaught failures to none."""
     post_order = list(reversed(list(iter_tasks(roots))))  # children before parents
@@ -161,9 +158,10 @@ def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog
         while node is not None:
             path.append(node)
             node = parents.get(node)
-        catchers = [i for i, n in enumerate(path)
-                    if any(_emitter(c) == _emitter(failure) for c in log.tasks[n].caught_failures)]
-        for name in path[:max(catchers, default=0)]:
+        catchers = [
+            i for i, n in enumerate(path) if any(_emitter(c) == _emitter(failure) for c in log.tasks[n].caught_failures)
+        ]
+        for name in path[: max(catchers, default=0)]:
             if by_name[name].failure is None:
                 by_name[name].failure = label
     for task in post_order:  # §4.5: "false on the node that raised a failure"
@@ -186,9 +184,18 @@ def _annotation_designator(raw: RawTask) -> list[Designator]:
 def build_tree(log: OwlLog) -> list[Task]:
     """The ordered root tasks of an OWL log, with failures attributed."""
     parents = _parents(log)
-    by_name = {n: Task(n, t.context, t.start, t.end, designator_links=list(t.designator_links),
-                       goal_context=context_pattern(t.goal_context), annotations=_annotation_designator(t))
-               for n, t in log.tasks.items()}
+    by_name = {
+        n: Task(
+            n,
+            t.context,
+            t.start,
+            t.end,
+            designator_links=list(t.designator_links),
+            goal_context=context_pattern(t.goal_context),
+            annotations=_annotation_designator(t),
+        )
+        for n, t in log.tasks.items()
+    }
     children: dict[str, list[str]] = {}
     for child, parent in parents.items():
         children.setdefault(parent, []).append(child)
@@ -223,8 +230,9 @@ def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, 
     return bodies[0], ""
 
 
-def attach_designators(roots: list[Task], index: dict[str, list[Pairs]], path: str,
-                       warnings: list[str]) -> list[Unresolved]:
+def attach_designators(
+    roots: list[Task], index: dict[str, list[Pairs]], path: str, warnings: list[str]
+) -> list[Unresolved]:
     """Spec §5.2/5.3: goal pattern and goal parameters of every task from its
     linked designator documents (the ``goalContext`` pattern where none gives
     one), then its annotated parameters under :data:`ANNOTATION_KEY`.

@@ -19,14 +19,22 @@ The task-less MLN counts the property pairs of every real designator (all
 tasks); the parameterless placeholder carries no designator information and
 is left out of it.
 """
+
 from __future__ import annotations
 
 from collections import Counter
 from itertools import combinations
 
 from .designator import Designator
-from .mln_design import (NO_FAILURE, NO_GOAL_PATTERN, NO_OTHER_PROPERTY, NO_PARAMETER,
-                         NO_PROPERTY, TaskFormula, TasklessFormula)
+from .mln_design import (
+    NO_FAILURE,
+    NO_GOAL_PATTERN,
+    NO_OTHER_PROPERTY,
+    NO_PARAMETER,
+    NO_PROPERTY,
+    TaskFormula,
+    TasklessFormula,
+)
 from .task_tree import Task, iter_tasks
 
 

@@ -22,6 +22,7 @@ one designator, two properties).  The constant is chosen as
 The choice depends only on the memory's domains, which only grow, so it is the
 same however the episodes were learned.
 """
+
 from __future__ import annotations
 
 import math
@@ -74,8 +75,12 @@ def log_world_count(task_formulas: Iterable[TaskFormula]) -> float:
     if not formulas:
         return 0.0
     keys, values = _pair_domains(f.properties for f in formulas)
-    sizes = [len({f.name for f in formulas}), len({f.failure for f in formulas}),
-             len({f.goal_pattern for f in formulas}), len({f.parameter for f in formulas})]
+    sizes = [
+        len({f.name for f in formulas}),
+        len({f.failure for f in formulas}),
+        len({f.goal_pattern for f in formulas}),
+        len({f.parameter for f in formulas}),
+    ]
     return sum(map(math.log, sizes)) + 2 * math.log(2) + 2 * math.log(keys) + 2 * math.log(values)
 
 
@@ -107,6 +112,8 @@ class ConstantCheck:
 
     def message(self) -> str:
         verdict = "holds" if self.ok else "VIOLATED"
-        return (f"appendix A condition exp(c) >> worlds {verdict}: c = {self.constant:g}, "
-                f"ln(worlds per training database) = {self.ln_worlds:.2f}, "
-                f"exp(c)/worlds = e^{self.ratio_ln:.1f}")
+        return (
+            f"appendix A condition exp(c) >> worlds {verdict}: c = {self.constant:g}, "
+            f"ln(worlds per training database) = {self.ln_worlds:.2f}, "
+            f"exp(c)/worlds = e^{self.ratio_ln:.1f}"
+        )

@@ -15,24 +15,25 @@ rdflib then parses with defusedxml's hardened expat reader, which refuses
 external entities and DTDs on its own as well.  :func:`time_limit` bounds the
 wall-clock time of reading one episode.
 
-    >>> check_entities(b'<!DOCTYPE r [<!ENTITY a "&b;">]><r/>', "x.owl")
+    >>> check_entities(b'<!DOCTYPE r [<!ENTITY a "&b;">]><r/>', "x.owl")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    memory_builder.errors.LogError: x.owl: entity a: refers to other entities; nested entity expansion is refused (a 'billion laughs' file?)
+    memory_builder.errors.LogError: x.owl: entity a: refers to other entities; nested entity expansion ...
 """
+
 from __future__ import annotations
 
 import re
 import signal
 import threading
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 from .errors import LogError
 
-MAX_OWL_BYTES = 256 * 2 ** 20
-MAX_EXPANSION = 64 * 2 ** 20
+MAX_OWL_BYTES = 256 * 2**20
+MAX_EXPANSION = 64 * 2**20
 MAX_ENTITIES = 1024
 #: seconds one episode may take to read (parse, tree, join); None: no limit
 EPISODE_SECONDS: float | None = 120.0
@@ -63,7 +64,7 @@ def check_entities(data: bytes, path: str | Path) -> None:
         raise LogError(path, "DTD", "an entity declaration that is not a plain quoted value; refused")
     if len(found) > MAX_ENTITIES:
         raise LogError(path, "DTD", f"{len(found)} entity declarations, more than {MAX_ENTITIES}; refused")
-    body = data[match.end():]
+    body = data[match.end() :]
     expansion = 0
     for entity in found:
         name = entity.group(2).decode("utf-8", "replace")
@@ -73,12 +74,19 @@ def check_entities(data: bytes, path: str | Path) -> None:
             raise LogError(path, f"entity {name}", "an external entity; refused (nothing outside the file is read)")
         value = entity.group(3) if entity.group(3) is not None else entity.group(4)
         if b"&" in value or b"%" in value:
-            raise LogError(path, f"entity {name}", "refers to other entities; nested entity expansion is refused "
-                                                   "(a 'billion laughs' file?)")
+            raise LogError(
+                path,
+                f"entity {name}",
+                "refers to other entities; nested entity expansion is refused (a 'billion laughs' file?)",
+            )
         expansion += body.count(b"&" + entity.group(2) + b";") * len(value)
     if expansion > MAX_EXPANSION:
-        raise LogError(path, "entities", f"references would expand to {expansion:,} characters, more than the "
-                                         f"limit of {MAX_EXPANSION:,} (a 'quadratic blowup' file?)")
+        raise LogError(
+            path,
+            "entities",
+            f"references would expand to {expansion:,} characters, more than the "
+            f"limit of {MAX_EXPANSION:,} (a 'quadratic blowup' file?)",
+        )
 
 
 class _Timeout(BaseException):
@@ -103,8 +111,9 @@ def time_limit(path: str | Path, seconds: float | None = None) -> Iterator[None]
     try:
         yield
     except _Timeout:
-        raise LogError(path, "episode", f"reading took longer than {seconds:g} s, the limit for one episode; "
-                                        "skipped") from None
+        raise LogError(
+            path, "episode", f"reading took longer than {seconds:g} s, the limit for one episode; skipped"
+        ) from None
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)

@@ -6,13 +6,13 @@ Importing this package registers the method id ``FastExact`` in
 ``pracmln.mln.methods.InferenceMethods``, so ``MLNQuery(method='FastExact')``
 and pracmln's query GUI offer it.
 """
+
 from . import compat  # noqa: F401  (must run before anything imports pracmln)
 from .grounding import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
 from .inference import FastExact
 
 __version__ = "0.1.0"
-__all__ = ["FastExact", "ConjunctionGrounder", "FastExactGrounding", "NotConjunctiveError",
-           "example_path", "register"]
+__all__ = ["FastExact", "ConjunctionGrounder", "FastExactGrounding", "NotConjunctiveError", "example_path", "register"]
 
 METHOD_ID = "FastExact"
 METHOD_NAME = "FastExact (exact, conjunctive MLNs)"

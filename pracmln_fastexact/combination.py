@@ -32,10 +32,11 @@ whole of table 5.4)::
     >>> sorted((c, n) for c, n in table.items())
     [((), 0), ((0,), 4), ((1,), 4)]
 """
+
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import networkx as nx
 import numpy as np
@@ -85,8 +86,9 @@ def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables)
     return count
 
 
-def consistent_combinations(space: WorldSpace, formulas: Sequence[WeightedTerm],
-                            variables: Sequence[int], graph: Optional[nx.Graph] = None):
+def consistent_combinations(
+    space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int], graph: nx.Graph | None = None
+):
     """Every consistent combination with its merged term and world count.
 
     Returns a dict ``{formula indices (sorted tuple): (term, count)}``; the
@@ -109,7 +111,7 @@ def consistent_combinations(space: WorldSpace, formulas: Sequence[WeightedTerm],
             new_combo = combo + (j,)
             table[new_combo] = (merged, new_count)
             neighbours = later[j]
-            rest = [k for k in candidates[pos + 1:] if k in graph[j]] if combo else neighbours
+            rest = [k for k in candidates[pos + 1 :] if k in graph[j]] if combo else neighbours
             if rest:
                 stack.append((new_combo, merged, new_count, rest))
     return table
@@ -136,8 +138,7 @@ def exact_counts(table: dict, columns: np.ndarray) -> np.ndarray:
     return out
 
 
-def world_table(space: WorldSpace, formulas: Sequence[WeightedTerm],
-                variables: Sequence[int]) -> dict:
+def world_table(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int]) -> dict:
     """Worlds in which exactly each combination holds (table 5.4's last column)."""
     table = consistent_combinations(space, formulas, variables)
     counts = np.array([[n] for _, n in table.values()], dtype=object)
@@ -156,8 +157,13 @@ def count_with(space: WorldSpace, term: Term, count: int, query: Sequence[Term])
     return total
 
 
-def log_sums(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int],
-             queries: Sequence[Sequence[Term]], graph: Optional[nx.Graph] = None):
+def log_sums(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Sequence[int],
+    queries: Sequence[Sequence[Term]],
+    graph: nx.Graph | None = None,
+):
     """ln of equation 5.3's sum over the component, and of each query's numerator.
 
     Returns ``(log_z, [log_numerator...], number_of_combinations)``; a

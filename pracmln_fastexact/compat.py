@@ -31,6 +31,7 @@ faster versions.
 
 Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
 """
+
 from __future__ import annotations
 
 import collections.abc
@@ -39,7 +40,7 @@ import importlib.util
 import os
 import sys
 import types
-from typing import Callable
+from collections.abc import Callable
 
 APPLIED: list[str] = []
 
@@ -49,8 +50,10 @@ class PracmlnUnavailable(ImportError):
 
 
 #: What to do when pracmln is missing (its own installer fails on modern pip).
-INSTALL_HINT = ("pracmln 1.2.4 is not installed (its own installer fails on modern pip); install it with "
-                "`robot-memory install-pracmln` (or `python -m robot_memory_cli.install_pracmln`)")
+INSTALL_HINT = (
+    "pracmln 1.2.4 is not installed (its own installer fails on modern pip); install it with "
+    "`robot-memory install-pracmln` (or `python -m robot_memory_cli.install_pracmln`)"
+)
 
 
 def _patch_tkinter_stringvar() -> None:
@@ -61,7 +64,8 @@ def _patch_tkinter_stringvar() -> None:
     except ImportError as exc:  # pragma: no cover - depends on the Python build
         raise PracmlnUnavailable(
             "pracmln imports tkinter even for headless use, but this Python has no "
-            "tkinter (install your distribution's python3-tk / Tk 8.6)") from exc
+            "tkinter (install your distribution's python3-tk / Tk 8.6)"
+        ) from exc
     if not hasattr(tkinter.filedialog, "StringVar"):
         tkinter.filedialog.StringVar = tkinter.StringVar
     APPLIED.append("C1")
@@ -88,8 +92,7 @@ def _patch_collections() -> None:
     """C2: utils.project.convert uses collections.Mapping/Iterable."""
     from pracmln.utils import project
 
-    shim = types.SimpleNamespace(Mapping=collections.abc.Mapping,
-                                 Iterable=collections.abc.Iterable)
+    shim = types.SimpleNamespace(Mapping=collections.abc.Mapping, Iterable=collections.abc.Iterable)
     project.collections = shim
     APPLIED.append("C2")
 
@@ -185,9 +188,8 @@ def _patch_mcsat() -> None:
         for i, gf in enumerate(self.gndformulas):
             if i in self.gf2clauseidx:
                 keep.append(i)
-            elif (isinstance(gf, Logic.TrueFalse) and gf.ishard and gf.truth() == 0):
-                raise SatisfiabilityException(
-                    "MLN is unsatisfiable: a hard formula is false given the evidence")
+            elif isinstance(gf, Logic.TrueFalse) and gf.ishard and gf.truth() == 0:
+                raise SatisfiabilityException("MLN is unsatisfiable: a hard formula is false given the evidence")
         self.gf2clauseidx = {new: self.gf2clauseidx[old] for new, old in enumerate(keep)}
         self.gndformulas = [self.gndformulas[i] for i in keep]
 
@@ -244,7 +246,6 @@ def _patch_gibbs() -> None:
     every variable and keep determined variables fixed.
     """
     import numpy
-
     from pracmln.mln.inference.gibbs import GibbsSampler
 
     chain = GibbsSampler.Chain
@@ -296,7 +297,6 @@ def _patch_gibbs() -> None:
 def _patch_colorize() -> None:
     """C11: colored >= 2 changed ``stylize``; build the escape codes ourselves."""
     import colored
-
     from pracmln.mln import util
 
     original = util.colorize
@@ -354,7 +354,8 @@ def _patch_wcsp() -> None:
                 "WCSPInference needs the toulbar2 solver, which was not found "
                 f"(looked for {wcsp._tb2path} and for toulbar2 on PATH). "
                 "Reinstall pracmln with `make` (its build copies toulbar2 into "
-                "pracmln's data folder) or install Debian's toulbar2 package.")
+                "pracmln's data folder) or install Debian's toulbar2 package."
+            )
         original(self, *args, **kwargs)
 
     __init__._robot_memory_patched = True

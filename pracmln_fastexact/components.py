@@ -25,12 +25,12 @@ whichever a quick estimate says is cheaper (``route='auto'``).
     >>> round(log_z, 6) == round(math.log((1 + math.e) ** 3 + 2 ** 3), 6)
     True
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
-
 
 from . import combination, enumeration
 from .logspace import log_sum
@@ -79,8 +79,14 @@ def split(formulas) -> list[tuple[list[int], list[int]]]:
     return list(groups.values())
 
 
-def solve(space: WorldSpace, formulas: Sequence, variables: Sequence[int],
-          queries: Sequence[Sequence[Term]], route: str, tally: Tally):
+def solve(
+    space: WorldSpace,
+    formulas: Sequence,
+    variables: Sequence[int],
+    queries: Sequence[Sequence[Term]],
+    route: str,
+    tally: Tally,
+):
     """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none).
 
     A query is a list of pairwise disjoint terms.  Its numerator is the sum
@@ -113,11 +119,10 @@ def solve(space: WorldSpace, formulas: Sequence, variables: Sequence[int],
                 refs.append((ci, sub_terms[ci].setdefault(key, (len(sub_terms[ci]), part))[0]))
             plan.append((untouched, refs))
         plans.append(plan)
-    shares = []   # per component: (ln Z_c, [ln numerator of each sub-term])
+    shares = []  # per component: (ln Z_c, [ln numerator of each sub-term])
     for ci, (vs, fis) in enumerate(comps):
         parts = [[part] for _, part in sub_terms[ci].values()]
-        comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs),
-                                             parts, route, tally)
+        comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs), parts, route, tally)
         log_z += comp_z
         shares.append((comp_z, comp_nums))
     if log_z == -math.inf:
@@ -138,15 +143,17 @@ def solve(space: WorldSpace, formulas: Sequence, variables: Sequence[int],
 def _solve_component(space, formulas, variables, queries, route, tally):
     enum_cost = enumeration.class_enumeration_cost(space, formulas, variables, queries)
     states = enum_cost / (len(formulas) + len(queries) + 1)
-    if route != "combinations" and states <= enumeration.MAX_STATES and (
-            route == "enumeration" or enum_cost <= CHEAP_ENUMERATION):
+    if (
+        route != "combinations"
+        and states <= enumeration.MAX_STATES
+        and (route == "enumeration" or enum_cost <= CHEAP_ENUMERATION)
+    ):
         return _leaf(space, formulas, variables, queries, "enumeration", tally)
     if route != "enumeration" and (route == "combinations" or len(formulas) <= GRAPH_LIMIT):
         graph = combination.compatibility_graph(space, formulas)
         combos = combination.combination_estimate(graph, cap=1e13)
         if combos <= COMBINATION_BUDGET:
-            if route == "auto" and states <= enumeration.MAX_STATES and \
-                    enum_cost < combos * (len(queries) + 1):
+            if route == "auto" and states <= enumeration.MAX_STATES and enum_cost < combos * (len(queries) + 1):
                 return _leaf(space, formulas, variables, queries, "enumeration", tally)
             return _leaf(space, formulas, variables, queries, "combinations", tally, graph)
     if route == "auto" and states <= enumeration.MAX_STATES:
@@ -176,7 +183,7 @@ def _condition(space, formulas, variables, queries, route, tally):
         for v in term:
             uses[v] = uses.get(v, 0) + 1
     hub = max(uses, key=lambda v: (uses[v], -len(space.allowed[v]), -v))
-    (reps, sizes), = enumeration.value_classes(space, formulas, [hub], queries)
+    ((reps, sizes),) = enumeration.value_classes(space, formulas, [hub], queries)
     rest = [v for v in variables if v != hub]
     class_z, class_nums = [], [[] for _ in queries]
     for code, size in zip(reps, sizes):
@@ -192,8 +199,10 @@ def _condition(space, formulas, variables, queries, route, tally):
                     offset += weight
         if offset == -math.inf:
             continue  # a forbidden conjunction holds in every world of this class
-        sub_queries = [[{v: c for v, c in t.items() if v != hub}
-                        for t in q if hub not in t or _satisfies(code, t[hub])] for q in queries]
+        sub_queries = [
+            [{v: c for v, c in t.items() if v != hub} for t in q if hub not in t or _satisfies(code, t[hub])]
+            for q in queries
+        ]
         log_z, nums = solve(space, sub, rest, sub_queries, route, tally)
         class_z.append(offset + log_z)
         for i, num in enumerate(nums):

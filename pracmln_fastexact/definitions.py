@@ -21,17 +21,18 @@ propositional model counting", AAAI 2014).
     >>> split_definition(gf, mrf.evidence)   # doctest: +SKIP
     (17, <phi>)
 """
+
 from __future__ import annotations
 
 from collections import Counter
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 from pracmln.logic.common import Logic
 
 from .worldspace import BINARY, WorldSpace
 
 
-def split_definition(gf, evidence) -> Optional[tuple[int, object]]:
+def split_definition(gf, evidence) -> tuple[int, object] | None:
     """``(atom index, phi)`` when an *unsimplified* ground formula reads
     ``a <=> phi`` or ``phi <=> a`` with ``a`` unknown in the evidence and not
     in ``phi`` (``!a <=> phi`` gives ``phi`` negated); ``phi`` is returned
@@ -74,7 +75,11 @@ def find(hard_groundings: Sequence[tuple], space: WorldSpace, used_variables: se
             continue
         atom, phi = split
         v = space.var_of_atom[atom]
-        if (space.kinds[v] == BINARY and len(space.allowed[v]) == 2 and occurrences[atom] == 1
-                and v not in used_variables):
+        if (
+            space.kinds[v] == BINARY
+            and len(space.allowed[v]) == 2
+            and occurrences[atom] == 1
+            and v not in used_variables
+        ):
             found[atom] = (gf, phi)
     return found

@@ -15,10 +15,11 @@ Two enumerations live here:
   evidence); enabled with ``fallback=True``.  Unlike EnumerationAsk it does
   not overflow once a world's weight sum passes ~709.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -95,7 +96,7 @@ def _add_cells(formulas, axes: dict, reps, logw: np.ndarray, forbidden: np.ndarr
         cells, weights, forbids = groups.setdefault(key, ([], [], []))
         cell = tuple(position[axes[v]].get(c[1]) for v, c in sorted(term.items(), key=lambda vc: axes[vc[0]]))
         if None in cell:
-            continue        # a value the evidence rules out: the term never holds
+            continue  # a value the evidence rules out: the term never holds
         (forbids if weight == -math.inf else cells).append(cell)
         if weight != -math.inf:
             weights.append(weight)
@@ -115,8 +116,7 @@ def _add_cells(formulas, axes: dict, reps, logw: np.ndarray, forbidden: np.ndarr
     return rest
 
 
-def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int],
-                        queries: Sequence[Sequence[Term]]):
+def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int], queries: Sequence[Sequence[Term]]):
     """Same contract as :func:`pracmln_fastexact.combination.log_sums`."""
     variables = list(variables)
     reps = value_classes(space, formulas, variables, queries)
@@ -159,9 +159,9 @@ def log_enumeration_ask(inference) -> tuple[dict, float, int]:
     from pracmln.mln.grounding.fastconj import FastConjunctionGrounding
 
     mrf = inference.mrf
-    grounder = FastConjunctionGrounding(mrf, simplify=False, unsatfailure=False,
-                                        formulas=mrf.formulas, cache=None,
-                                        verbose=False, multicore=False)
+    grounder = FastConjunctionGrounding(
+        mrf, simplify=False, unsatfailure=False, formulas=mrf.formulas, cache=None, verbose=False, multicore=False
+    )
     gfs = list(grounder.itergroundings())
     queries = inference.queries
     log_world, log_query = [], [[] for _ in queries]
@@ -184,10 +184,9 @@ def log_enumeration_ask(inference) -> tuple[dict, float, int]:
             if q(world):
                 log_query[i].append(total)
     if not log_world:
-        raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence "
-                                      "and the hard formulas")
+        raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence and the hard formulas")
     log_z = log_sum(log_world)
     results = {}
     for q, values in zip(queries, log_query):
-        results[str(q)] = (math.exp(log_sum(values) - log_z) if values else 0.0)
+        results[str(q)] = math.exp(log_sum(values) - log_z) if values else 0.0
     return results, log_z, worlds

@@ -27,11 +27,12 @@ grounding factory, so other pracmln code can use it like
     >>> grounder = FastExactGrounding(mrf, formulas=mrf.formulas)  # doctest: +SKIP
     >>> for gf in grounder.itergroundings(): print(gf)             # doctest: +SKIP
 """
+
 from __future__ import annotations
 
 import weakref
 from collections import defaultdict
-from typing import Iterator, Optional
+from collections.abc import Iterator
 
 from pracmln.logic.common import Logic
 from pracmln.mln.grounding.default import DefaultGroundingFactory
@@ -50,7 +51,8 @@ class NotConjunctiveError(ValueError):
         super().__init__(
             f"FastExact needs formulas that are conjunctions of literals after "
             f"materialisation, but formula #{getattr(formula, 'idx', '?')} is not{extra}: "
-            f"{formula}. Pass fallback=True to answer such MLNs by exact enumeration.")
+            f"{formula}. Pass fallback=True to answer such MLNs by exact enumeration."
+        )
 
 
 class _Pattern:
@@ -74,15 +76,15 @@ class _NegatedExists:
 #: formula -> (patterns, equalities, negated existentials, free variables with domain
 #: names); a formula's structure does not change with the evidence, so it is
 #: analysed once (a memory's MLN answers many queries).
-_STRUCTURE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_STRUCTURE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 #: formula -> the literal that last falsified it (a memory's queries share most evidence)
-_FALSIFIER: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_FALSIFIER: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 class ConjunctionGrounder:
     """Grounds conjunctive formulas over an MRF (thesis section 5.1.1)."""
 
-    def __init__(self, mrf, space: Optional[WorldSpace] = None):
+    def __init__(self, mrf, space: WorldSpace | None = None):
         self.mrf = mrf
         self.logic = mrf.mln.logic
         self.space = space if space is not None else WorldSpace.from_mrf(mrf)
@@ -113,9 +115,11 @@ class ConjunctionGrounder:
         else:
             pool = self._atoms[predname]
         repeated = _repeated_positions(args, isvar)
-        return [(idx, atom_args) for idx, atom_args in pool
-                if all(atom_args[i] == a for i, a in fixed)
-                and all(atom_args[i] == atom_args[j] for i, j in repeated)]
+        return [
+            (idx, atom_args)
+            for idx, atom_args in pool
+            if all(atom_args[i] == a for i, a in fixed) and all(atom_args[i] == atom_args[j] for i, j in repeated)
+        ]
 
     def candidates(self, pattern: _Pattern, binding: dict) -> list[tuple[int, tuple]]:
         """Atoms that can satisfy ``pattern`` under ``binding`` and the evidence."""
@@ -124,8 +128,11 @@ class ConjunctionGrounder:
         cached = self._candidates.get(key)
         if cached is None:
             forbidden = 0 if pattern.positive else 1
-            cached = [(idx, atom_args) for idx, atom_args in self._matching(pattern.predname, args)
-                      if self.space.atom_truth(idx) != forbidden]
+            cached = [
+                (idx, atom_args)
+                for idx, atom_args in self._matching(pattern.predname, args)
+                if self.space.atom_truth(idx) != forbidden
+            ]
             self._candidates[key] = cached
         return cached
 
@@ -137,7 +144,7 @@ class ConjunctionGrounder:
         stack = [formula]
         while stack:
             f = stack.pop()
-            if isinstance(f, Logic.Lit):    # the common case first
+            if isinstance(f, Logic.Lit):  # the common case first
                 patterns.append(_Pattern(f.predname, f.args, not f.negated))
             elif isinstance(f, Logic.Conjunction):
                 stack.extend(reversed(f.children))
@@ -163,7 +170,8 @@ class ConjunctionGrounder:
         condition = [c for c in children if not isinstance(c, Logic.Lit)]
         if len(literals) != 1 or not all(_is_equality_formula(c) for c in condition):
             raise NotConjunctiveError(
-                formula, "a negated existential must hold exactly one literal and equality conditions")
+                formula, "a negated existential must hold exactly one literal and equality conditions"
+            )
         lit = literals[0]
         return _NegatedExists(exist.vars, _Pattern(lit.predname, lit.args, not lit.negated), condition)
 
@@ -201,7 +209,7 @@ class ConjunctionGrounder:
         structure recorded on the way."""
         known = _FALSIFIER.get(formula)
         if known is not None and not self.candidates(known, {}):
-            return True     # the literal that falsified it under the previous evidence
+            return True  # the literal that falsified it under the previous evidence
         if not isinstance(formula, Logic.Conjunction):
             return False
         children = formula.children
@@ -241,7 +249,7 @@ class ConjunctionGrounder:
                 if not cands:
                     return
         pattern = patterns[best]
-        rest = patterns[:best] + patterns[best + 1:]
+        rest = patterns[:best] + patterns[best + 1 :]
         isvar = self.logic.isvar
         for atom, atom_args in best_cands:
             new = dict(binding)
@@ -250,8 +258,7 @@ class ConjunctionGrounder:
                     new[term] = value
             if not _equalities_hold(equalities, new, isvar):
                 continue
-            yield from self._join(rest, equalities, negexists, free, new,
-                                  chosen + [(atom, pattern.positive)])
+            yield from self._join(rest, equalities, negexists, free, new, chosen + [(atom, pattern.positive)])
 
     def _bind_free(self, equalities, negexists, free, binding, chosen):
         if free:
@@ -267,8 +274,7 @@ class ConjunctionGrounder:
             if expanded is None:
                 return
             literals.extend(expanded)
-        yield [(atom, positive) for atom, positive in _unique(literals)
-               if self.space.atom_truth(atom) != int(positive)]
+        yield [(atom, positive) for atom, positive in _unique(literals) if self.space.atom_truth(atom) != int(positive)]
 
     def _expand_negated_exists(self, ne: _NegatedExists, binding: dict):
         """The negated atoms a negated existential stands for, under ``binding``
@@ -306,10 +312,8 @@ class FastExactGrounding(DefaultGroundingFactory):
                 if not literals:
                     yield logic.true_false(1, mln=mln, idx=formula.idx)
                     continue
-                lits = [logic.gnd_lit(self.mrf.gndatom(a), not positive, mln=mln)
-                        for a, positive in literals]
-                yield (lits[0] if len(lits) == 1 else
-                       logic.conjunction(lits, mln=mln, idx=formula.idx))
+                lits = [logic.gnd_lit(self.mrf.gndatom(a), not positive, mln=mln) for a, positive in literals]
+                yield (lits[0] if len(lits) == 1 else logic.conjunction(lits, mln=mln, idx=formula.idx))
 
 
 def _repeated_positions(args, isvar) -> list[tuple[int, int]]:

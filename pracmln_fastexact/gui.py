@@ -27,6 +27,7 @@ this module.  What it adds to ``pracmln.mlnquery.main()`` /
 
 Only pracmln's public classes are used; nothing in site-packages is edited.
 """
+
 from __future__ import annotations
 
 import os
@@ -35,15 +36,16 @@ import traceback
 import types
 import warnings
 from pathlib import Path
-from typing import Optional
 
 import pracmln_fastexact  # noqa: F401  (compat layer + FastExact registration)
 
 SETTINGS_FILENAME = ".pracmln.conf"
 _GEOMETRY = re.compile(r"^\d+x\d+([+-]-?\d+[+-]-?\d+)?$|^[+-]-?\d+[+-]-?\d+$")
 #: settings keys of each GUI: (last directory, {directory: project name}, window geometry)
-_KEYS = {"query": ("prev_query_path", "prev_query_project", "window_loc_query"),
-         "learn": ("prev_learnwts_path", "prev_learnwts_project", "window_loc_learn")}
+_KEYS = {
+    "query": ("prev_query_path", "prev_query_project", "window_loc_query"),
+    "learn": ("prev_learnwts_path", "prev_learnwts_project", "window_loc_learn"),
+}
 
 
 class SettingsWarning(UserWarning):
@@ -55,6 +57,7 @@ class GuiError(RuntimeError):
 
 
 # -- settings ---------------------------------------------------------------------------------
+
 
 def settings_path() -> Path:
     """pracmln's GUI settings file, resolved now (pracmln resolves it at import:
@@ -84,15 +87,18 @@ def _check_project(path: str, kind: str) -> None:
         project = MLNProject.open(path)
     except Exception as exc:  # BadZipFile, eval() of a broken conf, ...
         raise ValueError(f"the remembered project {path} cannot be opened ({exc})") from exc
-    for conf, methods, what in ((project.queryconf, InferenceMethods, "inference"),
-                                (project.learnconf, LearningMethods, "learning")):
+    for conf, methods, what in (
+        (project.queryconf, InferenceMethods, "inference"),
+        (project.learnconf, LearningMethods, "learning"),
+    ):
         method = conf.get("method")
         if method is not None and method not in methods.id2name:
-            raise ValueError(f"the remembered project {path} names the {what} method "
-                             f"{method!r}, which is not registered")
+            raise ValueError(
+                f"the remembered project {path} names the {what} method {method!r}, which is not registered"
+            )
 
 
-def _check_settings(config, kind: str, directory: Optional[str]) -> None:
+def _check_settings(config, kind: str, directory: str | None) -> None:
     """Raise ValueError for settings pracmln's GUI of ``kind`` would fail on."""
     if not isinstance(config, dict):
         raise ValueError(f"expected a JSON object, found {type(config).__name__}")
@@ -101,8 +107,9 @@ def _check_settings(config, kind: str, directory: Optional[str]) -> None:
         if config.get(path_key) is not None and not isinstance(config[path_key], str):
             raise ValueError(f"{path_key} is not a string")
         projects = config.get(project_key)
-        if projects is not None and not (isinstance(projects, dict) and all(
-                isinstance(k, str) and isinstance(v, str) for k, v in projects.items())):
+        if projects is not None and not (
+            isinstance(projects, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in projects.items())
+        ):
             raise ValueError(f"{project_key} is not a mapping of folders to project names")
         geometry = config.get(geometry_key)
         if geometry is not None and not (isinstance(geometry, str) and _GEOMETRY.match(geometry)):
@@ -114,7 +121,7 @@ def _check_settings(config, kind: str, directory: Optional[str]) -> None:
         _check_project(os.path.join(start_dir, remembered), kind)
 
 
-def load_settings(kind: str = "query", directory: Optional[str] = None, path: Optional[Path] = None):
+def load_settings(kind: str = "query", directory: str | None = None, path: Path | None = None):
     """pracmln's GUI settings as the ``PRACMLNConfig`` its GUIs expect.
 
     ``kind`` is ``'query'`` or ``'learn'``; ``directory`` is the folder the GUI
@@ -133,14 +140,18 @@ def load_settings(kind: str = "query", directory: Optional[str] = None, path: Op
         conf = PRACMLNConfig(str(path))
         _check_settings(conf.config, kind, directory)
     except (ValueError, TypeError, OSError, AttributeError) as exc:
-        warnings.warn(f"ignoring pracmln's GUI settings file {path}: {exc}; starting with fresh "
-                      f"settings (the file is rewritten when the GUI saves its settings)",
-                      SettingsWarning, stacklevel=2)
+        warnings.warn(
+            f"ignoring pracmln's GUI settings file {path}: {exc}; starting with fresh "
+            f"settings (the file is rewritten when the GUI saves its settings)",
+            SettingsWarning,
+            stacklevel=2,
+        )
         return _fresh_settings(path)
     return conf
 
 
 # -- the GUIs -----------------------------------------------------------------------------------
+
 
 def _probability(p: float) -> str:
     return f"{p:.3e}" if 0 < p < 1e-6 else f"{p:.6f}"
@@ -155,9 +166,9 @@ def _query_gui_class():
         """pracmln's query GUI plus a results panel below the Start button."""
 
         def __init__(self, master, gconf, directory=None):
-            self.last_result = None      # the Inference object of the last run
-            self.last_results = None     # its results: ground atom -> probability
-            self.last_error = None       # the traceback text if the last run failed
+            self.last_result = None  # the Inference object of the last run
+            self.last_results = None  # its results: ground atom -> probability
+            self.last_error = None  # the traceback text if the last run failed
             super().__init__(master, gconf, directory=directory)
             row = self.frame.grid_size()[1]
             Label(self.frame, text="Results: ").grid(row=row, column=0, sticky="NE")
@@ -210,13 +221,14 @@ def _query_gui_class():
 def _tk_root(master=None):
     if master is not None:
         return master
-    from tkinter import Tk, TclError
+    from tkinter import TclError, Tk
 
     try:
         return Tk()
     except TclError as exc:
-        raise GuiError(f"cannot open a window ({exc}); the GUI needs an X display "
-                       f"(set DISPLAY, or run it under Xvfb)") from exc
+        raise GuiError(
+            f"cannot open a window ({exc}); the GUI needs an X display (set DISPLAY, or run it under Xvfb)"
+        ) from exc
 
 
 def _prepare(kind: str, project, master):
@@ -231,7 +243,7 @@ def _prepare(kind: str, project, master):
     if project is not None:
         _, project_key, _ = _KEYS[kind]
         # the GUI opens the project remembered for its start folder while it is constructed
-        settings[project_key: os.path.abspath(directory)] = project.name
+        settings[project_key : os.path.abspath(directory)] = project.name
     return _tk_root(master), settings, directory
 
 
@@ -258,5 +270,4 @@ def run(project=None, learn: bool = False) -> int:
     return 0
 
 
-__all__ = ["GuiError", "SettingsWarning", "load_settings", "run", "settings_path",
-           "start_learn_gui", "start_query_gui"]
+__all__ = ["GuiError", "SettingsWarning", "load_settings", "run", "settings_path", "start_learn_gui", "start_query_gui"]

@@ -44,13 +44,14 @@ Example::
     >>> from pracmln import MLNQuery                   # doctest: +SKIP
     >>> MLNQuery(mln=mln, db=db, method='FastExact', queries='Likes').run().results  # doctest: +SKIP
 """
+
 from __future__ import annotations
 
 import contextlib
 import gc
 import logging
 import math
-from typing import Iterator, Optional
+from collections.abc import Iterator
 
 from pracmln.logic.common import Logic
 from pracmln.mln.constants import ALL, HARD
@@ -99,9 +100,16 @@ class FastExact(Inference):
             if not self.fallback:
                 raise
             results, log_z, worlds = enumeration.log_enumeration_ask(self)
-            self.stats = {"route": "enumeration", "fallback": True, "split_formulas": 0,
-                          "components": 1, "ground_formulas": 0, "combinations": 0,
-                          "worlds": worlds, "log_partition": log_z}
+            self.stats = {
+                "route": "enumeration",
+                "fallback": True,
+                "split_formulas": 0,
+                "components": 1,
+                "ground_formulas": 0,
+                "combinations": 0,
+                "worlds": worlds,
+                "log_partition": log_z,
+            }
             self._report()
             return results
         results = problem.solve(self.route)
@@ -110,9 +118,11 @@ class FastExact(Inference):
         return results
 
     def _report(self) -> None:
-        message = (f"FastExact: route {self.stats['route']}, {self.stats['components']} "
-                   f"component(s), {self.stats['ground_formulas']} ground formula(s), "
-                   f"{self.stats['combinations']} combination(s)")
+        message = (
+            f"FastExact: route {self.stats['route']}, {self.stats['components']} "
+            f"component(s), {self.stats['ground_formulas']} ground formula(s), "
+            f"{self.stats['combinations']} combination(s)"
+        )
         logger.info(message)
         if self.verbose:
             print(message)
@@ -143,8 +153,9 @@ class GroundProblem:
                 continue
             for term in self._disjoint_terms(self.mrf.mln.logic.negate(gf)):
                 if term == {}:
-                    raise SatisfiabilityException("MLN is unsatisfiable: a hard formula is "
-                                                  "violated by every world the evidence allows")
+                    raise SatisfiabilityException(
+                        "MLN is unsatisfiable: a hard formula is violated by every world the evidence allows"
+                    )
                 self.formulas.append((-math.inf, term))
         self.queries = [(str(q), self._disjoint_terms(q)) for q in queries]
 
@@ -162,13 +173,14 @@ class GroundProblem:
             biimplication = isinstance(formula, Logic.Biimplication)
             for gf in formula.itergroundings(self.mrf, simplify=not biimplication):
                 split = None
-                if biimplication:   # recognise a definition before pracmln rewrites it
+                if biimplication:  # recognise a definition before pracmln rewrites it
                     split = definitions.split_definition(gf, evidence)
                     gf = gf.simplify(evidence)
                 if isinstance(gf, Logic.TrueFalse):
                     if gf.truth() != 1:
                         raise SatisfiabilityException(
-                            f"MLN is unsatisfiable: hard formula {formula} is false given the evidence")
+                            f"MLN is unsatisfiable: hard formula {formula} is false given the evidence"
+                        )
                     continue
                 literals = _conjunction_literals(gf)
                 if literals is None:
@@ -177,7 +189,8 @@ class GroundProblem:
                 term = space.term(literals)
                 if term is None:
                     raise SatisfiabilityException(
-                        f"MLN is unsatisfiable: hard formula {formula} contradicts the evidence")
+                        f"MLN is unsatisfiable: hard formula {formula} contradicts the evidence"
+                    )
                 restrictions.append(term)
         for term in restrictions:
             try:
@@ -260,11 +273,9 @@ class GroundProblem:
         query_terms = [terms for _, terms in self.queries]
         defined = {self.space.var_of_atom[atom] for atom in self.definitions}
         variables = [v for v in range(len(self.space.kinds)) if v not in defined]
-        log_z, nums = components.solve(self.space, self.formulas, variables,
-                                       query_terms, route, tally)
+        log_z, nums = components.solve(self.space, self.formulas, variables, query_terms, route, tally)
         if log_z == -math.inf:
-            raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the "
-                                          "evidence and the hard formulas")
+            raise SatisfiabilityException("MLN is unsatisfiable: no world satisfies the evidence and the hard formulas")
         kinds = set(tally.routes) or {"combinations" if route == "auto" else route}
         self.stats = {
             "route": kinds.pop() if len(kinds) == 1 else "mixed",
@@ -278,8 +289,10 @@ class GroundProblem:
             "combinations": tally.combinations,
             "log_partition": float(self.log_offset + log_z),
         }
-        return {name: (0.0 if num == -math.inf else min(1.0, math.exp(num - log_z)))
-                for (name, _), num in zip(self.queries, nums)}
+        return {
+            name: (0.0 if num == -math.inf else min(1.0, math.exp(num - log_z)))
+            for (name, _), num in zip(self.queries, nums)
+        }
 
 
 @contextlib.contextmanager
@@ -302,7 +315,7 @@ def objects_frozen():
             gc.unfreeze()
 
 
-def _conjunction_literals(gf) -> Optional[list[tuple[int, bool]]]:
+def _conjunction_literals(gf) -> list[tuple[int, bool]] | None:
     """The literals of a ground conjunction (or single literal), else None."""
     children = gf.children if isinstance(gf, Logic.Conjunction) else [gf]
     out = []

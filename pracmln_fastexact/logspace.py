@@ -12,14 +12,15 @@ Both are exact to a few ulps; an empty or all ``-inf`` input gives ``-inf``.
     >>> log_sum([])
     -inf
 """
+
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 from scipy.special import logsumexp
 
-VECTORISED_FROM = 4096   # values; below, numpy's reduction is faster
+VECTORISED_FROM = 4096  # values; below, numpy's reduction is faster
 
 
 def log_sum(values: Iterable[float] | np.ndarray) -> float:

@@ -56,19 +56,20 @@ Example::
     >>> m is mln, [str(f) for f in m.formulas], m.weights, m._materialized
     (False, ['p(A) ^ !p(B)'], [1.5], True)
 """
+
 from __future__ import annotations
 
 import copy
 import gc
 import re
 from collections.abc import Mapping
-from typing import Any, Optional
+from typing import Any
 
 from pracmln.logic.common import Logic
 from pracmln.logic.fuzzy import FuzzyLogic
 from pracmln.mln.base import MLN
-from pracmln.mln.errors import MRFValueException
 from pracmln.mln.constants import HARD
+from pracmln.mln.errors import MRFValueException
 from pracmln.mln.mrf import MRF
 from pracmln.mln.mrfvars import BinaryVariable, MRFVariable, MutexVariable, SoftMutexVariable
 from pracmln.mln.util import mergedom
@@ -77,8 +78,7 @@ ORIGINAL = MLN.materialize
 
 # node types whose whole state is _mln, _idx and _children (literals and equalities:
 # _negated, _args and the literals' _predname)
-_CONNECTIVES = (Logic.Conjunction, Logic.Disjunction, Logic.Negation, Logic.Implication,
-                Logic.Biimplication)
+_CONNECTIVES = (Logic.Conjunction, Logic.Disjunction, Logic.Negation, Logic.Implication, Logic.Biimplication)
 
 
 class _Unsupported(Exception):
@@ -102,7 +102,7 @@ def _clone(node: Any, mln: MLN, idx: int | None, used: set[str]) -> Any:
             used.add(state["_predname"])
     elif isinstance(node, _CONNECTIVES):
         state["_children"] = [_clone(child, mln, None, used) for child in state["_children"]]
-    else:   # existentials, truth constants, literal groups
+    else:  # existentials, truth constants, literal groups
         raise _Unsupported(type(node).__name__)
     clone = object.__new__(type(node))
     clone.__dict__ = state
@@ -136,7 +136,7 @@ def materialize(self: MLN, *dbs: Any) -> MLN:
     if any(dom not in fulldomain for pred in self.iterpreds() for dom in pred.argdoms):
         return ORIGINAL(self, *dbs)
     paused = gc.isenabled()
-    gc.disable()    # the copy allocates a few objects per literal, none of them garbage
+    gc.disable()  # the copy allocates a few objects per literal, none of them garbage
     try:
         mln_, used = copy_mln(self)
     except _Unsupported:
@@ -159,7 +159,7 @@ ORIGINAL_WEIGHTS = MRF._materialize_weights
 _NUMBER = re.compile(r"[+-]?(?:(?:\d+\.\d*|\.\d+|\d+(?=[eE]))(?:[eE][+-]?\d+)?|0|[1-9]\d*)\Z")
 
 
-def _plain_number(weight: Any) -> Optional[float]:
+def _plain_number(weight: Any) -> float | None:
     if type(weight) is float:
         return weight
     if type(weight) is int:
@@ -182,7 +182,7 @@ def materialize_weights(self: MRF, verbose: bool = False) -> None:
             rest.append(formula)
         else:
             formula.weight = value
-    if rest:    # expressions: pracmln's evaluation, on these formulas only
+    if rest:  # expressions: pracmln's evaluation, on these formulas only
         formulas, self.formulas = self.formulas, rest
         try:
             ORIGINAL_WEIGHTS(self, verbose)
@@ -264,8 +264,9 @@ def _set_block_evidence(self: MRF, atomvalues: dict) -> bool:
         for other, val in zip(variable.gndatoms, _block_template(variable, atom, value)):
             current = self._evidence[other.idx]
             if current is not None and val is not None and current != val:
-                raise MRFValueException(f'Contradictory evidence in variable {variable.name}: {name} = {current} '
-                                        f'vs. {val}')
+                raise MRFValueException(
+                    f'Contradictory evidence in variable {variable.name}: {name} = {current} vs. {val}'
+                )
             if current is None and val is not None:
                 self._evidence[other.idx] = val
     return True
@@ -277,7 +278,7 @@ def set_evidence(self: MRF, atomvalues: dict, erase: bool = False, cw: bool = Fa
     if not erase and not cw and not isinstance(self.mln.logic, FuzzyLogic):
         holds, checked = True, set()
         for key, value in atomvalues.items():
-            if value in (True, False):      # pracmln normalises the caller's dict, too
+            if value in (True, False):  # pracmln normalises the caller's dict, too
                 atomvalues[key] = value = int(value)
             atom = self.gndatom(key)
             if atom is None or self._evidence[atom.idx] != value:

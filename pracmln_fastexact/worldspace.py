@@ -24,11 +24,12 @@ Example::
     >>> space.count_term(term), space.total_worlds()
     (2, 6)
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Optional, Sequence
 
 #: ``(True, code)``: the variable takes ``code``; ``(False, codes)``: it takes none of ``codes``.
 Constraint = tuple
@@ -47,13 +48,13 @@ class WorldSpace:
     """Variables, their value codes and the codes the evidence still allows."""
 
     kinds: list[str]
-    sizes: list[int]          # number of value codes of each variable
+    sizes: list[int]  # number of value codes of each variable
     allowed: list[frozenset]  # codes allowed by the evidence (and hard conjunctions)
     var_of_atom: dict[int, int]
     code_of_atom: dict[int, int]
 
     @classmethod
-    def from_mrf(cls, mrf) -> "WorldSpace":
+    def from_mrf(cls, mrf) -> WorldSpace:
         """Read variables and evidence from a grounded pracmln MRF."""
         from pracmln.mln.mrfvars import BinaryVariable, MutexVariable, SoftMutexVariable
 
@@ -68,12 +69,13 @@ class WorldSpace:
             else:
                 raise UnsupportedEvidence(
                     f"variable {var} of type {type(var).__name__} (fuzzy predicates) "
-                    "cannot be counted; use fallback=True")
+                    "cannot be counted; use fallback=True"
+                )
             blocks.append((kind, [a.idx for a in var.gndatoms]))
         return cls._build(blocks, mrf.evidence)
 
     @classmethod
-    def from_blocks(cls, blocks: Sequence[tuple[str, int]], evidence: Sequence) -> "WorldSpace":
+    def from_blocks(cls, blocks: Sequence[tuple[str, int]], evidence: Sequence) -> WorldSpace:
         """A space of consecutive atom indices, for tests and examples."""
         numbered, next_atom = [], 0
         for kind, n in blocks:
@@ -82,15 +84,14 @@ class WorldSpace:
         return cls._build(numbered, evidence)
 
     @classmethod
-    def _build(cls, blocks, evidence) -> "WorldSpace":
+    def _build(cls, blocks, evidence) -> WorldSpace:
         kinds, sizes, allowed = [], [], []
         var_of_atom, code_of_atom = {}, {}
         for v, (kind, atoms) in enumerate(blocks):
             truths = [evidence[a] for a in atoms]
             for t in truths:
                 if t is not None and t not in (0, 1):
-                    raise UnsupportedEvidence(
-                        f"evidence value {t} is neither 0 nor 1; use fallback=True")
+                    raise UnsupportedEvidence(f"evidence value {t} is neither 0 nor 1; use fallback=True")
             if kind == BINARY:
                 codes = {0, 1} if truths[0] is None else {int(truths[0])}
                 var_of_atom[atoms[0]], code_of_atom[atoms[0]] = v, 1
@@ -101,8 +102,9 @@ class WorldSpace:
                     var_of_atom[a], code_of_atom[a] = v, j
                 true = [j for j, t in enumerate(truths) if t == 1]
                 if len(true) > 1:
-                    raise ValueError(f"evidence makes two atoms of one functional block true: "
-                                     f"{[atoms[j] for j in true]}")
+                    raise ValueError(
+                        f"evidence makes two atoms of one functional block true: {[atoms[j] for j in true]}"
+                    )
                 if true:
                     codes = set(true)
                 else:
@@ -123,7 +125,7 @@ class WorldSpace:
             return v, (True, code if positive else 0)
         return v, (True, code) if positive else (False, frozenset((code,)))
 
-    def count(self, v: int, c: Optional[Constraint]) -> int:
+    def count(self, v: int, c: Constraint | None) -> int:
         """Number of allowed values of variable ``v`` satisfying ``c``."""
         allowed = self.allowed[v]
         if c is None:
@@ -139,7 +141,7 @@ class WorldSpace:
         return self.allowed[v] - c[1]
 
     @staticmethod
-    def merge(a: Constraint, b: Constraint) -> Optional[Constraint]:
+    def merge(a: Constraint, b: Constraint) -> Constraint | None:
         """Conjunction of two constraints on one variable (None: contradiction)."""
         if a[0] and b[0]:
             return a if a[1] == b[1] else None
@@ -157,7 +159,7 @@ class WorldSpace:
             return [(False, frozenset((c[1],)))]
         return [(True, code) for code in sorted(c[1])]
 
-    def term(self, literals: Iterable[tuple[int, bool]]) -> Optional[Term]:
+    def term(self, literals: Iterable[tuple[int, bool]]) -> Term | None:
         """The term of a conjunction of ground literals, simplified against the
         allowed values: always-true constraints are dropped; None if the
         conjunction admits no world."""
@@ -171,7 +173,7 @@ class WorldSpace:
             term[v] = c
         return self.simplify(term)
 
-    def simplify(self, term: Term) -> Optional[Term]:
+    def simplify(self, term: Term) -> Term | None:
         """Drop constraints every allowed value satisfies; None if one admits none."""
         out: Term = {}
         for v, c in term.items():
@@ -182,7 +184,7 @@ class WorldSpace:
                 out[v] = c
         return out
 
-    def conjoin(self, a: Term, b: Term) -> Optional[Term]:
+    def conjoin(self, a: Term, b: Term) -> Term | None:
         """Conjunction of two terms, or None when no world satisfies both."""
         if len(b) < len(a):
             a, b = b, a
@@ -197,7 +199,7 @@ class WorldSpace:
             out[v] = c
         return out
 
-    def count_term(self, term: Term, variables: Optional[Iterable[int]] = None) -> int:
+    def count_term(self, term: Term, variables: Iterable[int] | None = None) -> int:
         """Number of worlds over ``variables`` (default: all) satisfying ``term``."""
         variables = range(len(self.kinds)) if variables is None else variables
         total = 1
@@ -205,7 +207,7 @@ class WorldSpace:
             total *= self.count(v, term.get(v))
         return total
 
-    def total_worlds(self, variables: Optional[Iterable[int]] = None) -> int:
+    def total_worlds(self, variables: Iterable[int] | None = None) -> int:
         return self.count_term({}, variables)
 
     def log_total_worlds(self, variables: Iterable[int]) -> float:
@@ -219,7 +221,7 @@ class WorldSpace:
                 raise ValueError("hard conjunction contradicts the evidence")
             self.allowed[v] = codes
 
-    def atom_truth(self, atom: int) -> Optional[int]:
+    def atom_truth(self, atom: int) -> int | None:
         """1 or 0 when the allowed values decide the atom, else None."""
         v, code = self.var_of_atom[atom], self.code_of_atom[atom]
         allowed = self.allowed[v]

@@ -9,6 +9,7 @@
 
 Importing it does not import pracmln; opening a :class:`RobotMemory` does.
 """
+
 from memory_builder.designator import Designator
 
 from .answers import Completion, CompletionStep, Distribution, SuccessEstimate
@@ -16,6 +17,19 @@ from .completion import NoCompletionLeft, complete, with_completed_designator
 from .notation import DesignatorSyntaxError, parse_designator, to_cram
 from .robot_memory import Answer, QueryError, RobotMemory
 
-__all__ = ["Answer", "Completion", "CompletionStep", "Designator", "DesignatorSyntaxError", "Distribution",
-           "NoCompletionLeft", "QueryError", "RobotMemory", "SuccessEstimate", "complete", "parse_designator",
-           "to_cram", "with_completed_designator"]
+__all__ = [
+    "Answer",
+    "Completion",
+    "CompletionStep",
+    "Designator",
+    "DesignatorSyntaxError",
+    "Distribution",
+    "NoCompletionLeft",
+    "QueryError",
+    "RobotMemory",
+    "SuccessEstimate",
+    "complete",
+    "parse_designator",
+    "to_cram",
+    "with_completed_designator",
+]

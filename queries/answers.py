@@ -13,11 +13,11 @@ One convention for every question:
     >>> Distribution((("MUG", 0.8), ("BOWL", 0.2))).to_json()
     {'experience': True, 'ranking': [{'value': 'MUG', 'probability': 0.8}, {'value': 'BOWL', 'probability': 0.2}]}
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Optional
 
 from memory_builder.designator import Designator
 
@@ -36,18 +36,18 @@ class Distribution:
     experience: bool = True
 
     @classmethod
-    def of(cls, probabilities: dict, experience: bool = True) -> "Distribution":
+    def of(cls, probabilities: dict, experience: bool = True) -> Distribution:
         """Sorted: most probable first, ties by value."""
         return cls(tuple(sorted(probabilities.items(), key=lambda vp: (-vp[1], vp[0]))), experience)
 
     @property
-    def best(self) -> Optional[str]:
+    def best(self) -> str | None:
         return self.ranking[0][0] if self.ranking else None
 
     def probability(self, value: str) -> float:
         return dict(self.ranking).get(value, 0.0)
 
-    def rank(self, value: str) -> Optional[int]:
+    def rank(self, value: str) -> int | None:
         """1-based rank of ``value`` (None if absent)."""
         for i, (v, _) in enumerate(self.ranking, 1):
             if v == value:
@@ -72,8 +72,7 @@ class SuccessEstimate:
     experience: bool = True
 
     def to_json(self) -> dict:
-        return {"experience": self.experience, "success": self.success,
-                "failures": ranking_json(self.failures.ranking)}
+        return {"experience": self.experience, "success": self.success, "failures": ranking_json(self.failures.ranking)}
 
 
 @dataclass(frozen=True)
@@ -87,8 +86,12 @@ class CompletionStep:
     value_probability: float
 
     def to_json(self) -> dict:
-        return {"key": self.key, "key_probability": self.key_probability,
-                "value": self.value, "value_probability": self.value_probability}
+        return {
+            "key": self.key,
+            "key_probability": self.key_probability,
+            "value": self.value,
+            "value_probability": self.value_probability,
+        }
 
 
 @dataclass(frozen=True)
@@ -105,5 +108,9 @@ class Completion:
         return math.prod(s.key_probability * s.value_probability for s in self.steps)
 
     def to_json(self) -> dict:
-        return {"designator": to_cram(self.designator), "probability": self.probability,
-                "steps": [s.to_json() for s in self.steps], "experience": self.experience}
+        return {
+            "designator": to_cram(self.designator),
+            "probability": self.probability,
+            "steps": [s.to_json() for s in self.steps],
+            "experience": self.experience,
+        }

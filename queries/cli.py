@@ -7,6 +7,7 @@ location, ``?ACTION-DESIGNATOR`` → action; ``?BLOCK`` stays an object).  With 
 each command prints one JSON object on stdout, for scripts and for plans in
 other languages.
 """
+
 from __future__ import annotations
 
 import json
@@ -18,11 +19,9 @@ from memory_builder import MemoryFormatError, NotAMemoryError
 from .notation import DesignatorSyntaxError, parse_designator, to_cram
 from .robot_memory import QueryError, RobotMemory
 
-
 #: The kind of a goal parameter's designator by the words of its variable, as
 #: CRAM names them (``?LOC``, ``?PUTDOWN-LOCATION``, ``?ACTION-DESIGNATOR``, ...).
-KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human",
-                "PERSON": "human"}
+KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human", "PERSON": "human"}
 
 
 def _kind_for(parameter: str) -> str:
@@ -79,10 +78,13 @@ def _complete(args, memory: RobotMemory) -> None:
         raise QueryError("complete needs exactly one --parameter KEY=DESIGNATOR")
     if args.max < 0:
         raise QueryError(f"--max must be 0 or more, not {args.max}")
-    (key, designator), = params.items()
+    ((key, designator),) = params.items()
     candidates = list(islice(memory.complete(designator, args.task, args.goal, key), args.max))
-    experience = (candidates[0].experience if candidates else
-                  memory.other_key(designator.flatten(), args.task, args.goal, key, 0.0).experience)
+    experience = (
+        candidates[0].experience
+        if candidates
+        else memory.other_key(designator.flatten(), args.task, args.goal, key, 0.0).experience
+    )
     lines = [f"{c.probability:.4f}  {to_cram(c.designator)}" for c in candidates]
     if not experience:
         lines.append("(no experience with this designator)")
@@ -98,6 +100,7 @@ def _handler(command):
             print(f"robot-memory {args.command}: {exc}", file=sys.stderr)
             return 2
         return 0
+
     return handle
 
 
@@ -105,28 +108,38 @@ def register(subparsers) -> None:
     def common(parser, task_required: bool):
         parser.add_argument("--memory", required=True, metavar="DIR", help="memory directory")
         parser.add_argument("--task", required=task_required, help="task name, e.g. ACHIEVE")
-        parser.add_argument("--goal", required=task_required, metavar="PATTERN",
-                            help='goal pattern, e.g. "OBJECT-IN-HAND ?OBJ"')
+        parser.add_argument(
+            "--goal", required=task_required, metavar="PATTERN", help='goal pattern, e.g. "OBJECT-IN-HAND ?OBJ"'
+        )
         parser.add_argument("--method", default="FastExact", help="pracmln inference method")
         parser.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = subparsers.add_parser("success", help="P(success) of a parametrised plan (listing 4.30)")
     common(p, True)
-    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR",
-                   help="goal parameter in CRAM notation (repeatable; none: the task's parameterless runs)")
+    p.add_argument(
+        "--parameter",
+        action="append",
+        metavar="KEY=DESIGNATOR",
+        help="goal parameter in CRAM notation (repeatable; none: the task's parameterless runs)",
+    )
     p.set_defaults(handler=_handler(_success))
 
     p = subparsers.add_parser("expect", help="objects expected at a location (listing 4.29)")
     common(p, False)
     p.add_argument("--location", required=True, metavar="DESIGNATOR", help="location designator")
-    p.add_argument("--property", default="object.TYPE", metavar="KEY",
-                   help="flattened property to rank (default object.TYPE)")
+    p.add_argument(
+        "--property", default="object.TYPE", metavar="KEY", help="flattened property to rank (default object.TYPE)"
+    )
     p.set_defaults(handler=_handler(_expect))
 
     p = subparsers.add_parser("complete", help="complete a designator (thesis section 6.3)")
     common(p, False)
-    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR", required=True,
-                   help="the goal parameter to complete, in CRAM notation")
+    p.add_argument(
+        "--parameter",
+        action="append",
+        metavar="KEY=DESIGNATOR",
+        required=True,
+        help="the goal parameter to complete, in CRAM notation",
+    )
     p.add_argument("--max", type=int, default=5, metavar="N", help="candidates to print")
     p.set_defaults(handler=_handler(_complete))
-

@@ -34,9 +34,11 @@ had any experience of the starting designator.
     >>> first = next(candidates); second = next(candidates)                  # doctest: +SKIP
     >>> first.designator, first.probability                                  # doctest: +SKIP
 """
+
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable, Iterator, Optional, TypeVar
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, TypeVar
 
 from memory_builder.designator import Designator
 from memory_builder.mln_design import HARD_CODED_POSE, NO_OTHER_PROPERTY, NO_PROPERTY
@@ -56,9 +58,16 @@ class NoCompletionLeft(RuntimeError):
     """Every completion was tried and none made the attempt succeed."""
 
 
-def complete(memory: "RobotMemory", designator: Designator, task: Optional[str] = None,
-             goal_pattern: Optional[str] = None, parameter: Optional[str] = None, *,
-             min_probability: float = 1e-6, max_properties: int = 32) -> Iterator[Completion]:
+def complete(
+    memory: RobotMemory,
+    designator: Designator,
+    task: str | None = None,
+    goal_pattern: str | None = None,
+    parameter: str | None = None,
+    *,
+    min_probability: float = 1e-6,
+    max_properties: int = 32,
+) -> Iterator[Completion]:
     """Yield completions of ``designator`` for a task's goal parameter, best first.
 
     Without ``task`` the task-less MLN answers.  ``parameter`` defaults to the
@@ -109,21 +118,29 @@ def complete(memory: "RobotMemory", designator: Designator, task: Optional[str] 
     return walk(tuple(designator.flatten()), ())
 
 
-def with_completed_designator(memory: "RobotMemory", designator: Designator,
-                              attempt: Callable[[Designator], T], task: Optional[str] = None,
-                              goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
-                              *, max_tries: Optional[int] = None,
-                              failures: tuple = (Exception,), **options) -> tuple[Designator, T]:
+def with_completed_designator(
+    memory: RobotMemory,
+    designator: Designator,
+    attempt: Callable[[Designator], T],
+    task: str | None = None,
+    goal_pattern: str | None = None,
+    parameter: str | None = None,
+    *,
+    max_tries: int | None = None,
+    failures: tuple = (Exception,),
+    **options,
+) -> tuple[Designator, T]:
     """Try completions until ``attempt`` succeeds (returns without raising one of
     ``failures``); return the designator used and the attempt's result."""
     errors = []
-    for tries, candidate in enumerate(
-            complete(memory, designator, task, goal_pattern, parameter, **options), 1):
+    for tries, candidate in enumerate(complete(memory, designator, task, goal_pattern, parameter, **options), 1):
         try:
             return candidate.designator, attempt(candidate.designator)
         except failures as exc:  # the plan failed: backtrack to the next completion
             errors.append(exc)
         if max_tries is not None and tries >= max_tries:
             break
-    raise NoCompletionLeft(f"no completion of {designator} succeeded after {len(errors)} "
-                           f"attempt(s)" + (f"; last failure: {errors[-1]!r}" if errors else ""))
+    raise NoCompletionLeft(
+        f"no completion of {designator} succeeded after {len(errors)} "
+        f"attempt(s)" + (f"; last failure: {errors[-1]!r}" if errors else "")
+    )

@@ -8,6 +8,7 @@ never deletes anything of its caller's.
 
     >>> memory_dir = learn_demo_memory()                 # doctest: +SKIP
 """
+
 from __future__ import annotations
 
 import shutil
@@ -31,15 +32,17 @@ EXPERIENCE = [
     (PICK, '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))', None),
     (PICK, '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))', None),
     (PICK, '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))', None),
-    (PICK, '(an object (type mug) (at (a location (on "Dishwasher") (name "drawer_sinkblock_dishwasher"))))',
-     UNREACHABLE),
+    (
+        PICK,
+        '(an object (type mug) (at (a location (on "Dishwasher") (name "drawer_sinkblock_dishwasher"))))',
+        UNREACHABLE,
+    ),
     (PICK, '(an object (type plate) (at (a location (on "Cupboard") (name "pancake_table"))))', None),
     (PICK, '(an object (type fork) (at (a location (on "Drawer") (name "drawer_island_left_upper"))))', None),
     (PERCEIVE, '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))', None),
     (PERCEIVE, '(an object (type bowl) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))', None),
     (PERCEIVE, '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))', None),
-    (PERCEIVE, '(an object (type fork) (at (a location (on "Drawer") (name "drawer_island_left_upper"))))',
-     NOT_FOUND),
+    (PERCEIVE, '(an object (type fork) (at (a location (on "Drawer") (name "drawer_island_left_upper"))))', NOT_FOUND),
 ]
 
 

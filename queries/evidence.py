@@ -19,13 +19,14 @@ one escaping rule, so evidence constants match the learned formulas.
     propertyKey(Property0_0,"object.TYPE")
     propertyValue(Property0_0,"MUG")
 """
+
 from __future__ import annotations
 
-from typing import Iterable, Optional
+from collections.abc import Iterable
 
+from memory_builder import mln_design
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote
-from memory_builder import mln_design
 from memory_builder.mln_design import NO_FAILURE
 
 TASK = "Task"
@@ -39,7 +40,7 @@ def designator_object(index: int) -> str:
     return f"Designator{index}"
 
 
-def task_atoms(task: str, goal_pattern: str, success: Optional[bool] = None) -> list[str]:
+def task_atoms(task: str, goal_pattern: str, success: bool | None = None) -> list[str]:
     """name/goalPattern of the task; ``failure(Task," ")`` when ``success`` is True."""
     atoms = [f"name({TASK},{quote(task)})"]
     if success:
@@ -51,12 +52,10 @@ def task_atoms(task: str, goal_pattern: str, success: Optional[bool] = None) -> 
 def property_atoms(properties: Iterable[tuple[str, str]], designator: str, prefix: str) -> list[str]:
     """Three atoms per flattened property (listing 4.28), on objects ``prefix_j``."""
     properties = list(properties)
-    return mln_design.property_atoms(properties, [f"{prefix}_{j}" for j in range(len(properties))],
-                                     designator)
+    return mln_design.property_atoms(properties, [f"{prefix}_{j}" for j in range(len(properties))], designator)
 
 
-def parameter_atoms(key: Optional[str], designator: Designator | list, index: int,
-                    with_task: bool = True) -> list[str]:
+def parameter_atoms(key: str | None, designator: Designator | list, index: int, with_task: bool = True) -> list[str]:
     """A goal parameter: the designator object, its key and its properties.
 
     ``designator`` is a :class:`Designator` or already flattened pairs.
@@ -69,7 +68,7 @@ def parameter_atoms(key: Optional[str], designator: Designator | list, index: in
     return atoms + property_atoms(pairs, obj, f"Property{index}")
 
 
-def open_property_atoms(index: int, key: Optional[str] = None, name: str = OTHER_PROPERTY) -> list[str]:
+def open_property_atoms(index: int, key: str | None = None, name: str = OTHER_PROPERTY) -> list[str]:
     """An extra property object of designator ``index`` whose key (and value) is asked for."""
     atoms = [f"designatorProperty({name},{designator_object(index)})"]
     if key is not None:
@@ -84,5 +83,6 @@ def unnamed_property_atoms(index: int, designator: Designator | list) -> list[st
     pairs = designator.flatten() if isinstance(designator, Designator) else designator
     name = f"{UNNAMED_PROPERTY}{index}"
     keys = dict.fromkeys(k for k, _ in pairs)
-    return ([f"designatorProperty({name},{designator_object(index)})"]
-            + [f"!propertyKey({name},{quote(k)})" for k in keys])
+    return [f"designatorProperty({name},{designator_object(index)})"] + [
+        f"!propertyKey({name},{quote(k)})" for k in keys
+    ]

@@ -31,17 +31,26 @@ values hold::
     >>> to_cram(d)
     '(an object (type mug) (at (a location (on "Cupboard"))))'
 """
+
 from __future__ import annotations
 
 import re
-from typing import Optional, Union
+from typing import Union
 
 from memory_builder.designator import KINDS, MAX_DEPTH, Designator
 
 #: Kind of a nested designator written as a bare property list, by its key.
-KIND_BY_KEY = {"AT": "location", "LOC": "location", "LOCATION": "location", "TO": "location",
-               "FROM": "location", "OBJ": "object", "OBJECT": "object", "ACTION": "action",
-               "HANDLE": "object"}
+KIND_BY_KEY = {
+    "AT": "location",
+    "LOC": "location",
+    "LOCATION": "location",
+    "TO": "location",
+    "FROM": "location",
+    "OBJ": "object",
+    "OBJECT": "object",
+    "ACTION": "action",
+    "HANDLE": "object",
+}
 
 _SYMBOL = re.compile(r"[A-Z0-9][A-Z0-9+*/<>=.-]*")
 
@@ -138,8 +147,9 @@ def _read(text: str) -> list:
             continue
         if tok == "(" and type(tok) is str:
             if len(stack) > MAX_NESTING:
-                raise DesignatorSyntaxError(text, pos, f"nested deeper than {MAX_NESTING} parentheses "
-                                                       f"(designators may nest {MAX_DEPTH} deep)")
+                raise DesignatorSyntaxError(
+                    text, pos, f"nested deeper than {MAX_NESTING} parentheses (designators may nest {MAX_DEPTH} deep)"
+                )
             stack.append([])
             opens.append(pos)
         elif tok == ")" and type(tok) is str:
@@ -175,8 +185,9 @@ def _is_designator(items: list) -> bool:
     head = items[0][0]
     if head is PRINTED:
         return True
-    if type(head) is str and (_symbol(head) in ("A", "AN", "MAKE-DESIGNATOR") or
-                              head.startswith(":") and _symbol(head).lower() in KINDS):
+    if type(head) is str and (
+        _symbol(head) in ("A", "AN", "MAKE-DESIGNATOR") or head.startswith(":") and _symbol(head).lower() in KINDS
+    ):
         return True
     if _properties_only(items):
         return True
@@ -185,8 +196,10 @@ def _is_designator(items: list) -> bool:
 
 def _properties_only(items: list) -> bool:
     """Every item is a ``(key value)`` list with a symbol for its key."""
-    return bool(items) and all(isinstance(t, list) and len(t) >= 2 and type(t[0][0]) in (str, _Bars)
-                               and not _is_number(t[0][0]) for t, _ in items)
+    return bool(items) and all(
+        isinstance(t, list) and len(t) >= 2 and type(t[0][0]) in (str, _Bars) and not _is_number(t[0][0])
+        for t, _ in items
+    )
 
 
 def _list_text(items: list) -> str:
@@ -229,11 +242,14 @@ def _properties(text: str, items: list, kind: str) -> Designator:
 
 
 def _is_make_designator(items: list) -> bool:
-    return bool(items) and type(items[0][0]) is str and (
-        _symbol(items[0][0]) == "MAKE-DESIGNATOR" or _symbol(items[0][0]).lower() in KINDS)
+    return (
+        bool(items)
+        and type(items[0][0]) is str
+        and (_symbol(items[0][0]) == "MAKE-DESIGNATOR" or _symbol(items[0][0]).lower() in KINDS)
+    )
 
 
-def _designator_from(text: str, items: list, pos: int, default_kind: Optional[str]) -> Designator:
+def _designator_from(text: str, items: list, pos: int, default_kind: str | None) -> Designator:
     """A designator from the items of one list (or of the whole text)."""
     if not items:
         raise DesignatorSyntaxError(text, pos, "empty designator")
@@ -241,7 +257,7 @@ def _designator_from(text: str, items: list, pos: int, default_kind: Optional[st
     if head is PRINTED:  # #<OBJECT-DESIGNATOR ((:TYPE :MUG)) {...}> or #<A LOCATION (ON "x")>
         rest = items[1:]
         if rest and type(rest[0][0]) is str and _symbol(rest[0][0]).endswith("-DESIGNATOR"):
-            kind = _symbol(rest[0][0])[:-len("-DESIGNATOR")].lower()
+            kind = _symbol(rest[0][0])[: -len("-DESIGNATOR")].lower()
             if kind not in KINDS:
                 raise DesignatorSyntaxError(text, rest[0][1], f"unknown designator kind {kind!r}")
             props = rest[1:]
@@ -272,18 +288,18 @@ def _designator_from(text: str, items: list, pos: int, default_kind: Optional[st
     if len(items) == 1 and isinstance(head, list) and head and isinstance(head[0][0], list):
         items = head  # ((:on "x") (:name "y")): one list of properties
     if default_kind is None:
-        raise DesignatorSyntaxError(text, pos, "cannot tell the designator kind; write "
-                                               "'(a location ...)' or ':location ...'")
+        raise DesignatorSyntaxError(
+            text, pos, "cannot tell the designator kind; write '(a location ...)' or ':location ...'"
+        )
     return _properties(text, items, default_kind)
 
 
-def parse_designator(text: str, default_kind: Optional[str] = None) -> Designator:
+def parse_designator(text: str, default_kind: str | None = None) -> Designator:
     """Parse any of the spellings (module docstring); ``default_kind`` for a bare property list."""
     if not text or not text.strip():
         raise DesignatorSyntaxError(text or "", 0, "empty designator text")
     items = _read(text)
-    if len(items) == 1 and isinstance(items[0][0], list) and items[0][0] and \
-            not isinstance(items[0][0][0][0], list):
+    if len(items) == 1 and isinstance(items[0][0], list) and items[0][0] and not isinstance(items[0][0][0][0], list):
         head = items[0][0][0][0]
         if head is PRINTED or type(head) is str and _symbol(head) in ("A", "AN", "MAKE-DESIGNATOR"):
             return _checked(text, _designator_from(text, items[0][0], items[0][1], default_kind))

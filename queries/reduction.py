@@ -16,17 +16,19 @@ has about 2 n^2 ground atoms; with this, only the properties the memory knows
 count, and a designator with hundreds of unknown properties is answered as
 fast as one with a few.
 """
+
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Iterable
+from collections.abc import Iterable
 
 Literal = tuple[bool, str, list[str]]
 KEY_DOMAIN, VALUE_DOMAIN = "designatorPropertyKey", "designatorPropertyValue"
 
 
-def unused_properties(literals: Iterable[Literal], known: frozenset[tuple[str, str]]
-                      ) -> tuple[set[str], dict[str, list[str]]]:
+def unused_properties(
+    literals: Iterable[Literal], known: frozenset[tuple[str, str]]
+) -> tuple[set[str], dict[str, list[str]]]:
     """The property objects to leave out (module docstring) and the key and
     value constants to keep in the domains for them."""
     literals = list(literals)

@@ -26,23 +26,28 @@ expected objects and completion have theirs already (the property asked
 about).  A task without parameters is asked about with the placeholder
 designator it was learned with (:mod:`memory_builder.training`).
 """
+
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING
 
 from memory_builder import Memory, MemoryFormatError
-from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote, unquote
+from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
 from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PARAMETER, NO_PROPERTY
 
 from . import evidence as ev
 from .answers import Completion, Distribution, SuccessEstimate
 from .completion import complete
 from .reduction import unused_properties
+
+if TYPE_CHECKING:  # pracmln is imported when a memory is opened
+    from pracmln import Database
 
 _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
@@ -77,15 +82,18 @@ class RobotMemory:
         """Open the memory at ``path`` for queries answered by pracmln's
         ``method``; ``reduce=False`` keeps property objects no formula can use
         in the evidence (same answers, slower; :mod:`queries.reduction`)."""
-        import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
         from pracmln.mln.methods import InferenceMethods
+
+        import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
 
         self.memory = Memory.open(path)
         self.reduce = reduce
         damaged = self.memory.damaged((MLN_FILE, TASKLESS_MLN_FILE))
         if damaged:
-            raise MemoryFormatError(f"{path}: {', '.join(damaged)} does not match memory.json (damaged or edited); "
-                                    f"run 'robot-memory learn --memory {path}' to regenerate it from memory.json")
+            raise MemoryFormatError(
+                f"{path}: {', '.join(damaged)} does not match memory.json (damaged or edited); "
+                f"run 'robot-memory learn --memory {path}' to regenerate it from memory.json"
+            )
         try:
             self._method = InferenceMethods.clazz(method)
         except KeyError:
@@ -112,8 +120,7 @@ class RobotMemory:
     def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
         """The (key, value) constants of every property some formula has."""
         if taskless not in self._known:
-            pairs = (self.memory.taskless_counts if taskless else
-                     (f.properties for f in self.memory.task_counts))
+            pairs = self.memory.taskless_counts if taskless else (f.properties for f in self.memory.task_counts)
             self._known[taskless] = frozenset((quote(k), quote(v)) for pair in pairs for k, v in pair)
         return self._known[taskless]
 
@@ -131,18 +138,17 @@ class RobotMemory:
             if literal is None:
                 literal = self._literals[atom] = logic.parse_literal(atom)
             literals.append(literal)
-        unused, domains = (unused_properties(literals, self._known_properties(taskless)) if self.reduce
-                           else (set(), {}))
+        unused, domains = unused_properties(literals, self._known_properties(taskless)) if self.reduce else (set(), {})
         for true, predname, args in literals:
             if not unused.intersection(args):
                 db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
         db.domain({name: values for name, values in domains.items() if values})
         return db
 
-    def infer(self, evidence: Sequence[str], queries: Sequence[str] | str,
-              taskless: bool = False) -> Answer:
+    def infer(self, evidence: Sequence[str], queries: Sequence[str] | str, taskless: bool = False) -> Answer:
         """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
         from pracmln.mln.errors import NoSuchPredicateError
+
         from pracmln_fastexact import NotConjunctiveError
         from pracmln_fastexact.inference import GroundProblem
 
@@ -166,39 +172,55 @@ class RobotMemory:
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
-    def _ask(self, evidence: list[str], parameters: Mapping[str, Designator], queries,
-             taskless: bool = False) -> Answer:
+    def _ask(
+        self, evidence: list[str], parameters: Mapping[str, Designator], queries, taskless: bool = False
+    ) -> Answer:
         """``infer`` with the parameters' atoms, again with an unnamed open property
         per designator when no learned formula fits (module docstring)."""
         with_task = not taskless
-        atoms = [a for i, (key, d) in enumerate(parameters.items())
-                 for a in ev.parameter_atoms(key, d, i, with_task=with_task)]
+        atoms = [
+            a
+            for i, (key, d) in enumerate(parameters.items())
+            for a in ev.parameter_atoms(key, d, i, with_task=with_task)
+        ]
         answer = self.infer(evidence + atoms, queries, taskless=taskless)
         keys = {unquote(k) for k, _ in self._known_properties(taskless)}
-        unnamed = [a for i, d in enumerate(parameters.values()) if keys - {k for k, _ in d.flatten()}
-                   for a in ev.unnamed_property_atoms(i, d)]  # only where a key is left for it
+        unnamed = [
+            a
+            for i, d in enumerate(parameters.values())
+            if keys - {k for k, _ in d.flatten()}
+            for a in ev.unnamed_property_atoms(i, d)
+        ]  # only where a key is left for it
         if answer.experience or not unnamed:
             return answer
         return self.infer(evidence + atoms + unnamed, queries, taskless=taskless)
 
-    def success_probability(self, task: str, goal_pattern: str,
-                            parameters: Mapping[str, Designator] | None = None) -> SuccessEstimate:
+    def success_probability(
+        self, task: str, goal_pattern: str, parameters: Mapping[str, Designator] | None = None
+    ) -> SuccessEstimate:
         """P(the task succeeds) given its goal and parameters (listing 4.30);
         no parameters asks about the task's parameterless executions."""
         evidence = ev.task_atoms(task, goal_pattern)
         if parameters:
             answer = self._ask(evidence, parameters, f"failure({ev.TASK},?f)")
         else:
-            answer = self.infer(evidence + ev.parameter_atoms(NO_PARAMETER, [NO_PROPERTY, NO_OTHER_PROPERTY], 0),
-                                f"failure({ev.TASK},?f)")
+            answer = self.infer(
+                evidence + ev.parameter_atoms(NO_PARAMETER, [NO_PROPERTY, NO_OTHER_PROPERTY], 0),
+                f"failure({ev.TASK},?f)",
+            )
         dist = answer.distribution()
         failures = Distribution(tuple((v, p) for v, p in dist.ranking if v != NO_FAILURE), dist.experience)
         return SuccessEstimate(dist.probability(NO_FAILURE), failures, dist.experience)
 
-    def expected_objects(self, location: Designator, task: Optional[str] = None,
-                         goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
-                         property_key: str = "object.TYPE",
-                         min_probability: float = 1e-6) -> Distribution:
+    def expected_objects(
+        self,
+        location: Designator,
+        task: str | None = None,
+        goal_pattern: str | None = None,
+        parameter: str | None = None,
+        property_key: str = "object.TYPE",
+        min_probability: float = 1e-6,
+    ) -> Distribution:
         """What is expected at ``location`` (listing 4.29): the values of
         ``property_key`` of an object designator ``(an object (at location))``,
         ranked; ``min_probability`` drops values the memory has no experience
@@ -214,18 +236,29 @@ class RobotMemory:
             return Distribution((), False)
         return answer.distribution(min_probability)
 
-    def query(self, queries: Sequence[str] | str, task: Optional[str] = None,
-              goal_pattern: Optional[str] = None, parameters: Mapping[str, Designator] = None,
-              success: Optional[bool] = None, extra_evidence: Sequence[str] = ()) -> Answer:
+    def query(
+        self,
+        queries: Sequence[str] | str,
+        task: str | None = None,
+        goal_pattern: str | None = None,
+        parameters: Mapping[str, Designator] = None,
+        success: bool | None = None,
+        extra_evidence: Sequence[str] = (),
+    ) -> Answer:
         """A general query; evidence built from task and designators (listing 6.1),
         partly known designators as in :meth:`success_probability`."""
         taskless = task is None
         evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=success)
         return self._ask(evidence + list(extra_evidence), dict(parameters or {}), queries, taskless=taskless)
 
-    def complete(self, designator: Designator, task: Optional[str] = None,
-                 goal_pattern: Optional[str] = None, parameter: Optional[str] = None,
-                 **options) -> Iterator[Completion]:
+    def complete(
+        self,
+        designator: Designator,
+        task: str | None = None,
+        goal_pattern: str | None = None,
+        parameter: str | None = None,
+        **options,
+    ) -> Iterator[Completion]:
         """Completions (:class:`~queries.answers.Completion`), best first (thesis
         section 6.3); see :func:`queries.completion.complete`."""
         return complete(self, designator, task, goal_pattern, parameter, **options)
@@ -239,16 +272,14 @@ class RobotMemory:
         evidence += ev.parameter_atoms(key, list(properties), 0, with_task=not taskless)
         return evidence, taskless
 
-    def other_key(self, properties, task, goal_pattern, parameter,
-                  min_probability: float) -> Distribution:
+    def other_key(self, properties, task, goal_pattern, parameter, min_probability: float) -> Distribution:
         """completeKey (figure 6.7, listing 4.27): the key of one more property."""
         evidence, taskless = self._completion_evidence(properties, task, goal_pattern, parameter)
         evidence += ev.open_property_atoms(0)
         answer = self.infer(evidence, f"propertyKey({ev.OTHER_PROPERTY},?k)", taskless=taskless)
         return answer.distribution(min_probability)
 
-    def other_value(self, properties, key, task, goal_pattern, parameter,
-                    min_probability: float) -> Distribution:
+    def other_value(self, properties, key, task, goal_pattern, parameter, min_probability: float) -> Distribution:
         """completeValue (figure 6.8, listing 4.31): the value of that property."""
         evidence, taskless = self._completion_evidence(properties, task, goal_pattern, parameter)
         evidence += ev.open_property_atoms(0, key)
@@ -256,10 +287,9 @@ class RobotMemory:
         return answer.distribution(min_probability)
 
 
-def only_variable(goal_pattern: Optional[str]) -> str:
+def only_variable(goal_pattern: str | None) -> str:
     """The single ``?VAR`` of a goal pattern such as ``A ?OBJ-DESIG``."""
     variables = [w for w in (goal_pattern or "").split() if w.startswith("?")]
     if len(variables) != 1:
-        raise QueryError(f"goal pattern {goal_pattern!r} has {len(variables)} variables; "
-                         "name the parameter explicitly")
+        raise QueryError(f"goal pattern {goal_pattern!r} has {len(variables)} variables; name the parameter explicitly")
     return variables[0]

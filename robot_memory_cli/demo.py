@@ -10,6 +10,7 @@
    location, how likely a parametrised plan is to succeed, and how to
    complete an under-specified designator, best candidate first.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,13 +21,13 @@ EXACT_METHODS = ("EnumerationAsk", "FastExact")
 
 
 def pizza_query(method: str) -> dict[str, float]:
-    import pracmln_fastexact
     from pracmln import MLN, Database, MLNQuery
+
+    import pracmln_fastexact
 
     mln = MLN.load(pracmln_fastexact.example_path("pizza.mln"), grammar="StandardGrammar")
     db = Database.load(mln, pracmln_fastexact.example_path("pizza.db"))[0]
-    result = MLNQuery(mln=mln, db=db, method=method, queries="Likes",
-                      multicore=False, verbose=False).run()
+    result = MLNQuery(mln=mln, db=db, method=method, queries="Likes", multicore=False, verbose=False).run()
     return {atom: float(p) for atom, p in sorted(result.results.items())}
 
 
@@ -34,8 +35,9 @@ def run(args: argparse.Namespace | None = None) -> int:
     from queries import RobotMemory, parse_designator, to_cram
     from queries.demo_memory import EXPERIENCE, learn_demo_memory
 
-    print("1. P(Likes(x,Pizza) | ComputerScienceStudent(Marc)), thesis listing 2.5 "
-          "(by hand: Likes(Marc,Pizza) = 0.89998)")
+    print(
+        "1. P(Likes(x,Pizza) | ComputerScienceStudent(Marc)), thesis listing 2.5 (by hand: Likes(Marc,Pizza) = 0.89998)"
+    )
     for method in EXACT_METHODS:
         for atom, p in pizza_query(method).items():
             print(f"   {method:<15} {atom:<22} {p:.5f}")
@@ -49,16 +51,16 @@ def run(args: argparse.Namespace | None = None) -> int:
         print(f"   {p:.3f}  {value}")
 
     print("\n4. Will picking up these mugs succeed? (listing 4.30)")
-    for text in ('(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
-                 '(an object (type mug) (at (a location (on "Dishwasher"))))',
-                 '(an object (type mug))'):  # partly known: the memory sums over the rest
-        estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ",
-                                              {"?OBJ": parse_designator(text)})
+    for text in (
+        '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
+        '(an object (type mug) (at (a location (on "Dishwasher"))))',
+        '(an object (type mug))',
+    ):  # partly known: the memory sums over the rest
+        estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": parse_designator(text)})
         print(f"   P(success) = {estimate.success:.3f}  for {text}")
 
     print("\n5. Where to pick up a mug? Completions of (an object (type mug)), best first (section 6.3)")
-    candidates = memory.complete(parse_designator("(an object (type mug))"),
-                                 "ACHIEVE", "OBJECT-IN-HAND ?OBJ")
+    candidates = memory.complete(parse_designator("(an object (type mug))"), "ACHIEVE", "OBJECT-IN-HAND ?OBJ")
     for i, candidate in zip(range(3), candidates):
         print(f"   try {i + 1}: {to_cram(candidate.designator)}  (P = {candidate.probability:.3f})")
     return 0

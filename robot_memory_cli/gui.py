@@ -5,16 +5,16 @@ them with the compat layer applied and FastExact registered
 (:mod:`pracmln_fastexact.gui`), on the memory's ``memory.pracmln`` project
 (:mod:`memory_builder.project`).
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 import warnings
 from pathlib import Path
-from typing import Optional
 
 
-def memory_project(memory_dir) -> Optional[Path]:
+def memory_project(memory_dir) -> Path | None:
     """The ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory
     given): the link in the memory directory, so that pracmln remembers the
     memory, not one generation of it (:mod:`memory_builder.storage`)."""
@@ -54,12 +54,14 @@ def _print_warning(message, category, filename, lineno, file=None, line=None):
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "gui", help="inspect a memory in pracmln's query GUI (FastExact selectable)",
+        "gui",
+        help="inspect a memory in pracmln's query GUI (FastExact selectable)",
         description="Start pracmln's MLN query GUI (or, with --learn, its learning GUI) with "
-                    "FastExact in the method list. With --memory, the memory's .pracmln project "
-                    "is opened with an evidence database for a success query "
-                    "(success-query.db) and the query preset to 'failure' with FastExact: "
-                    "press Start to see P(failure | task, designator). Needs an X display.")
+        "FastExact in the method list. With --memory, the memory's .pracmln project "
+        "is opened with an evidence database for a success query "
+        "(success-query.db) and the query preset to 'failure' with FastExact: "
+        "press Start to see P(failure | task, designator). Needs an X display.",
+    )
     p.add_argument("--memory", metavar="DIR", help="a memory directory (written by 'robot-memory learn')")
     p.add_argument("--learn", action="store_true", help="open pracmln's learning GUI instead")
     p.set_defaults(handler=_gui)

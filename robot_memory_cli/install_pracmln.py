@@ -12,6 +12,7 @@ data folder).
 
     python -m robot_memory_cli.install_pracmln      # the same, without the console script
 """
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,20 @@ def install(python: str = sys.executable, quiet: bool = True) -> int:
     with tempfile.TemporaryDirectory() as shim:
         (Path(shim) / "sitecustomize.py").write_text("import distutils.command.install\n", encoding="utf-8")
         env = dict(os.environ, PYTHONPATH=os.path.abspath(shim))
-        return subprocess.run([python, "-m", "pip", "install", *flags, "--no-cache-dir", "--no-build-isolation",
-                               "--no-deps", f"pracmln=={VERSION}"], env=env).returncode
+        return subprocess.run(
+            [
+                python,
+                "-m",
+                "pip",
+                "install",
+                *flags,
+                "--no-cache-dir",
+                "--no-build-isolation",
+                "--no-deps",
+                f"pracmln=={VERSION}",
+            ],
+            env=env,
+        ).returncode
 
 
 def _command(args: argparse.Namespace) -> int:
@@ -44,8 +57,7 @@ def _command(args: argparse.Namespace) -> int:
         return code
     check = subprocess.run([sys.executable, "-c", "import pracmln_fastexact"], capture_output=True, text=True)
     if check.returncode:
-        print(f"robot-memory install-pracmln: pracmln installed but does not import:\n{check.stderr}",
-              file=sys.stderr)
+        print(f"robot-memory install-pracmln: pracmln installed but does not import:\n{check.stderr}", file=sys.stderr)
         return 1
     print(f"pracmln {VERSION} is installed and works with robot-memory")
     return 0

@@ -3,13 +3,14 @@
 Each package contributes its subcommands through a ``register(subparsers)``
 function in its ``cli`` module; this module only assembles them.
 """
+
 from __future__ import annotations
 
 import argparse
 import importlib
 import importlib.metadata
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 #: Modules providing ``register(subparsers)``; one line per package.  Registering
 #: imports neither pracmln nor pybullet: a subcommand does when it runs.
@@ -27,9 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robot-memory",
         description="Robot memory for everyday manipulation: learn Markov logic "
-                    "networks from CRAM plan logs and query them with FastExact.")
-    parser.add_argument("--version", action="version",
-                        version=f"%(prog)s {importlib.metadata.version('robot-memory')}")
+        "networks from CRAM plan logs and query them with FastExact.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {importlib.metadata.version('robot-memory')}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).register(subparsers)

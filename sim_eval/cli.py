@@ -1,6 +1,7 @@
 """``robot-memory sim run`` and ``sim report``: the simulated evaluation of thesis section 7.1
 (see :mod:`sim_eval.protocol`, :mod:`sim_eval.report`).  The simulation (pybullet) is
 imported when a subcommand runs, not when the command line is built."""
+
 from __future__ import annotations
 
 import argparse
@@ -39,8 +40,7 @@ def report_command(args: argparse.Namespace) -> int:
     try:
         print(report(Path(args.out)))
     except FileNotFoundError as exc:
-        print(f"robot-memory sim report: {exc.filename} is missing; run `robot-memory sim run` first",
-              file=sys.stderr)
+        print(f"robot-memory sim report: {exc.filename} is missing; run `robot-memory sim run` first", file=sys.stderr)
         return 1
     return 0
 
@@ -54,8 +54,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--test", type=int, default=5, help="test kitchens (default 5)")
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the kitchen sampler (default 0)")
-    parser.add_argument("--timeout", type=float, default=TIMING_TIMEOUT,
-                        help=f"seconds one table 7.4 completion may take (default {TIMING_TIMEOUT:g})")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=TIMING_TIMEOUT,
+        help=f"seconds one table 7.4 completion may take (default {TIMING_TIMEOUT:g})",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_command)
     parser = commands.add_parser("report", help="print table 7.3 (and 7.4) of a run from its CSVs")

@@ -1,9 +1,11 @@
 """The evaluation's CSV files: one row per object, written whole or not at all."""
+
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:

@@ -38,12 +38,14 @@ the learner attributes it to ``ACHIEVE (LOC ?OBJ ?LOC)`` and its sub-goals.
 Time is simulated: a :class:`SimClock` advances by fixed durations per
 action and per metre driven, so the same kitchen gives the same log.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Mapping, Sequence, TypeVar
+from typing import Any, TypeVar
 
 from memory_builder.designator import Designator
 from memory_builder.log_writer import Episode, PoseStamped
@@ -60,24 +62,27 @@ ARM_FAILURES = {"unreachable": POSE_UNREACHABLE, "collision": MANIPULATION_FAILE
 
 #: Grasps tried in order; flat objects can only be taken from the top.
 GRASPS: dict[str, tuple[str, ...]] = {
-    "plate": ("TOP",), "fork": ("TOP",), "knife": ("TOP",), "spatula": ("TOP",),
+    "plate": ("TOP",),
+    "fork": ("TOP",),
+    "knife": ("TOP",),
+    "spatula": ("TOP",),
     "pancake-maker": ("TOP",),
 }
 DEFAULT_GRASPS = ("TOP", "FRONT")
 
 #: Simulated durations in seconds.
 START_TIME = 10.0
-BASE_SPEED = 0.5                   #: metres per second
+BASE_SPEED = 0.5  #: metres per second
 NAVIGATION_OVERHEAD = 1.0
 PERCEPTION_TIME = 2.0
 ARM_MOTION_TIME = 3.0
-ARM_PLANNING_TIME = 0.5            #: time to find out that a motion is impossible
-STEP_TIME = 0.1                    #: bookkeeping between contexts
+ARM_PLANNING_TIME = 0.5  #: time to find out that a motion is impossible
+STEP_TIME = 0.1  #: bookkeeping between contexts
 
-VIEW_STANDOFF = 0.9                #: base distance from the centre of a location it looks at
-REGION_MARGIN = 0.05               #: perception accepts objects this far outside a location's range
-REGION_HEIGHT = 0.35               #: ... and up to this high above its surface
-SLOT_CLEARANCE = 0.2               #: a put-down spot is free if no object stands this close
+VIEW_STANDOFF = 0.9  #: base distance from the centre of a location it looks at
+REGION_MARGIN = 0.05  #: perception accepts objects this far outside a location's range
+REGION_HEIGHT = 0.35  #: ... and up to this high above its surface
+SLOT_CLEARANCE = 0.2  #: a put-down spot is free if no object stands this close
 
 
 class SimClock:
@@ -108,8 +113,8 @@ class Outcome:
     """The result of one ``achieve (loc ?obj ?loc)``."""
 
     success: bool
-    failure: str | None = None           #: the CRAM label of the failure that ended it
-    found_at: str | None = None          #: the location the object was perceived at
+    failure: str | None = None  #: the CRAM label of the failure that ended it
+    found_at: str | None = None  #: the location the object was perceived at
 
 
 T = TypeVar("T")
@@ -118,8 +123,7 @@ T = TypeVar("T")
 class Plans:
     """The robot's plans, executed in its world and logged through ``log``."""
 
-    def __init__(self, robot: Robot, log: Episode, clock: SimClock,
-                 tables: Tables = THESIS_TABLES) -> None:
+    def __init__(self, robot: Robot, log: Episode, clock: SimClock, tables: Tables = THESIS_TABLES) -> None:
         self.robot = robot
         self.world = robot.world
         self.log = log
@@ -129,21 +133,29 @@ class Plans:
 
     # -- contexts and failures ------------------------------------------
     @contextmanager
-    def task(self, context: str, goal_pattern: list | None = None,
-             parameters: Mapping[str, Designator] | None = None,
-             **designators: Designator) -> Iterator[Any]:
+    def task(
+        self,
+        context: str,
+        goal_pattern: list | None = None,
+        parameters: Mapping[str, Designator] | None = None,
+        **designators: Designator,
+    ) -> Iterator[Any]:
         """A plan context: begun at entry, ended at exit, failed if it raised."""
         parent = self._stack[-1] if self._stack else None
-        handle = self.log.begin_task(context, start=self.clock.advance(STEP_TIME), parent=parent,
-                                     goal_pattern=goal_pattern, parameters=parameters)
+        handle = self.log.begin_task(
+            context,
+            start=self.clock.advance(STEP_TIME),
+            parent=parent,
+            goal_pattern=goal_pattern,
+            parameters=parameters,
+        )
         for role, designator in designators.items():
             self.log.attach(handle, designator, role=role)
         self._stack.append(handle)
         try:
             yield handle
         except PlanFailure as failure:
-            self.log.end_task(handle, end=self.clock.advance(STEP_TIME),
-                              success=failure.emitter is not handle)
+            self.log.end_task(handle, end=self.clock.advance(STEP_TIME), success=failure.emitter is not handle)
             raise
         else:
             self.log.end_task(handle, end=self.clock.advance(STEP_TIME), success=True)
@@ -206,8 +218,7 @@ class Plans:
         if not isinstance(at, Designator):
             return []
         name = at.get("NAME")
-        return [loc.name for loc in self.tables.locations
-                if at.get(loc.key) == loc.type and name in (None, loc.name)]
+        return [loc.name for loc in self.tables.locations if at.get(loc.key) == loc.type and name in (None, loc.name)]
 
     def perceive_object(self, obj: Designator) -> tuple[SimObject, Designator]:
         """``perceive-object a ?obj-desig``: look at each location the designator names."""
@@ -216,19 +227,22 @@ class Plans:
             for i, name in enumerate(candidates):
                 loc = self.tables.location(name)
                 centre = ((loc.x[0] + loc.x[1]) / 2, (loc.y[0] + loc.y[1]) / 2, loc.z)
-                self.go_to(Designator("location", (("TO", "SEE"), ("OBJ", obj))),
-                           name, centre, VIEW_STANDOFF)
+                self.go_to(Designator("location", (("TO", "SEE"), ("OBJ", obj))), name, centre, VIEW_STANDOFF)
                 with self.task("UIMA-PERCEIVE", perceptionRequest=obj) as perceive:
                     self.clock.advance(PERCEPTION_TIME)
                     seen = self.find(obj, name, centre)
                     if seen is not None:
                         result = self.perceived_designator(obj, seen)
-                        self.log.attach(perceive, Designator("object", result.properties[:-1]),
-                                        role="perceptionResult", poses={"POSE": self.pose_of(seen)})
+                        self.log.attach(
+                            perceive,
+                            Designator("object", result.properties[:-1]),
+                            role="perceptionResult",
+                            poses={"POSE": self.pose_of(seen)},
+                        )
                         return seen, result
                     if i == len(candidates) - 1:
                         raise self.fail(OBJECT_NOT_FOUND)
-            raise self.fail(OBJECT_NOT_FOUND)     # the designator names no known location
+            raise self.fail(OBJECT_NOT_FOUND)  # the designator names no known location
 
     def find(self, obj: Designator, location: str, look_at: Sequence[float]) -> SimObject | None:
         """The nearest visible object of the designator's type within ``location``."""
@@ -238,12 +252,14 @@ class Plans:
         matches = []
         for sim in self.world.objects:
             x, y, z = sim.position
-            if (self.tables.object_type(sim.sampled.type).symbol == symbol
-                    and sim.location != "gripper"
-                    and loc.x[0] - REGION_MARGIN <= x <= loc.x[1] + REGION_MARGIN
-                    and loc.y[0] - REGION_MARGIN <= y <= loc.y[1] + REGION_MARGIN
-                    and loc.z - REGION_MARGIN <= z <= loc.z + REGION_HEIGHT
-                    and self.robot.visible(sim, look_at)):
+            if (
+                self.tables.object_type(sim.sampled.type).symbol == symbol
+                and sim.location != "gripper"
+                and loc.x[0] - REGION_MARGIN <= x <= loc.x[1] + REGION_MARGIN
+                and loc.y[0] - REGION_MARGIN <= y <= loc.y[1] + REGION_MARGIN
+                and loc.z - REGION_MARGIN <= z <= loc.z + REGION_HEIGHT
+                and self.robot.visible(sim, look_at)
+            ):
                 matches.append((math.dist(cam, sim.centre), sim.sampled.index, sim))
         return min(matches)[2] if matches else None
 
@@ -286,8 +302,7 @@ class Plans:
     def object_in_hand(self, sim: SimObject, obj: Designator) -> None:
         """``achieve (object-in-hand ?obj)``: stand near the object, try each grasp."""
         with self.task("GOAL-ACHIEVE", [["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": obj}):
-            self.go_to(Designator("location", (("TO", "REACH"), ("OBJ", obj))),
-                       sim.location, sim.position, STANDOFF)
+            self.go_to(Designator("location", (("TO", "REACH"), ("OBJ", obj))), sim.location, sim.position, STANDOFF)
 
             def grasp(kind: str) -> None:
                 action = Designator("action", (("TO", "GRASP"), ("OBJ", obj), ("GRASP", kind)))
@@ -313,8 +328,7 @@ class Plans:
 
             def put_down(slot: tuple[float, float]) -> None:
                 position = (slot[0], slot[1], TABLE_HEIGHT)
-                self.go_to(Designator("location", (("TO", "REACH"), ("LOCATION", target))),
-                           name, position, STANDOFF)
+                self.go_to(Designator("location", (("TO", "REACH"), ("LOCATION", target))), name, position, STANDOFF)
                 action = Designator("action", (("TO", "PUT-DOWN"), ("OBJ", obj), ("AT", target)))
 
                 def execute() -> str | None:

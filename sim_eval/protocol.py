@@ -22,12 +22,14 @@ interrupted run resumes where it stopped; the run is deterministic, and the
 learner recognises an episode it has learned already, so redoing a kitchen
 that was interrupted after learning changes nothing.
 """
+
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any
 
 from tqdm import tqdm
 
@@ -59,13 +61,20 @@ class Config:
 
 
 def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
-    return {"kitchen": kitchen.name, "object": obj.index, "type": obj.type,
-            "location": obj.location, "x": obj.position[0], "y": obj.position[1],
-            "z": obj.position[2]}
+    return {
+        "kitchen": kitchen.name,
+        "object": obj.index,
+        "type": obj.type,
+        "location": obj.location,
+        "x": obj.position[0],
+        "y": obj.position[1],
+        "z": obj.position[2],
+    }
 
 
-def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Optional[Episode],
-                tables: Tables = THESIS_TABLES) -> list[dict[str, Any]]:
+def run_kitchen(
+    kitchen: Kitchen, strategy: Strategy, episode: Episode | None, tables: Tables = THESIS_TABLES
+) -> list[dict[str, Any]]:
     """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn;
     without an ``episode`` no world is spawned and the strategy gets no plans."""
     from sim_eval.robot import Robot  # pybullet, only where a kitchen is simulated
@@ -77,8 +86,7 @@ def run_kitchen(kitchen: Kitchen, strategy: Strategy, episode: Optional[Episode]
         if world is not None:
             world.spawn(kitchen.objects)
             plans = Plans(Robot(world), episode, SimClock(), tables)
-        return [{**_object_columns(kitchen, obj), **strategy(plans, obj, tables)}
-                for obj in kitchen.objects]
+        return [{**_object_columns(kitchen, obj), **strategy(plans, obj, tables)} for obj in kitchen.objects]
     finally:
         if world is not None:
             world.close()
@@ -90,9 +98,16 @@ def episode_seed(config: Config, phase: str, index: int) -> int:
     return config.seed * 100_000 + PHASES.index(phase) * 1_000 + index
 
 
-def run_phase(out: Path, phase: str, kitchens: Sequence[Kitchen], config: Config,
-              strategy: Strategy, learner: Learner | None = None, tables: Tables = THESIS_TABLES,
-              progress: bool = False) -> list[dict[str, Any]]:
+def run_phase(
+    out: Path,
+    phase: str,
+    kitchens: Sequence[Kitchen],
+    config: Config,
+    strategy: Strategy,
+    learner: Learner | None = None,
+    tables: Tables = THESIS_TABLES,
+    progress: bool = False,
+) -> list[dict[str, Any]]:
     """Run one phase over ``kitchens``, skipping finished ones; returns all rows.
     Phases in :data:`INFERENCE_PHASES` run no plans and write no log."""
     rows: list[dict[str, Any]] = []
@@ -101,8 +116,11 @@ def run_phase(out: Path, phase: str, kitchens: Sequence[Kitchen], config: Config
         if (folder / RESULTS).exists():
             rows += read_csv(folder / RESULTS)
             continue
-        episode = None if phase in INFERENCE_PHASES else Episode(
-            seed=episode_seed(config, phase, index), experiment=f"sim_eval {phase} {kitchen.name}")
+        episode = (
+            None
+            if phase in INFERENCE_PHASES
+            else Episode(seed=episode_seed(config, phase, index), experiment=f"sim_eval {phase} {kitchen.name}")
+        )
         kitchen_rows = run_kitchen(kitchen, strategy, episode, tables)
         if episode is not None:
             episode.write(folder)
@@ -131,17 +149,31 @@ def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[K
 
 def default_learner(folders: Sequence[Path], memory_dir: Path) -> Any:
     from memory_builder import learn
+
     return learn(folders, memory_dir)
 
 
-def run(out: Path, config: Config = Config(), phases: Sequence[str] = PHASES,
-        learner: Learner = default_learner, tables: Tables = THESIS_TABLES,
-        progress: bool = False) -> dict[str, list[dict[str, Any]]]:
+def run(
+    out: Path,
+    config: Config = Config(),
+    phases: Sequence[str] = PHASES,
+    learner: Learner = default_learner,
+    tables: Tables = THESIS_TABLES,
+    progress: bool = False,
+) -> dict[str, list[dict[str, Any]]]:
     """Run (or resume) the phases of the protocol in ``out``; returns each phase's rows."""
     kitchens = prepare(out, config, tables)
     results = {}
     for phase in phases:
         subset = [k for k in kitchens if k.test == (phase != "training")]
-        results[phase] = run_phase(out, phase, subset, config, strategy_for(phase, out / MEMORY),
-                                   learner if phase == "training" else None, tables, progress)
+        results[phase] = run_phase(
+            out,
+            phase,
+            subset,
+            config,
+            strategy_for(phase, out / MEMORY),
+            learner if phase == "training" else None,
+            tables,
+            progress,
+        )
     return results

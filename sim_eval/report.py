@@ -3,10 +3,12 @@
 ``robot-memory sim report OUT`` recomputes it from ``OUT/<phase>.csv`` and
 ``OUT/table74.csv`` alone (thesis sections 7.1.2, 7.1.3).
 """
+
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any
 
 from sim_eval.csv_files import read_csv, write_csv
 from sim_eval.statistics import Statistic, table_7_3
@@ -23,16 +25,24 @@ def statistics_of(out: Path) -> list[Statistic]:
     return table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"])
 
 
-def _number(value: Optional[float]) -> str:
+def _number(value: float | None) -> str:
     return "None" if value is None else f"{value:.2f}".rstrip("0").rstrip(".")
 
 
 def write_statistics(out: Path, statistics: Sequence[Statistic]) -> None:
     """``OUT/statistics.csv`` (section, metric, ours, thesis) and ``OUT/statistics.png``."""
-    write_csv(out / STATISTICS_CSV, [{"section": s.section, "metric": s.metric,
-                                      "ours": "" if s.ours is None else round(s.ours, 4),
-                                      "thesis": "" if s.thesis is None else s.thesis}
-                                     for s in statistics])
+    write_csv(
+        out / STATISTICS_CSV,
+        [
+            {
+                "section": s.section,
+                "metric": s.metric,
+                "ours": "" if s.ours is None else round(s.ours, 4),
+                "thesis": "" if s.thesis is None else s.thesis,
+            }
+            for s in statistics
+        ],
+    )
     chart(statistics, out / STATISTICS_PNG)
 
 
@@ -43,16 +53,25 @@ def chart(statistics: Sequence[Statistic], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    groups = [[s for s in statistics if s.metric.endswith("(%)")],
-              [s for s in statistics if not s.metric.endswith("(%)")]]
+    groups = [
+        [s for s in statistics if s.metric.endswith("(%)")],
+        [s for s in statistics if not s.metric.endswith("(%)")],
+    ]
     fig, axes = plt.subplots(1, 2, figsize=(15, 6.5), gridspec_kw={"width_ratios": [len(g) for g in groups]})
     for ax, group, unit in zip(axes, groups, ("%", "tries / rank")):
         xs = range(len(group))
-        for offset, label, values in ((-0.2, "ours", [s.ours for s in group]),
-                                      (0.2, "thesis", [s.thesis for s in group])):
+        for offset, label, values in (
+            (-0.2, "ours", [s.ours for s in group]),
+            (0.2, "thesis", [s.thesis for s in group]),
+        ):
             ax.bar([x + offset for x in xs], [v if v is not None else 0 for v in values], 0.4, label=label)
-        ax.set_xticks(list(xs), [f"{s.section}\n{s.metric.replace(' (%)', '')}" for s in group],
-                      rotation=60, ha="right", fontsize=7)
+        ax.set_xticks(
+            list(xs),
+            [f"{s.section}\n{s.metric.replace(' (%)', '')}" for s in group],
+            rotation=60,
+            ha="right",
+            fontsize=7,
+        )
         ax.set_ylabel(unit)
         ax.legend()
     fig.suptitle("Thesis table 7.3: simulated evaluation vs. thesis")
@@ -76,16 +95,19 @@ def format_table_7_4(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 7.4: seconds per memory and method, with the formula counts, beside the thesis's."""
     if not rows:
         return "Table 7.4: not measured (no test object)"
-    lines = [f"Table 7.4: one designator completion of {rows[0]['designator']}",
-             f"{'memory':<22}{'formulas (thesis)':>18}  {'method':<16}{'seconds (thesis)':>22}"
-             f"{'cold, with loading':>20}"]
+    lines = [
+        f"Table 7.4: one designator completion of {rows[0]['designator']}",
+        f"{'memory':<22}{'formulas (thesis)':>18}  {'method':<16}{'seconds (thesis)':>22}{'cold, with loading':>20}",
+    ]
     for r in rows:
         memory = "with GOAL-PERFORM" if int(r["goal_perform"]) else "without GOAL-PERFORM"
         ok = r["status"] == "ok"
         seconds = f"{float(r['seconds']):.2f}" if ok else r["status"]
         cold = f"{float(r['first_seconds']):.2f}" if ok else ""
-        lines.append(f"{memory:<22}{str(r['formulas']) + ' (' + str(r['thesis_formulas']) + ')':>18}  "
-                     f"{r['method']:<16}{seconds + ' (' + str(r['thesis_seconds']) + ')':>22}{cold:>20}")
+        lines.append(
+            f"{memory:<22}{str(r['formulas']) + ' (' + str(r['thesis_formulas']) + ')':>18}  "
+            f"{r['method']:<16}{seconds + ' (' + str(r['thesis_seconds']) + ')':>22}{cold:>20}"
+        )
     return "\n".join(lines)
 
 

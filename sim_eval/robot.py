@@ -15,38 +15,39 @@ physical checks, nothing else:
   of view and when a ray from the camera reaches it before anything else
   (``rayTestBatch``).
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import pybullet
 
 from sim_eval.world import KitchenWorld, SimObject, Site
 
-REACH_TOLERANCE = 0.01          #: metres between the IK solution's grasp frame and the target
-ORIENTATION_TOLERANCE = 0.15    #: radians
-IK_ROUNDS = 4                   #: calls of calculateInverseKinematics, each from the last solution
+REACH_TOLERANCE = 0.01  #: metres between the IK solution's grasp frame and the target
+ORIENTATION_TOLERANCE = 0.15  #: radians
+IK_ROUNDS = 4  #: calls of calculateInverseKinematics, each from the last solution
 IK_ITERATIONS = 100
 BASE_RADIUS = 0.28
-ARM_MOUNT = (0.10, 0.0, 0.72)   #: panda link 0 in the base frame
-CAMERA = (-0.05, 0.0, 1.45)     #: camera in the base frame
-FIELD_OF_VIEW = math.radians(45)    #: half angle, around the direction to the looked-at point
-FINGERTIP_CLEARANCE = 0.015     #: lowest grasp frame height above the support (fingertips reach 11 mm below it)
-PRE_GRASP = 0.12                #: distance of the pre-grasp pose from the grasp pose
-STANDOFF = 0.60                 #: wanted distance of the base centre from the target, along the facing axis
+ARM_MOUNT = (0.10, 0.0, 0.72)  #: panda link 0 in the base frame
+CAMERA = (-0.05, 0.0, 1.45)  #: camera in the base frame
+FIELD_OF_VIEW = math.radians(45)  #: half angle, around the direction to the looked-at point
+FINGERTIP_CLEARANCE = 0.015  #: lowest grasp frame height above the support (fingertips reach 11 mm below it)
+PRE_GRASP = 0.12  #: distance of the pre-grasp pose from the grasp pose
+STANDOFF = 0.60  #: wanted distance of the base centre from the target, along the facing axis
 NAV_LATERAL = (0.0, 0.1, -0.1, 0.2, -0.2, 0.3, -0.3)
 NAV_BACKOFF_STEP = 0.05
 NAV_MAX_BACKOFF = 1.0
-BASE_CLEARANCE = 0.02          #: navigation keeps the base this far from obstacles
-ARM_CLEARANCE = 0.002          #: closer than this, an arm link counts as touching
+BASE_CLEARANCE = 0.02  #: navigation keeps the base this far from obstacles
+ARM_CLEARANCE = 0.002  #: closer than this, an arm link counts as touching
 
 ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
-GRASP_LINK = 11                 #: panda_grasptarget
-PARK = (-1.57, 1.0, 0.0, -2.8, 0.0, 3.5, 0.785)    #: folded to the side, out of the camera's view
-READY = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785)   #: seed and rest pose of inverse kinematics
+GRASP_LINK = 11  #: panda_grasptarget
+PARK = (-1.57, 1.0, 0.0, -2.8, 0.0, 3.5, 0.785)  #: folded to the side, out of the camera's view
+READY = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785)  #: seed and rest pose of inverse kinematics
 LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
 UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 
@@ -71,9 +72,11 @@ class Robot:
         c = self.client = world.client
         shape = c.createCollisionShapeArray(
             shapeTypes=[pybullet.GEOM_CYLINDER, pybullet.GEOM_BOX, pybullet.GEOM_BOX],
-            radii=[BASE_RADIUS, 0, 0], lengths=[0.30, 0, 0],
+            radii=[BASE_RADIUS, 0, 0],
+            lengths=[0.30, 0, 0],
             halfExtents=[[0, 0, 0], [0.10, 0.15, 0.40], [0.10, 0.10, 0.21]],
-            collisionFramePositions=[[0, 0, 0.15], [-0.08, 0, 0.70], [0.08, 0, 0.51]])
+            collisionFramePositions=[[0, 0, 0.15], [-0.08, 0, 0.70], [0.08, 0, 0.51]],
+        )
         self.base = c.createMultiBody(0, shape, -1, [0, 0, 0])
         self.arm = c.loadURDF("franka_panda/panda.urdf", useFixedBase=True)
         self.pose = BasePose(0.0, 0.0, 0.0)
@@ -92,8 +95,7 @@ class Robot:
         self.move_base(pose)
         return self._touches((self.base, self.arm), self.world.obstacles(), BASE_CLEARANCE)
 
-    def standing_pose(self, site: Site, target: Sequence[float],
-                      standoff: float = STANDOFF) -> BasePose | None:
+    def standing_pose(self, site: Site, target: Sequence[float], standoff: float = STANDOFF) -> BasePose | None:
         """The cheapest collision-free standing pose facing ``site`` for working at ``target``.
 
         Like CRAM's reachability costmap, it wants the base ``standoff`` in
@@ -104,8 +106,13 @@ class Robot:
         along0 = target[site.axis] - site.sign * standoff
         across0 = target[1 - site.axis]
         steps = int(round(NAV_MAX_BACKOFF / NAV_BACKOFF_STEP))
-        candidates = sorted(((step * NAV_BACKOFF_STEP + abs(offset), step, i)
-                             for step in range(steps + 1) for i, offset in enumerate(NAV_LATERAL)))
+        candidates = sorted(
+            (
+                (step * NAV_BACKOFF_STEP + abs(offset), step, i)
+                for step in range(steps + 1)
+                for i, offset in enumerate(NAV_LATERAL)
+            )
+        )
         for _, step, i in candidates:
             along = along0 - site.sign * step * NAV_BACKOFF_STEP
             across = across0 + NAV_LATERAL[i]
@@ -125,8 +132,7 @@ class Robot:
         gaze = _unit([look_at[i] - cam[i] for i in range(3)])
         x, y, z = obj.centre
         targets = [(x, y, z), (x, y, obj.position[2] + obj.height * 0.95)]
-        in_view = [t for t in targets
-                   if _angle(gaze, _unit([t[i] - cam[i] for i in range(3)])) <= FIELD_OF_VIEW]
+        in_view = [t for t in targets if _angle(gaze, _unit([t[i] - cam[i] for i in range(3)])) <= FIELD_OF_VIEW]
         if not in_view:
             return False
         hits = self.client.rayTestBatch([cam] * len(in_view), in_view)
@@ -147,10 +153,17 @@ class Robot:
         joints: tuple[float, ...] = READY
         for _ in range(IK_ROUNDS):
             solution = c.calculateInverseKinematics(
-                self.arm, GRASP_LINK, position, orientation,
-                lowerLimits=list(LOWER) + [0, 0], upperLimits=list(UPPER) + [0.04, 0.04],
-                jointRanges=ranges, restPoses=list(READY) + [0.04, 0.04],
-                maxNumIterations=IK_ITERATIONS, residualThreshold=1e-5)
+                self.arm,
+                GRASP_LINK,
+                position,
+                orientation,
+                lowerLimits=list(LOWER) + [0, 0],
+                upperLimits=list(UPPER) + [0.04, 0.04],
+                jointRanges=ranges,
+                restPoses=list(READY) + [0.04, 0.04],
+                maxNumIterations=IK_ITERATIONS,
+                residualThreshold=1e-5,
+            )
             joints = tuple(min(max(q, lo), hi) for q, lo, hi in zip(solution[:7], LOWER, UPPER))
             self.set_arm(joints)
             if self._pose_error(position, orientation) <= (REACH_TOLERANCE, ORIENTATION_TOLERANCE):
@@ -174,13 +187,17 @@ class Robot:
         else:
             target = (x, y, z + obj.height / 2)
             orn = self.client.multiplyTransforms(
-                [0, 0, 0], self.client.getQuaternionFromEuler([0, 0, yaw]),
-                [0, 0, 0], self.client.getQuaternionFromEuler([0, math.pi / 2, 0]))[1]
+                [0, 0, 0],
+                self.client.getQuaternionFromEuler([0, 0, yaw]),
+                [0, 0, 0],
+                self.client.getQuaternionFromEuler([0, math.pi / 2, 0]),
+            )[1]
             pre = (target[0] - PRE_GRASP * math.cos(yaw), target[1] - PRE_GRASP * math.sin(yaw), target[2])
         return [(tuple(pre), tuple(orn)), (tuple(target), tuple(orn))]
 
-    def check_motion(self, poses: Sequence[tuple[Sequence[float], Sequence[float]]],
-                     ignore: Iterable[int] = ()) -> str | None:
+    def check_motion(
+        self, poses: Sequence[tuple[Sequence[float], Sequence[float]]], ignore: Iterable[int] = ()
+    ) -> str | None:
         """Why the arm cannot go through ``poses``: ``"unreachable"``, ``"collision"`` or None.
 
         The arm is left in the configuration of the last pose it reached.

@@ -15,6 +15,7 @@ property) plus a location designator with the preposition's key (``ON`` or
 (listings 7.1, 7.2).  The *test object designator* is the same without the
 location.
 """
+
 from __future__ import annotations
 
 import json
@@ -40,10 +41,10 @@ class SampledObject:
     """One object of a kitchen: what it is, where it is, how the plans name it."""
 
     index: int
-    type: str                               #: table 7.1 name, e.g. ``pancake-maker``
-    location: str                           #: table 7.2 name, e.g. ``drawer_island_left_upper``
+    type: str  #: table 7.1 name, e.g. ``pancake-maker``
+    location: str  #: table 7.2 name, e.g. ``drawer_island_left_upper``
     position: tuple[float, float, float]
-    dummy: tuple[str, str] | None = None    #: (key, value) in test kitchens
+    dummy: tuple[str, str] | None = None  #: (key, value) in test kitchens
     orientation: tuple[float, float, float, float] = ORIENTATION
 
     def training_designator(self, tables: Tables = THESIS_TABLES) -> Designator:
@@ -58,23 +59,32 @@ class SampledObject:
         return Designator("object", tuple(props))
 
     def to_json(self) -> dict[str, Any]:
-        return {"index": self.index, "type": self.type, "location": self.location,
-                "position": list(self.position), "orientation": list(self.orientation),
-                "dummy": list(self.dummy) if self.dummy else None}
+        return {
+            "index": self.index,
+            "type": self.type,
+            "location": self.location,
+            "position": list(self.position),
+            "orientation": list(self.orientation),
+            "dummy": list(self.dummy) if self.dummy else None,
+        }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "SampledObject":
-        return cls(index=int(data["index"]), type=data["type"], location=data["location"],
-                   position=tuple(float(v) for v in data["position"]),  # type: ignore[arg-type]
-                   dummy=tuple(data["dummy"]) if data.get("dummy") else None,  # type: ignore[arg-type]
-                   orientation=tuple(float(v) for v in data["orientation"]))  # type: ignore[arg-type]
+    def from_json(cls, data: dict[str, Any]) -> SampledObject:
+        return cls(
+            index=int(data["index"]),
+            type=data["type"],
+            location=data["location"],
+            position=tuple(float(v) for v in data["position"]),  # type: ignore[arg-type]
+            dummy=tuple(data["dummy"]) if data.get("dummy") else None,  # type: ignore[arg-type]
+            orientation=tuple(float(v) for v in data["orientation"]),
+        )  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
 class Kitchen:
     """One sampled kitchen: an identifier, its role and its objects."""
 
-    name: str                               #: e.g. ``train-00``, ``test-03``
+    name: str  #: e.g. ``train-00``, ``test-03``
     test: bool
     objects: tuple[SampledObject, ...] = field(default_factory=tuple)
 
@@ -82,9 +92,8 @@ class Kitchen:
         return {"name": self.name, "test": self.test, "objects": [o.to_json() for o in self.objects]}
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "Kitchen":
-        return cls(data["name"], bool(data["test"]),
-                   tuple(SampledObject.from_json(o) for o in data["objects"]))
+    def from_json(cls, data: dict[str, Any]) -> Kitchen:
+        return cls(data["name"], bool(data["test"]), tuple(SampledObject.from_json(o) for o in data["objects"]))
 
 
 def location_designator(name: str, tables: Tables = THESIS_TABLES) -> Designator:
@@ -96,14 +105,12 @@ def location_designator(name: str, tables: Tables = THESIS_TABLES) -> Designator
     return Designator("location", tuple(props))
 
 
-def sample_object(rng: np.random.Generator, index: int, test: bool,
-                  tables: Tables = THESIS_TABLES) -> SampledObject:
+def sample_object(rng: np.random.Generator, index: int, test: bool, tables: Tables = THESIS_TABLES) -> SampledObject:
     """Draw one object by the rules of section 7.1.1 (see the module docstring)."""
     obj = tables.objects[int(rng.integers(len(tables.objects)))]
     dummy = None
     if test:
-        dummy = (DUMMY_KEYS[int(rng.integers(len(DUMMY_KEYS)))],
-                 DUMMY_VALUES[int(rng.integers(len(DUMMY_VALUES)))])
+        dummy = (DUMMY_KEYS[int(rng.integers(len(DUMMY_KEYS)))], DUMMY_VALUES[int(rng.integers(len(DUMMY_VALUES)))])
     location_type = obj.location_types[int(rng.integers(len(obj.location_types)))]
     candidates = tables.locations_of_type(location_type)
     loc = candidates[int(rng.integers(len(candidates)))]
@@ -112,8 +119,9 @@ def sample_object(rng: np.random.Generator, index: int, test: bool,
     return SampledObject(index, obj.name, loc.name, (x, y, loc.z), dummy)
 
 
-def sample_kitchens(n_train: int = 20, n_test: int = 5, n_objects: int = 10, seed: int = 0,
-                    tables: Tables = THESIS_TABLES) -> list[Kitchen]:
+def sample_kitchens(
+    n_train: int = 20, n_test: int = 5, n_objects: int = 10, seed: int = 0, tables: Tables = THESIS_TABLES
+) -> list[Kitchen]:
     """The kitchens of the evaluation: ``n_train`` training kitchens, then ``n_test`` test kitchens."""
     rng = np.random.default_rng(seed)
     kitchens = []

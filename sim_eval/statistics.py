@@ -13,11 +13,12 @@
 * *Average tries* -- the mean number of tries of the successful and of the
   unsuccessful completions (``None`` if there are none).
 """
+
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from statistics import mean
-from typing import Iterable, Mapping, Optional, Sequence
 
 Row = Mapping[str, str]
 THRESHOLD = 0.5
@@ -29,8 +30,8 @@ class Statistic:
 
     section: str
     metric: str
-    ours: Optional[float]
-    thesis: Optional[float]
+    ours: float | None
+    thesis: float | None
 
 
 #: Table 7.3 of the thesis, section by section, in its order.
@@ -39,53 +40,75 @@ MLN, NAIVE = "MLN Completion", "Naive Completion"
 MLN_THEORY, NAIVE_THEORY = "MLN Completion (in Theory)", "Naive Completion (in Theory)"
 SUCCESS = "Successful grasps (%)"
 TRIES_OK, TRIES_FAILED = "Average tries for successful grasps", "Average tries for unsuccessful grasps"
-THESIS_TABLE_7_3: dict[tuple[str, str], Optional[float]] = {
+THESIS_TABLE_7_3: dict[tuple[str, str], float | None] = {
     (INFORMED, SUCCESS): 62,
     (INFORMED, "Average estimated success rate (%)"): 64,
     (INFORMED, "Correctly guessed success assuming threshold 0.5 (%)"): 78,
     (INFORMED, "Successfully guessed objects for a location (%)"): 98,
     (INFORMED, "Average location rank"): 3.16,
-    (MLN, SUCCESS): 54, (MLN, TRIES_OK): 1.41, (MLN, TRIES_FAILED): 1.83,
-    (NAIVE, SUCCESS): 66, (NAIVE, TRIES_OK): 2.45, (NAIVE, TRIES_FAILED): 7.0,
-    (MLN_THEORY, SUCCESS): 80, (MLN_THEORY, TRIES_OK): 1.63, (MLN_THEORY, TRIES_FAILED): 1.50,
-    (NAIVE_THEORY, SUCCESS): 100, (NAIVE_THEORY, TRIES_OK): 4.58, (NAIVE_THEORY, TRIES_FAILED): None,
+    (MLN, SUCCESS): 54,
+    (MLN, TRIES_OK): 1.41,
+    (MLN, TRIES_FAILED): 1.83,
+    (NAIVE, SUCCESS): 66,
+    (NAIVE, TRIES_OK): 2.45,
+    (NAIVE, TRIES_FAILED): 7.0,
+    (MLN_THEORY, SUCCESS): 80,
+    (MLN_THEORY, TRIES_OK): 1.63,
+    (MLN_THEORY, TRIES_FAILED): 1.50,
+    (NAIVE_THEORY, SUCCESS): 100,
+    (NAIVE_THEORY, TRIES_OK): 4.58,
+    (NAIVE_THEORY, TRIES_FAILED): None,
 }
 
 
-def _mean(values: Iterable[float]) -> Optional[float]:
+def _mean(values: Iterable[float]) -> float | None:
     values = list(values)
     return mean(values) if values else None
 
 
-def _percent(flags: Iterable[bool]) -> Optional[float]:
+def _percent(flags: Iterable[bool]) -> float | None:
     share = _mean(float(f) for f in flags)
     return None if share is None else 100 * share
 
 
-def completion(rows: Sequence[Row], success: str = "success", tries: str = "tries") -> list[Optional[float]]:
+def completion(rows: Sequence[Row], success: str = "success", tries: str = "tries") -> list[float | None]:
     """Successful grasps (%) and the average tries of successes and failures."""
     ok = [bool(int(r[success])) for r in rows]
-    return [_percent(ok),
-            _mean(int(r[tries]) for r, s in zip(rows, ok) if s),
-            _mean(int(r[tries]) for r, s in zip(rows, ok) if not s)]
+    return [
+        _percent(ok),
+        _mean(int(r[tries]) for r, s in zip(rows, ok) if s),
+        _mean(int(r[tries]) for r, s in zip(rows, ok) if not s),
+    ]
 
 
-def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[Optional[float]]:
+def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[float | None]:
     """The first part of table 7.3: the informed test beside the theoretical estimates."""
     actual = {(r["kitchen"], r["object"]): bool(int(r["success"])) for r in informed}
     estimates = [float(r["estimated_success"]) for r in theory]
     guessed = [(e >= THRESHOLD) == actual[(r["kitchen"], r["object"])] for r, e in zip(theory, estimates)]
     ranks = [int(r["type_rank"]) for r in theory if r["type_rank"] != ""]
     average = _mean(estimates)
-    return [_percent(actual.values()), None if average is None else 100 * average,
-            _percent(guessed), _percent(r["type_rank"] != "" for r in theory), _mean(ranks)]
+    return [
+        _percent(actual.values()),
+        None if average is None else 100 * average,
+        _percent(guessed),
+        _percent(r["type_rank"] != "" for r in theory),
+        _mean(ranks),
+    ]
 
 
-def table_7_3(informed: Sequence[Row], naive: Sequence[Row], mln: Sequence[Row],
-              theory: Sequence[Row]) -> list[Statistic]:
+def table_7_3(
+    informed: Sequence[Row], naive: Sequence[Row], mln: Sequence[Row], theory: Sequence[Row]
+) -> list[Statistic]:
     """Every line of table 7.3 from the rows of the four test CSVs."""
-    ours = (informed_rows(informed, theory) + completion(mln) + completion(naive)
-            + completion(theory, "mln_success", "mln_tries")
-            + completion(theory, "naive_success", "naive_tries"))
-    return [Statistic(section, metric, value, thesis)
-            for ((section, metric), thesis), value in zip(THESIS_TABLE_7_3.items(), ours, strict=True)]
+    ours = (
+        informed_rows(informed, theory)
+        + completion(mln)
+        + completion(naive)
+        + completion(theory, "mln_success", "mln_tries")
+        + completion(theory, "naive_success", "naive_tries")
+    )
+    return [
+        Statistic(section, metric, value, thesis)
+        for ((section, metric), thesis), value in zip(THESIS_TABLE_7_3.items(), ours, strict=True)
+    ]

@@ -20,11 +20,13 @@ does with each object of a kitchen, one CSV row per object.
 
 Designators go into the CSV files in CRAM notation (:func:`queries.to_cram`).
 """
+
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Optional
+from typing import Any
 
 from memory_builder.designator import Designator
 from queries import RobotMemory, to_cram
@@ -33,7 +35,7 @@ from sim_eval.sampling import SampledObject, location_designator
 from sim_eval.tables import TARGET_LOCATION_NAME, TARGET_LOCATION_TYPE, Tables
 
 #: One object's test: run plans for it, return its CSV row (without the kitchen columns).
-Strategy = Callable[[Optional[Plans], SampledObject, Tables], dict[str, Any]]
+Strategy = Callable[[Plans | None, SampledObject, Tables], dict[str, Any]]
 #: The top-level plan of the evaluation as the memory names it, and its object parameter.
 DISPLACE = ("ACHIEVE", "LOC ?OBJ ?LOC")
 OBJECT_PARAMETER = "?OBJ"
@@ -47,11 +49,10 @@ def target_designator() -> Designator:
 
 
 def _outcome_columns(outcome: Outcome) -> dict[str, Any]:
-    return {"success": int(outcome.success), "failure": outcome.failure or "",
-            "found_at": outcome.found_at or ""}
+    return {"success": int(outcome.success), "failure": outcome.failure or "", "found_at": outcome.found_at or ""}
 
 
-def informed(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+def informed(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
     """Training and informed test: displace with the training object designator."""
     assert plans is not None, "the informed test runs plans"
     designator = obj.training_designator(tables)
@@ -66,8 +67,7 @@ def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any
         outcome = plans.displace(designator, target_designator())
         if outcome.success:
             break
-    return {"designator": to_cram(designator) if designator else "", "tries": tries,
-            **_outcome_columns(outcome)}
+    return {"designator": to_cram(designator) if designator else "", "tries": tries, **_outcome_columns(outcome)}
 
 
 def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
@@ -76,7 +76,7 @@ def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]
     return (test.with_property("AT", location_designator(loc.name, tables)) for loc in tables.locations)
 
 
-def naive(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+def naive(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
     """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
     assert plans is not None, "the naive completion test runs plans"
     return try_in_turn(plans, naive_candidates(obj, tables))
@@ -87,7 +87,7 @@ def mln_candidates(memory: RobotMemory, obj: SampledObject, tables: Tables) -> I
     return (c.designator for c in memory.complete(obj.test_designator(tables), *DISPLACE, OBJECT_PARAMETER))
 
 
-def same_location(a: Optional[Designator | str], b: Optional[Designator | str]) -> bool:
+def same_location(a: Designator | str | None, b: Designator | str | None) -> bool:
     """Whether two ``AT`` values describe the same location (property order aside)."""
     if not isinstance(a, Designator) or not isinstance(b, Designator):
         return False
@@ -106,30 +106,39 @@ def tries_until(candidates: Iterable[Designator], location: Designator) -> tuple
 
 def mln_completion(memory: RobotMemory) -> Strategy:
     """The MLN completion test: displace with each completion until one succeeds."""
-    def strategy(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+
+    def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
         assert plans is not None, "the MLN completion test runs plans"
         return try_in_turn(plans, mln_candidates(memory, obj, tables))
+
     return strategy
 
 
 def theoretical(memory: RobotMemory) -> Strategy:
     """The theoretical test: inferences only, compared with the training designator."""
-    def strategy(plans: Optional[Plans], obj: SampledObject, tables: Tables) -> dict[str, Any]:
+
+    def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
         training = obj.training_designator(tables)
         location = training.get("AT")
         assert isinstance(location, Designator)
-        estimate = memory.success_probability(
-            *DISPLACE, {OBJECT_PARAMETER: training, "?LOC": target_designator()})
+        estimate = memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: training, "?LOC": target_designator()})
         expected = memory.expected_objects(location, *PERCEIVE)
         rank = expected.rank(tables.object_type(obj.type).symbol)
         mln_success, mln_tries = tries_until(mln_candidates(memory, obj, tables), location)
         naive_success, naive_tries = tries_until(naive_candidates(obj, tables), location)
-        return {"designator": to_cram(training),
-                "estimated_success": estimate.success, "experience": int(estimate.experience),
-                "type_rank": rank if rank is not None else "", "types_expected": len(expected.ranking),
-                "best_type": expected.best or "",
-                "mln_success": int(mln_success), "mln_tries": mln_tries,
-                "naive_success": int(naive_success), "naive_tries": naive_tries}
+        return {
+            "designator": to_cram(training),
+            "estimated_success": estimate.success,
+            "experience": int(estimate.experience),
+            "type_rank": rank if rank is not None else "",
+            "types_expected": len(expected.ranking),
+            "best_type": expected.best or "",
+            "mln_success": int(mln_success),
+            "mln_tries": mln_tries,
+            "naive_success": int(naive_success),
+            "naive_tries": naive_tries,
+        }
+
     return strategy
 
 

@@ -6,6 +6,7 @@ range of positions objects are spawned in (section 7.1.1).  Both are plain
 data here so that an experiment can use other tables (``Tables`` is what the
 sampler and the protocol take); :data:`THESIS_TABLES` holds the thesis's.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 class ObjectType:
     """One row of table 7.1: an object type and its possible location types."""
 
-    name: str                      #: lower case as in the thesis, e.g. ``pancake-maker``
+    name: str  #: lower case as in the thesis, e.g. ``pancake-maker``
     location_types: tuple[str, ...]
 
     @property
@@ -28,12 +29,12 @@ class ObjectType:
 class Location:
     """One row of table 7.2: a storage location and its spawn range (metres, map frame)."""
 
-    preposition: str               #: ``in`` or ``on``; the location designator's key
-    type: str                      #: e.g. ``Drawer``, ``CounterTop``
-    name: str                      #: e.g. ``drawer_island_left_upper``
+    preposition: str  #: ``in`` or ``on``; the location designator's key
+    type: str  #: e.g. ``Drawer``, ``CounterTop``
+    name: str  #: e.g. ``drawer_island_left_upper``
     x: tuple[float, float]
     y: tuple[float, float]
-    z: float                       #: height of the supporting surface
+    z: float  #: height of the supporting surface
 
     @property
     def key(self) -> str:

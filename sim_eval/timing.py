@@ -12,29 +12,35 @@ completion on a freshly opened memory includes loading the MLN
 
     python -m sim_eval.timing MEMORY_DIR METHOD DESIGNATOR   # one measurement, prints JSON
 """
+
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from tqdm import tqdm
 
 from sim_eval.csv_files import read_csv, write_csv
 from sim_eval.protocol import MEMORY
-from sim_eval.strategies import DISPLACE, OBJECT_PARAMETER
 from sim_eval.sampling import load_kitchens
+from sim_eval.strategies import DISPLACE, OBJECT_PARAMETER
 
 TABLE = "table74.csv"
 PERFORM_MEMORY = "memory-perform"
 METHODS = ("FastExact", "EnumerationAsk")
 #: Table 7.4 and section 7.1.3: formulas and seconds without / with GOAL-PERFORM.
 THESIS_FORMULAS = {False: 547, True: 5169}
-THESIS_SECONDS = {(False, "FastExact"): 3, (False, "EnumerationAsk"): 8,
-                  (True, "FastExact"): 128, (True, "EnumerationAsk"): 256}
+THESIS_SECONDS = {
+    (False, "FastExact"): 3,
+    (False, "EnumerationAsk"): 8,
+    (True, "FastExact"): 128,
+    (True, "EnumerationAsk"): 256,
+}
 
 
 def learn_perform_memory(out: Path) -> Path:
@@ -42,8 +48,7 @@ def learn_perform_memory(out: Path) -> Path:
     (episodes learned already are recognised, so this can be redone)."""
     from memory_builder import learn
 
-    learn(sorted(p for p in (out / "training").iterdir() if p.is_dir()), out / PERFORM_MEMORY,
-          keep_goal_perform=True)
+    learn(sorted(p for p in (out / "training").iterdir() if p.is_dir()), out / PERFORM_MEMORY, keep_goal_perform=True)
     return out / PERFORM_MEMORY
 
 
@@ -75,10 +80,17 @@ def table_7_4(out: Path, timeout: float, progress: bool = False) -> list[dict[st
     rows = []
     for perform, method in tqdm(runs, desc="table 7.4", unit="completion", disable=not progress):
         directory = memories[perform]
-        rows.append({"goal_perform": int(perform), "formulas": Memory.open(directory).formula_count,
-                     "method": method, **measure(directory, method, designator, timeout),
-                     "thesis_formulas": THESIS_FORMULAS[perform],
-                     "thesis_seconds": THESIS_SECONDS[(perform, method)], "designator": designator})
+        rows.append(
+            {
+                "goal_perform": int(perform),
+                "formulas": Memory.open(directory).formula_count,
+                "method": method,
+                **measure(directory, method, designator, timeout),
+                "thesis_formulas": THESIS_FORMULAS[perform],
+                "thesis_seconds": THESIS_SECONDS[(perform, method)],
+                "designator": designator,
+            }
+        )
     write_csv(out / TABLE, rows)
     return rows
 
@@ -95,8 +107,15 @@ def main(argv: Sequence[str]) -> int:
     first = time.perf_counter()
     next(memory.complete(designator, *DISPLACE, OBJECT_PARAMETER))
     second = time.perf_counter()
-    print(json.dumps({"first_seconds": round(first - start, 3), "seconds": round(second - first, 3),
-                      "completion": to_cram(completion.designator)}))
+    print(
+        json.dumps(
+            {
+                "first_seconds": round(first - start, 3),
+                "seconds": round(second - first, 3),
+                "completion": to_cram(completion.designator),
+            }
+        )
+    )
     return 0
 
 

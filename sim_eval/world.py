@@ -18,14 +18,15 @@ far from the dishwasher, whose rack lies under the counter top; the fridge's
 shelf and the oven's ceiling hang over the back of their drawers; the island
 drawers keep the base away from the nearby part of the island counter top.
 """
+
 from __future__ import annotations
 
 import math
 import os
 import sys
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Iterator, Sequence
 
 import pybullet
 import pybullet_data
@@ -128,7 +129,8 @@ SITES: dict[str, Site] = {
 
 #: Where objects are put down on the pancake table, in the order they are tried.
 PLACE_SLOTS: tuple[tuple[float, float], ...] = tuple(
-    (x, y) for y in (-1.55, -1.80) for x in (-0.25, 0.00, 0.25, 0.50, -0.10, 0.15, 0.40))
+    (x, y) for y in (-1.55, -1.80) for x in (-0.25, 0.00, 0.25, 0.50, -0.10, 0.15, 0.40)
+)
 TABLE_HEIGHT = 0.75
 
 #: Simple shapes for the objects of table 7.1: ("box", half extents),
@@ -208,8 +210,7 @@ class KitchenWorld:
         half = [(hi - lo) / 2 for lo, hi in (box.x, box.y, box.z)]
         centre = [(lo + hi) / 2 for lo, hi in (box.x, box.y, box.z)]
         shape = self.client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        visual = self.client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
-                                               rgbaColor=[0.8, 0.75, 0.65, 1])
+        visual = self.client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.8, 0.75, 0.65, 1])
         return self.client.createMultiBody(0, shape, visual, centre)
 
     def spawn(self, objects: Sequence[SampledObject]) -> list[SimObject]:
@@ -232,14 +233,14 @@ class KitchenWorld:
                 kw = {"radius": shape[1], "height": shape[2]}
             else:
                 kw = {"radius": shape[1]}
-            geom = {"box": pybullet.GEOM_BOX, "cylinder": pybullet.GEOM_CYLINDER,
-                    "sphere": pybullet.GEOM_SPHERE}[shape[0]]
+            geom = {"box": pybullet.GEOM_BOX, "cylinder": pybullet.GEOM_CYLINDER, "sphere": pybullet.GEOM_SPHERE}[
+                shape[0]
+            ]
             collision = self.client.createCollisionShape(geom, **kw)
             if shape[0] == "cylinder":
                 kw["length"] = kw.pop("height")
             visual = self.client.createVisualShape(geom, rgbaColor=[0.2, 0.4, 0.8, 1], **kw)
-            body = self.client.createMultiBody(0, collision, visual, [x, y, z + height / 2],
-                                               sampled.orientation)
+            body = self.client.createMultiBody(0, collision, visual, [x, y, z + height / 2], sampled.orientation)
         return SimObject(sampled, body, (x, y, z), sampled.location, height)
 
     def move_object(self, obj: SimObject, position: tuple[float, float, float], location: str) -> None:

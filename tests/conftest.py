@@ -1,4 +1,5 @@
 """Shared fixtures.  Importing pracmln_fastexact applies the compat layer."""
+
 import random
 
 import pytest

@@ -1,4 +1,5 @@
 """The ``robot-memory`` console script (issue: foundation)."""
+
 from __future__ import annotations
 
 import subprocess

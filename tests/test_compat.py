@@ -4,6 +4,7 @@ Every registered inference method answers P(Likes(Marc,Pizza) | CSS(Marc)) on
 thesis listing 2.5 with human={Marc,Svenja}, meal={Pizza}; the reference is
 computed here by enumerating the 16 worlds of table 2.1 (equation 2.5).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -11,12 +12,11 @@ import math
 import random
 
 import pytest
-
 from pracmln import MLN, Database, MLNQuery
 from pracmln.mln.database import parse_db
 from pracmln.mln.errors import MLNParsingError
-from pracmln_fastexact import compat
-from pracmln_fastexact import example_path
+
+from pracmln_fastexact import compat, example_path
 
 W_CS_LIKES, W_CS_NOT, W_NOT_LIKES, W_NOT_NOT = 6.197, 4.0, 9.794, 9.794
 
@@ -24,9 +24,8 @@ W_CS_LIKES, W_CS_NOT, W_NOT_LIKES, W_NOT_NOT = 6.197, 4.0, 9.794, 9.794
 def world_logweight(cs: dict, likes: dict) -> float:
     total = 0.0
     for person in ("Marc", "Svenja"):
-        c, l = cs[person], likes[person]
-        total += {(1, 1): W_CS_LIKES, (1, 0): W_CS_NOT,
-                  (0, 1): W_NOT_LIKES, (0, 0): W_NOT_NOT}[(c, l)]
+        c, liked = cs[person], likes[person]
+        total += {(1, 1): W_CS_LIKES, (1, 0): W_CS_NOT, (0, 1): W_NOT_LIKES, (0, 0): W_NOT_NOT}[(c, liked)]
     return total
 
 
@@ -57,8 +56,9 @@ def pizza():
 def run(pizza, method, queries="Likes", **params):
     mln, db = pizza
     random.seed(0)
-    return MLNQuery(mln=mln, db=db, method=method, queries=queries,
-                    multicore=False, verbose=False, **params).run().results
+    return (
+        MLNQuery(mln=mln, db=db, method=method, queries=queries, multicore=False, verbose=False, **params).run().results
+    )
 
 
 def test_hand_value_matches_thesis():
@@ -70,17 +70,18 @@ def test_every_item_of_the_audit_table_is_applied():
 
 
 def test_enumeration_ask_is_exact(pizza):
-    assert run(pizza, "EnumerationAsk")["Likes(Marc,Pizza)"] == pytest.approx(
-        hand_probability(), abs=1e-6)
+    assert run(pizza, "EnumerationAsk")["Likes(Marc,Pizza)"] == pytest.approx(hand_probability(), abs=1e-6)
 
 
-@pytest.mark.parametrize("method,params", [
-    ("MCSAT", {"maxsteps": 5000, "rndseed": 0}),
-    ("GibbsSampler", {"maxsteps": 5000}),
-])
+@pytest.mark.parametrize(
+    "method,params",
+    [
+        ("MCSAT", {"maxsteps": 5000, "rndseed": 0}),
+        ("GibbsSampler", {"maxsteps": 5000}),
+    ],
+)
 def test_sampling_methods_are_close(pizza, method, params):
-    assert run(pizza, method, **params)["Likes(Marc,Pizza)"] == pytest.approx(
-        hand_probability(), abs=0.05)
+    assert run(pizza, method, **params)["Likes(Marc,Pizza)"] == pytest.approx(hand_probability(), abs=0.05)
 
 
 def test_gibbs_keeps_evidence_fixed(pizza):
@@ -97,7 +98,7 @@ def test_map_methods_return_a_most_probable_world(pizza, method):
     cs = {p: int(results[f"ComputerScienceStudent({p})"]) for p in ("Marc", "Svenja")}
     likes = {p: int(results[f"Likes({p},Pizza)"]) for p in ("Marc", "Svenja")}
     assert cs["Marc"] == 1  # evidence
-    best = max(world_logweight(c, l) for c, l in all_worlds() if c["Marc"])
+    best = max(world_logweight(c, liked) for c, liked in all_worlds() if c["Marc"])
     assert world_logweight(cs, likes) == pytest.approx(best)
 
 
@@ -116,8 +117,11 @@ def test_mcsat_survives_constant_cnf_formulas():
     mln << "1.5 a(x)"
     db = parse_db(mln, "dom = {X, Y}\nb(X)\n")[0]
     random.seed(1)
-    results = MLNQuery(mln=mln, db=db, method="MCSAT", queries="a", maxsteps=3000,
-                       multicore=False, verbose=False).run().results
+    results = (
+        MLNQuery(mln=mln, db=db, method="MCSAT", queries="a", maxsteps=3000, multicore=False, verbose=False)
+        .run()
+        .results
+    )
     # worlds of (a(Y), b(Y)): 11 and 10 weigh e^2.5, 01 weighs e^1, 00 weighs 1
     expected = 2 * math.exp(2.5) / (2 * math.exp(2.5) + math.exp(1.0) + 1.0)
     assert results["a(Y)"] == pytest.approx(expected, abs=0.05)
@@ -133,8 +137,8 @@ def test_db_parse_errors_are_readable():
 
 def test_gui_config_dump_creates_its_folder(tmp_path):
     """C2 and C6: PRACMLNConfig reads back and dumps into a missing folder."""
-    from pracmln.utils.project import PRACMLNConfig
     from pracmln.mlnquery import DEFAULT_CONFIG
+    from pracmln.utils.project import PRACMLNConfig
 
     conf = PRACMLNConfig(DEFAULT_CONFIG)
     conf["prev_query_path"] = str(tmp_path)
@@ -180,6 +184,5 @@ def test_learner_recovers_weight(method):
     mln << "a(dom)"
     mln << "0 a(x)"
     db = parse_db(mln, "dom = {X1, X2, X3}\na(X1)\na(X2)\n!a(X3)\n")[0]
-    learned = MLNLearn(mln=mln, db=[db], method=method, multicore=False,
-                       verbose=False).run()
+    learned = MLNLearn(mln=mln, db=[db], method=method, multicore=False, verbose=False).run()
     assert learned.formulas[0].weight == pytest.approx(math.log(2), abs=1e-3)

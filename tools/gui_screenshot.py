@@ -11,6 +11,7 @@ presses Start and saves the window as a palette PNG.  Nothing outside a
 temporary folder and the output file is written (pracmln's settings and the
 GUI's project copy go to temporary XDG folders).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,7 +35,7 @@ def main(argv=None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="gui-screenshot-") as tmp:
         tmp = Path(tmp)
-        os.environ["XDG_DATA_HOME"] = str(tmp / "xdg-data")   # pracmln's GUI settings
+        os.environ["XDG_DATA_HOME"] = str(tmp / "xdg-data")  # pracmln's GUI settings
         os.environ["XDG_CACHE_HOME"] = str(tmp / "xdg-cache")  # the GUI's project copy
 
         from gui_support import XvfbError, choose, find_button, learn_memory, pump, screenshot, xvfb

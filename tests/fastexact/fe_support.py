@@ -1,15 +1,16 @@
 """Small helpers shared by the FastExact tests: build MLNs/DBs from text, run
 the methods, compare results."""
+
 from __future__ import annotations
 
 import math
 import warnings
 
 import numpy as np
-
-import pracmln_fastexact  # noqa: F401  (compat layer first)
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
+
+import pracmln_fastexact  # noqa: F401  (compat layer first)
 
 TOL = 1e-9
 
@@ -31,8 +32,7 @@ def query(mln, db, queries, method='FastExact', **params):
     """``MLNQuery(...).run()``, the inference object (``.results``, ``.stats``)."""
     with warnings.catch_warnings(), np.errstate(all='ignore'):
         warnings.simplefilter('ignore', RuntimeWarning)
-        return MLNQuery(mln=mln, db=db, method=method, queries=queries,
-                        multicore=False, verbose=False, **params).run()
+        return MLNQuery(mln=mln, db=db, method=method, queries=queries, multicore=False, verbose=False, **params).run()
 
 
 def enumeration_ask(mln, db, queries, **params) -> dict:

@@ -23,6 +23,7 @@ Each ground formula is evaluated by pracmln's own truth function (``gf(world)``)
 once per distinct assignment of its ground atoms; the result is spread over the
 worlds with numpy.  Only for small MRFs (a few hundred thousand worlds at most).
 """
+
 from __future__ import annotations
 
 import math
@@ -30,11 +31,11 @@ from dataclasses import dataclass, field
 from itertools import islice
 
 import numpy as np
-
-import pracmln_fastexact  # noqa: F401  (compat layer first)
 from pracmln.mln.constants import HARD
 from pracmln.mln.inference.infer import Inference
 from pracmln.mln.util import parse_queries
+
+import pracmln_fastexact  # noqa: F401  (compat layer first)
 
 CHUNK = 1 << 15
 MAX_WORLDS = 1 << 22
@@ -46,10 +47,10 @@ class OracleUnsatisfiable(Exception):
 
 @dataclass
 class OracleResult:
-    probs: dict                   # str(ground query) -> probability
-    logprobs: dict                # str(ground query) -> ln probability (-inf if 0)
-    log_partition: float          # ln Z given the evidence (all groundings)
-    worlds: int                   # worlds enumerated (before hard formulas)
+    probs: dict  # str(ground query) -> probability
+    logprobs: dict  # str(ground query) -> ln probability (-inf if 0)
+    log_partition: float  # ln Z given the evidence (all groundings)
+    worlds: int  # worlds enumerated (before hard formulas)
     ground_formulas: int = 0
     queries: list = field(default_factory=list)
     # ln(worlds) + the sum of all positive soft ground-formula weights: an upper
@@ -97,7 +98,7 @@ def oracle_mrf(mrf, queries, **params) -> OracleResult:
     """
     if isinstance(queries, str):
         queries = parse_queries(mrf.mln, queries)
-    base = Inference(mrf, queries, **params)   # query expansion + evidence completion only
+    base = Inference(mrf, queries, **params)  # query expansion + evidence completion only
     for variable in mrf.variables:
         variable.consistent(mrf.evidence, strict=False)
     groundings = []
@@ -128,7 +129,7 @@ def oracle_mrf(mrf, queries, **params) -> OracleResult:
         for gf, w in groundings:
             t = _truth_vector(gf, block, template)
             if w == HARD:
-                allowed &= (t == 1.0)
+                allowed &= t == 1.0
             else:
                 logw += float(w) * t
         logw = np.where(allowed, logw, -math.inf)

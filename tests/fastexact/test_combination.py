@@ -1,13 +1,14 @@
 """Thesis section 5.1 on its own example: listing 5.3 with the evidence of
 listing 5.4 (tables 5.1, 5.3 and 5.4, equation 5.3)."""
+
 from __future__ import annotations
 
 import math
 
 import pytest
-
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
+
 from pracmln_fastexact import combination
 from pracmln_fastexact.inference import GroundProblem
 
@@ -15,8 +16,14 @@ from pracmln_fastexact.inference import GroundProblem
 @pytest.fixture(scope="module")
 def listing_5_3():
     mln = MLN(grammar="PRACGrammar")
-    for line in ["foo(x)", "bar(y)", "baz(y,z)",
-                 "40.0 foo(?v) ^ bar(?w)", "40.0 !foo(?v)", "40.0 baz(?v, ?w) ^ bar(?v)"]:
+    for line in [
+        "foo(x)",
+        "bar(y)",
+        "baz(y,z)",
+        "40.0 foo(?v) ^ bar(?w)",
+        "40.0 !foo(?v)",
+        "40.0 baz(?v, ?w) ^ bar(?v)",
+    ]:
         mln << line
     db = parse_db(mln, "x = {a, b}\ny = {0}\nz = {alpha}\nfoo(a)\n")[0]
     return mln, db
@@ -49,13 +56,23 @@ def test_table_5_4_world_counts(listing_5_3):
             generated[name] = generated.get(name, 0) + exact[combo]
     # table 5.3 ("maximum number of worlds") and table 5.4 ("generated worlds")
     assert maximum == {
-        "!foo(b)": 4, "bar(0)": 4, "bar(0) ^ foo(b)": 2, "bar(0) ^ baz(0,alpha)": 2,
-        "bar(0) ^ !foo(b)": 2, "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
-        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1}
+        "!foo(b)": 4,
+        "bar(0)": 4,
+        "bar(0) ^ foo(b)": 2,
+        "bar(0) ^ baz(0,alpha)": 2,
+        "bar(0) ^ !foo(b)": 2,
+        "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
+        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1,
+    }
     assert generated == {
-        "!foo(b)": 2, "bar(0)": 0, "bar(0) ^ foo(b)": 1, "bar(0) ^ baz(0,alpha)": 0,
-        "bar(0) ^ !foo(b)": 1, "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
-        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1}
+        "!foo(b)": 2,
+        "bar(0)": 0,
+        "bar(0) ^ foo(b)": 1,
+        "bar(0) ^ baz(0,alpha)": 0,
+        "bar(0) ^ !foo(b)": 1,
+        "bar(0) ^ baz(0,alpha) ^ foo(b)": 1,
+        "bar(0) ^ baz(0,alpha) ^ !foo(b)": 1,
+    }
     assert sum(generated.values()) == 6
     # |X_f| = 2^3 - 6 worlds satisfy no formula
     assert exact[()] == 2
@@ -68,8 +85,7 @@ def test_denominator_from_table_5_1(listing_5_3):
     mln, db = listing_5_3
     rows = [(1, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 1), (0, 0, 0), (0, 0, 0), (0, 2, 0), (0, 2, 1)]
     expected = math.log(math.fsum(math.exp(40.0 * sum(r)) for r in rows))
-    result = MLNQuery(mln=mln, db=db, method="FastExact", queries="foo", multicore=False,
-                      route="combinations").run()
+    result = MLNQuery(mln=mln, db=db, method="FastExact", queries="foo", multicore=False, route="combinations").run()
     assert result.stats["log_partition"] == pytest.approx(expected, abs=1e-9)
     # P(foo(b)) from table 5.1: worlds 5-8 against all eight
     num = math.fsum(math.exp(40.0 * sum(r)) for r in rows[4:])
@@ -100,4 +116,3 @@ def test_pairwise_compatible_but_jointly_inconsistent():
     exact = combination.world_table(space, formulas, [0])
     # each world (value) makes exactly two of the three formulas true
     assert exact == {(): 0, (0,): 0, (1,): 0, (2,): 0, (0, 1): 1, (0, 2): 1, (1, 2): 1}
-

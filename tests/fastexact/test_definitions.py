@@ -1,13 +1,14 @@
 """Hard definitions ``a <=> phi`` are eliminated before counting (definitions.py)."""
+
 from __future__ import annotations
 
-import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
 import pytest
-from pracmln.logic.common import Logic
-
-from pracmln_fastexact import definitions
 from fe_support import TOL, assert_same, make_db, make_mln, query
 from oracle import oracle
+from pracmln.logic.common import Logic
+
+import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
+from pracmln_fastexact import definitions
 
 # meals in small: usesAny(p,u) aggregates usesFor(p,u,g) over the foods g
 MEALS = """
@@ -49,30 +50,32 @@ def test_aggregate_definitions_are_eliminated(route):
 
 
 def test_evidence_on_the_defined_atom_keeps_the_definition():
-    inf = _run(MEALS, DOMAINS + 'usesAny("Anna", "Cup")\n!usesAny("Bert", "Plate")\n',
-               'usesAny,usesFor,consumes')
-    assert inf.stats['definitions'] == 2, inf.stats     # the two atoms without evidence
+    inf = _run(MEALS, DOMAINS + 'usesAny("Anna", "Cup")\n!usesAny("Bert", "Plate")\n', 'usesAny,usesFor,consumes')
+    assert inf.stats['definitions'] == 2, inf.stats  # the two atoms without evidence
 
 
 def test_defined_atom_in_a_soft_formula_is_not_eliminated():
     inf = _run(MEALS + '0.4 usesAny(?p, "Cup")\n', DOMAINS, 'usesAny,consumes')
-    assert inf.stats['definitions'] == 2, inf.stats     # only the Plate atoms
+    assert inf.stats['definitions'] == 2, inf.stats  # only the Plate atoms
 
 
 def test_defined_atom_in_two_hard_formulas_is_not_eliminated():
     text = MEALS + 'usesAny(?p, "Plate") => consumes(?p, "Bread").\n'
     inf = _run(text, DOMAINS, 'usesAny,consumes')
-    assert inf.stats['definitions'] == 2, inf.stats     # only the Cup atoms
+    assert inf.stats['definitions'] == 2, inf.stats  # only the Cup atoms
 
 
-@pytest.mark.parametrize('formula, defined', [
-    ('a(?x) <=> (b(?x) v c(?x)).', 2),
-    ('(b(?x) ^ !c(?x)) <=> a(?x).', 2),
-    ('!a(?x) <=> (b(?x) v c(?x)).', 2),
-    ('a(?x) <=> (a(?x) v b(?x)).', 0),    # a is in its own definition: not one
-    ('a(?x) <=> b(?x).', 2),              # both sides are atoms: one of them goes
-    ('a(?x) <=> b(?y).', 0),              # each a(x) defined twice (y has two values)
-])
+@pytest.mark.parametrize(
+    'formula, defined',
+    [
+        ('a(?x) <=> (b(?x) v c(?x)).', 2),
+        ('(b(?x) ^ !c(?x)) <=> a(?x).', 2),
+        ('!a(?x) <=> (b(?x) v c(?x)).', 2),
+        ('a(?x) <=> (a(?x) v b(?x)).', 0),  # a is in its own definition: not one
+        ('a(?x) <=> b(?x).', 2),  # both sides are atoms: one of them goes
+        ('a(?x) <=> b(?y).', 0),  # each a(x) defined twice (y has two values)
+    ],
+)
 def test_shapes_of_definitions(formula, defined):
     text = 'a(d)\nb(d)\nc(d)\n0.8 b(?x) ^ c(?x)\n-0.3 c(?x)\n' + formula + '\n'
     inf = _run(text, 'd = {"k", "l"}\n', 'a,b,c')
@@ -83,7 +86,7 @@ def test_split_definition_negates_phi_for_a_negated_atom():
     mln = make_mln('a(d)\nb(d)\nc(d)\n!a(?x) <=> (b(?x) v c(?x)).\n')
     db = make_db(mln, 'd = {"k"}\n')
     mrf = mln.materialize(db).ground(db)
-    gf, = mrf.mln.formulas[0].itergroundings(mrf, simplify=False)
+    (gf,) = mrf.mln.formulas[0].itergroundings(mrf, simplify=False)
     atom, phi = definitions.split_definition(gf, mrf.evidence)
     assert atom == mrf.gndatom('a("k")').idx
     assert isinstance(phi, Logic.Negation) and str(phi.children[0]) == 'b("k") v c("k")'

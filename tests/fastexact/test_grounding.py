@@ -1,12 +1,13 @@
 """The improved conjunction grounder (thesis section 5.1.1, table 5.2) and the
 grounder for negated existential quantifiers (section 4.5)."""
+
 from __future__ import annotations
 
 import pytest
-
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
 from pracmln.mln.grounding.default import DefaultGroundingFactory
+
 from pracmln_fastexact import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
 from pracmln_fastexact.grounding import _Pattern
 
@@ -44,11 +45,17 @@ def test_candidate_atoms_of_table_5_2():
         return sorted(str(mrf.gndatom(idx)) for idx, _ in grounder.candidates(pattern, {}))
 
     assert possible("designatorHash", 2) == [
-        'designatorHash(D1,"4e7")', 'designatorHash(D2,"4e7")',
-        'designatorHash(D2,"a3f")', 'designatorHash(D3,"a3f")']
+        'designatorHash(D1,"4e7")',
+        'designatorHash(D2,"4e7")',
+        'designatorHash(D2,"a3f")',
+        'designatorHash(D3,"a3f")',
+    ]
     assert possible("designatorProperty", 3) == [
-        'designatorProperty(D1,"TYPE","APPLE")', 'designatorProperty(D1,"TYPE","MUG")',
-        'designatorProperty(D2,"TYPE","MUG")', 'designatorProperty(D3,"TYPE","APPLE")']
+        'designatorProperty(D1,"TYPE","APPLE")',
+        'designatorProperty(D1,"TYPE","MUG")',
+        'designatorProperty(D2,"TYPE","MUG")',
+        'designatorProperty(D3,"TYPE","APPLE")',
+    ]
     assert possible("success", 1) == ["success(T)"]
 
 
@@ -59,7 +66,8 @@ def test_variable_values_are_intersected():
     grounder = ConjunctionGrounder(mrf)
     groundings = list(grounder.groundings(mrf.formulas[0]))
     assert [sorted((str(mrf.gndatom(a)), p) for a, p in g) for g in groundings] == [
-        [('designatorHash(D2,"a3f")', True), ("success(T)", True)]]
+        [('designatorHash(D2,"a3f")', True), ("success(T)", True)]
+    ]
 
 
 def test_grounding_factory_matches_pracmln_on_true_groundings():
@@ -102,8 +110,7 @@ def test_soft_disjunction_is_rejected_with_its_name():
 def test_negated_existential_over_an_unbound_variable_grounds_per_value():
     """``!(EXIST ?k (q(?d,?k)))`` with ?d in no other literal is one ground
     formula per value of ?d (implicit universal quantification), not one."""
-    lines = ["q(designator, key)", "p(designator)",
-             '2.0 !(EXIST ?k (q(?d, ?k)))', '0.5 p(?d)']
+    lines = ["q(designator, key)", "p(designator)", '2.0 !(EXIST ?k (q(?d, ?k)))', '0.5 p(?d)']
     evidence = 'designator = {D1, D2}\nkey = {"K"}\n'
     mln, db, _ = make(lines, evidence)
     fast = MLNQuery(mln=mln, db=db, method="FastExact", queries="q", multicore=False).run()

@@ -1,4 +1,5 @@
 """pracmln_fastexact.logspace: the log-space sum, both implementations."""
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,7 @@ def test_log_sum_both_implementations(size):
     values = rng.uniform(690, 810, size)
     if size > 2:
         values[1] = -np.inf
-    expected = (math.log(math.fsum(math.exp(v - 800) for v in values if v > -np.inf)) + 800
-                if size else -math.inf)
+    expected = math.log(math.fsum(math.exp(v - 800) for v in values if v > -np.inf)) + 800 if size else -math.inf
     got = logspace.log_sum(values)
     assert got == expected or abs(got - expected) <= 1e-12 * abs(expected)
     assert logspace.log_sum([-np.inf] * size) == -math.inf

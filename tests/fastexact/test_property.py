@@ -13,23 +13,24 @@ Reference: :mod:`oracle` (equation 2.5 in log space over ``mrf.worlds()``),
 and pracmln's EnumerationAsk where its linear-space sums cannot overflow.
 Evidence that contradicts a hard formula must make every method raise.
 """
+
 from __future__ import annotations
 
 import math
 import re
 from dataclasses import dataclass
 
-import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
-
+from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from oracle import OracleUnsatisfiable, oracle
 from pracmln.mln.errors import SatisfiabilityException
 
-from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
-from oracle import OracleUnsatisfiable, oracle
+import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
 
-MAX_WORLDS = 1 << 13          # keeps the oracle and EnumerationAsk fast
-MAX_ENUM_WORK = 150_000       # worlds x ground formulas for an EnumerationAsk run
+MAX_WORLDS = 1 << 13  # keeps the oracle and EnumerationAsk fast
+MAX_ENUM_WORK = 150_000  # worlds x ground formulas for an EnumerationAsk run
 
 
 @dataclass
@@ -45,7 +46,8 @@ class Case:
 weights = st.one_of(
     st.floats(-5, 5, allow_nan=False).map(lambda w: round(w, 4)),
     st.floats(700, 800, allow_nan=False).map(lambda w: round(w, 4)),
-    st.sampled_from([-5.0, 0.0, 1.0, 800.0]))
+    st.sampled_from([-5.0, 0.0, 1.0, 800.0]),
+)
 
 
 SOFT_CONNECTIVES = ('%s v %s', '%s => %s', '!(%s ^ %s)', '%s <=> %s')
@@ -60,7 +62,7 @@ def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Cas
     biimplication (see :func:`definition_formula`) and always queried."""
     ndoms = draw(st.integers(1, 2))
     doms = {'d%d' % i: ['"c%d%d"' % (i, j) for j in range(draw(st.integers(1, 3)))] for i in range(ndoms)}
-    preds = []                # (name, argdoms, kind, functional position)
+    preds = []  # (name, argdoms, kind, functional position)
     for i in range(draw(st.integers(1, 4))):
         argdoms = [draw(st.sampled_from(sorted(doms))) for _ in range(draw(st.integers(1, 2)))]
         kind = draw(st.sampled_from(['plain', 'functional', 'soft']))
@@ -80,12 +82,17 @@ def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Cas
 
     formulas, used = [], set()
     for _ in range(draw(st.integers(1, 4))):
-        pool = draw(st.integers(1, 2))          # variables per domain: 1 forces sharing
+        pool = draw(st.integers(1, 2))  # variables per domain: 1 forces sharing
         lits = [literal(pool) for _ in range(draw(st.integers(1, 3)))]
         hard = draw(st.integers(0, 9)) == 0
         disjunction = hard and len(lits) > 1 and draw(st.booleans())
-        connective = (soft_connectives and not hard and len(lits) > 1 and draw(st.booleans())
-                      and draw(st.sampled_from(SOFT_CONNECTIVES)))
+        connective = (
+            soft_connectives
+            and not hard
+            and len(lits) > 1
+            and draw(st.booleans())
+            and draw(st.sampled_from(SOFT_CONNECTIVES))
+        )
         if disjunction or connective:
             lits = lits[:2]
         used.update(n for n, _ in lits)
@@ -132,7 +139,7 @@ def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Cas
     for kind, atoms, name, key in blocks:
         choice = draw(st.integers(0, 3))
         if name == 'dfn' and draw(st.integers(0, 3)):
-            choice = 2      # mostly leave the defined atoms open
+            choice = 2  # mostly leave the defined atoms open
         if kind == 'plain':
             atom = plain_atom(name, key)
             if choice == 0:
@@ -142,11 +149,11 @@ def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Cas
             remaining.append(1 if choice < 2 else 2)
             continue
         n = len(atoms)
-        if choice == 0:                                  # one atom true
+        if choice == 0:  # one atom true
             evidence.append(draw(st.sampled_from(atoms)))
             remaining.append(1)
-        elif choice == 1:                                # some atoms false
-            limit = n if kind == 'soft' else n - 1       # a functional block keeps one value
+        elif choice == 1:  # some atoms false
+            limit = n if kind == 'soft' else n - 1  # a functional block keeps one value
             false = draw(st.lists(st.sampled_from(atoms), unique=True, max_size=limit))
             evidence.extend('!' + a for a in false)
             remaining.append(n - len(false) + (1 if kind == 'soft' else 0))
@@ -181,8 +188,10 @@ def cases(draw, soft_connectives: bool = False, definition: bool = False) -> Cas
 
     decls = []
     for name, argdoms, kind, pos in preds:
-        args = [d + ('!' if k == pos and kind == 'functional' else '?' if k == pos and kind == 'soft' else '')
-                for k, d in enumerate(argdoms)]
+        args = [
+            d + ('!' if k == pos and kind == 'functional' else '?' if k == pos and kind == 'soft' else '')
+            for k, d in enumerate(argdoms)
+        ]
         decls.append('%s(%s)' % (name, ','.join(args)))
     mln_text = '\n'.join(decls + formulas) + '\n'
     db_text = '\n'.join(['%s = {%s}' % (d, ', '.join(cs)) for d, cs in doms.items()] + evidence) + '\n'
@@ -200,7 +209,7 @@ def definition_formulas(draw, doms, preds, literal) -> tuple[str, list[str]]:
     parts = [literal(2)[1] for _ in range(draw(st.integers(1, 3)))]
     shape = draw(st.sampled_from(['or', 'and', 'exist']))
     binary = [(name, argdoms) for name, argdoms, *_ in preds if len(argdoms) == 2]
-    if shape == 'exist' and binary:     # dfn(?x) <=> EXIST ?y (p(?x, ?y)), as in meals
+    if shape == 'exist' and binary:  # dfn(?x) <=> EXIST ?y (p(?x, ?y)), as in meals
         name, (first, second) = draw(st.sampled_from(binary))
         head_arg = var if first == dom else draw(st.sampled_from(doms[first]))
         body = 'EXIST ?%sv1 (%s(%s,?%sv1))' % (second, name, head_arg, second)
@@ -218,9 +227,13 @@ UNSAT = (OracleUnsatisfiable, SatisfiabilityException)
 
 
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(max_examples=150, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                 HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=150,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+)
 @given(case=cases())
 def test_fastexact_equals_exact_enumeration(route, case):
     """FastExact == oracle (1e-9, logs for tiny values, ln Z too) == EnumerationAsk,
@@ -273,9 +286,13 @@ def _equals_oracle(case: Case, what: str, **params):
 
 
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(max_examples=100, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                 HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=100,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+)
 @given(case=cases(soft_connectives=True))
 def test_fallback_splits_soft_formulas_exactly(route, case):
     """With fallback=True, non-conjunctive soft formulas are split into disjoint
@@ -283,16 +300,24 @@ def test_fallback_splits_soft_formulas_exactly(route, case):
     inf = _equals_oracle(case, 'FastExact (split) vs oracle', route=route, fallback=True)
     if inf is None:
         return
-    soft_connective = [line for line in case.mln_text.splitlines() if not line.endswith('.')
-                       and any(c in line for c in (' v ', ' => ', '!(', ' <=> '))
-                       and float(line.split(' ')[0]) != 0]
+    soft_connective = [
+        line
+        for line in case.mln_text.splitlines()
+        if not line.endswith('.')
+        and any(c in line for c in (' v ', ' => ', '!(', ' <=> '))
+        and float(line.split(' ')[0]) != 0
+    ]
     assert inf.stats.get('split_formulas', 0) == len(soft_connective), (inf.stats, soft_connective)
 
 
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(max_examples=200, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                 HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=200,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+)
 @given(case=cases(definition=True))
 def test_definitions_are_eliminated_exactly(route, case):
     """Hard definitions ``dfn(x) <=> phi`` (eliminated where dfn occurs nowhere
@@ -303,8 +328,20 @@ def test_definitions_are_eliminated_exactly(route, case):
 
 def test_generator_covers_the_space():
     """The strategy does produce every ingredient the property is about."""
-    seen = {k: False for k in ('functional', 'soft', 'hard', 'hard_or', 'huge', 'negated', 'evidence_false',
-                               'ground_query', 'pred_query')}
+    seen = {
+        k: False
+        for k in (
+            'functional',
+            'soft',
+            'hard',
+            'hard_or',
+            'huge',
+            'negated',
+            'evidence_false',
+            'ground_query',
+            'pred_query',
+        )
+    }
 
     @settings(max_examples=150, deadline=None, derandomize=True, database=None)
     @given(case=cases())
@@ -312,13 +349,17 @@ def test_generator_covers_the_space():
         m, d = case.mln_text, case.db_text
         seen['functional'] |= '!)' in m or '!,' in m
         seen['soft'] |= '?)' in m or '?,' in m
-        seen['hard'] |= any(l.endswith('.') for l in m.splitlines())
-        seen['hard_or'] |= any(l.endswith('.') and ' v ' in l for l in m.splitlines())
-        seen['huge'] |= any(l.split(' ')[0].replace('.', '', 1).isdigit() and float(l.split(' ')[0]) >= 700
-                            for l in m.splitlines() if l and l[0].isdigit())
+        seen['hard'] |= any(line.endswith('.') for line in m.splitlines())
+        seen['hard_or'] |= any(line.endswith('.') and ' v ' in line for line in m.splitlines())
+        seen['huge'] |= any(
+            line.split(' ')[0].replace('.', '', 1).isdigit() and float(line.split(' ')[0]) >= 700
+            for line in m.splitlines()
+            if line and line[0].isdigit()
+        )
         seen['negated'] |= '!p' in m
         seen['evidence_false'] |= '\n!p' in '\n' + d
         seen['ground_query'] |= '(' in case.queries
         seen['pred_query'] |= any('(' not in q for q in case.queries.split(','))
+
     probe()
     assert all(seen.values()), seen

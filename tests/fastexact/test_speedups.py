@@ -1,6 +1,7 @@
 """pracmln_fastexact.materialize: the one-copy ``MLN.materialize`` gives the
 same MLN as pracmln's own, on pracmln's examples, on a final-design memory and
 on generated MLNs with and without formula templates."""
+
 from __future__ import annotations
 
 import os
@@ -9,15 +10,14 @@ import zipfile
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-
-import pracmln_fastexact  # noqa: F401  (installs the patch)
 from pracmln import MLN, Database
 from pracmln.logic.common import Logic
 from pracmln.mln.database import parse_db
 from pracmln.utils import locs
-from pracmln_fastexact import speedups as fast
-
 from test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
+
+import pracmln_fastexact  # noqa: F401  (installs the patch)
+from pracmln_fastexact import speedups as fast
 
 
 def describe(mln: MLN) -> dict:
@@ -40,10 +40,14 @@ def describe(mln: MLN) -> dict:
         domains={k: list(v) for k, v in mln.domains.items()},
         domain_decls=list(mln.domain_decls),
         formulas=[(f.idx, str(f), node(f)) for f in mln.formulas],
-        weights=list(mln.weights), fixweights=list(mln.fixweights),
-        unique_templvars=list(mln._unique_templvars), vars=dict(mln.vars),
-        probreqs=[str(p) for p in mln.probreqs], fuzzypreds=list(mln.fuzzypreds),
-        materialized=mln._materialized)
+        weights=list(mln.weights),
+        fixweights=list(mln.fixweights),
+        unique_templvars=list(mln._unique_templvars),
+        vars=dict(mln.vars),
+        probreqs=[str(p) for p in mln.probreqs],
+        fuzzypreds=list(mln.fuzzypreds),
+        materialized=mln._materialized,
+    )
 
 
 def assert_same_materialization(mln: MLN, *dbs: Database) -> MLN:
@@ -61,7 +65,7 @@ def example_projects():
         path = os.path.join(locs.examples, name, name + '.pracmln')
         if os.path.exists(path):
             with zipfile.ZipFile(path) as z:
-                conf = eval(z.read('query.conf').decode())   # pracmln reads it with eval, too
+                conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
                 dbs = sorted(m[4:] for m in z.namelist() if m.startswith('dbs/'))
             db = conf['db'] if conf['db'] in dbs else dbs[0]
             yield pytest.param(path, conf, db, id=name)
@@ -91,8 +95,8 @@ def test_final_design_memory_takes_the_fast_path(monkeypatch):
     monkeypatch.setattr(fast, 'ORIGINAL', not_called)
     got = mln.materialize(db)
     assert describe(got) == expected
-    assert describe(mln) == before            # the source MLN is untouched
-    got.weight(0, 99.0)                       # and independent of the copy
+    assert describe(mln) == before  # the source MLN is untouched
+    got.weight(0, 99.0)  # and independent of the copy
     got.formulas[0].children[0].args[0] = '?changed'
     assert describe(mln) == before
 
@@ -109,7 +113,7 @@ def test_templates_go_to_pracmln(monkeypatch):
     monkeypatch.setattr(fast, 'ORIGINAL', lambda *a: calls.append(1) or original(*a))
     got = mln.materialize(db)
     assert calls == [1]
-    assert len(got.formulas) == 3 + 2    # one variant per value of x, two for the '*'
+    assert len(got.formulas) == 3 + 2  # one variant per value of x, two for the '*'
     assert describe(got) == describe(original(mln, db))
 
 
@@ -135,17 +139,22 @@ def formulas(other_nodes: bool):
     if other_nodes:
         leaf = st.one_of(leaf, st.sampled_from(['(q(x,y) ^ !(x = y))', '(q(x,A) ^ (x = y))']))
     wrap = ['!(%s)'] + (['EXIST y (q(x,y) ^ %s)'] if other_nodes else [])
-    return st.recursive(leaf, lambda sub: st.one_of(
-        st.tuples(sub, st.sampled_from([' ^ ', ' v ', ' => ', ' <=> ']), sub).map(
-            lambda t: '(%s%s%s)' % t),
-        *[sub.map(lambda f, w=w: w % f) for w in wrap]), max_leaves=4)
+    return st.recursive(
+        leaf,
+        lambda sub: st.one_of(
+            st.tuples(sub, st.sampled_from([' ^ ', ' v ', ' => ', ' <=> ']), sub).map(lambda t: '(%s%s%s)' % t),
+            *[sub.map(lambda f, w=w: w % f) for w in wrap],
+        ),
+        max_leaves=4,
+    )
 
 
 @st.composite
 def weighted_formulas(draw):
     strategy = formulas(other_nodes=draw(st.booleans()))
-    return draw(st.lists(st.tuples(strategy, st.sampled_from(['1.5', '-0.7', 'log(2)', 'hard'])),
-                         min_size=1, max_size=4))
+    return draw(
+        st.lists(st.tuples(strategy, st.sampled_from(['1.5', '-0.7', 'log(2)', 'hard'])), min_size=1, max_size=4)
+    )
 
 
 @settings(max_examples=150, deadline=None, derandomize=True, database=None)
@@ -161,28 +170,53 @@ def test_generated_mlns(weighted, evidence):
         db = parse_db(mln, '\n'.join(evidence) + '\n')[0]
         fast.ORIGINAL(mln, db)
     except Exception:
-        assume(False)        # not a valid MLN for pracmln itself
+        assume(False)  # not a valid MLN for pracmln itself
     assert_same_materialization(mln, db)
 
 
 # --------------------------------------------------------------------------- formula weights
 
+
 def outcome(fn):
     try:
         return 'ok', fn()
-    except Exception as e:            # the same failure, too
+    except Exception as e:  # the same failure, too
         return 'error', type(e).__name__
 
 
 @settings(max_examples=200, deadline=None, derandomize=True, database=None)
-@given(st.one_of(
-    st.floats(allow_nan=False, allow_infinity=False, width=64).map(repr),
-    st.integers(-10 ** 20, 10 ** 20).map(str),
-    st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.6e' % w),
-    st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.10f' % w),
-    st.sampled_from(['-0', '+0', '0.0', '-0.0', '007.5', '012', '00', '.5', '5.', '1_000', '+1e-3',
-                     'log(0.9)', '-log(2)', 'inf', '-inf', '1.5e', ' 1.5', '$w', 'domSize(dom)']),
-    st.floats(-800, 800, allow_nan=False)))
+@given(
+    st.one_of(
+        st.floats(allow_nan=False, allow_infinity=False, width=64).map(repr),
+        st.integers(-(10**20), 10**20).map(str),
+        st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.6e' % w),
+        st.floats(-1e6, 1e6, allow_nan=False).map(lambda w: '%.10f' % w),
+        st.sampled_from(
+            [
+                '-0',
+                '+0',
+                '0.0',
+                '-0.0',
+                '007.5',
+                '012',
+                '00',
+                '.5',
+                '5.',
+                '1_000',
+                '+1e-3',
+                'log(0.9)',
+                '-log(2)',
+                'inf',
+                '-inf',
+                '1.5e',
+                ' 1.5',
+                '$w',
+                'domSize(dom)',
+            ]
+        ),
+        st.floats(-800, 800, allow_nan=False),
+    )
+)
 def test_weights_as_pracmln_evaluates_them(weight):
     """Each weight, as text or number, gets the value (or the error) that
     pracmln's eval-based ``_materialize_weights`` gives it."""
@@ -198,8 +232,7 @@ def test_weights_as_pracmln_evaluates_them(weight):
         fn(mrf)
         return repr(mrf.formulas[0].weight)
 
-    assert outcome(lambda: weights(fast.materialize_weights)) == \
-        outcome(lambda: weights(fast.ORIGINAL_WEIGHTS))
+    assert outcome(lambda: weights(fast.materialize_weights)) == outcome(lambda: weights(fast.ORIGINAL_WEIGHTS))
 
 
 # --------------------------------------------------------------------------- evidence
@@ -208,10 +241,28 @@ SET_EVIDENCE_MLN = 'p(dom)\nf(dom,val!)\ns(dom,val?)\n1.0 p(?x) ^ f(?x,?v) ^ s(?
 
 
 @settings(max_examples=200, deadline=None, derandomize=True, database=None)
-@given(st.lists(st.sampled_from(['p(A)', '!p(A)', 'f(A,U)', '!f(A,U)', '!f(A,V)', 'f(B,V)',
-                                 's(A,U)', '!s(A,U)', '!s(A,V)', 's(B,W)', '!s(B,W)']),
-                max_size=5, unique=True),
-       st.data())
+@given(
+    st.lists(
+        st.sampled_from(
+            [
+                'p(A)',
+                '!p(A)',
+                'f(A,U)',
+                '!f(A,U)',
+                '!f(A,V)',
+                'f(B,V)',
+                's(A,U)',
+                '!s(A,U)',
+                '!s(A,V)',
+                's(B,W)',
+                '!s(B,W)',
+            ]
+        ),
+        max_size=5,
+        unique=True,
+    ),
+    st.data(),
+)
 def test_set_evidence_as_pracmln(evidence, data):
     """Setting evidence the MRF may or may not hold already -- whole variable
     values (as ``Inference`` re-asserts them) or single atoms, true, false,
@@ -225,7 +276,7 @@ def test_set_evidence_as_pracmln(evidence, data):
     try:
         mrf = mln.materialize(db).ground(db)
     except Exception:
-        assume(False)                # contradictory evidence: pracmln refuses the database
+        assume(False)  # contradictory evidence: pracmln refuses the database
     start = list(mrf._evidence)
     variable = data.draw(st.sampled_from(mrf.variables))
     whole = data.draw(st.booleans())

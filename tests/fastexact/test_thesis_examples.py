@@ -5,20 +5,20 @@ Every expected value comes from :mod:`oracle` (equation 2.5 evaluated by
 log-space enumeration over pracmln's world space), from a closed form derived
 in the test, or from pracmln's EnumerationAsk where its weights are moderate.
 """
+
+import json
 import math
 import zipfile
-import json
 
 import numpy as np
 import pytest
-
-import pracmln_fastexact
+from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
+from oracle import oracle
 from pracmln import MLN, Database
 from pracmln.utils import locs
 
+import pracmln_fastexact
 from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
-from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
-from oracle import oracle
 
 STATS_KEYS = {'route', 'components', 'ground_formulas', 'combinations', 'log_partition'}
 
@@ -31,8 +31,10 @@ def check_stats(inf, expected_log_partition=None):
         assert isinstance(stats[key], (int, np.integer)) and stats[key] >= 0, (key, stats[key])
     assert math.isfinite(stats['log_partition'])
     if expected_log_partition is not None:
-        assert abs(stats['log_partition'] - expected_log_partition) <= TOL * max(1.0, abs(expected_log_partition)), \
-            (stats['log_partition'], expected_log_partition)
+        assert abs(stats['log_partition'] - expected_log_partition) <= TOL * max(1.0, abs(expected_log_partition)), (
+            stats['log_partition'],
+            expected_log_partition,
+        )
     return stats
 
 
@@ -73,9 +75,12 @@ def test_listing_5_1_success_probability():
 def test_listing_5_5_advanced_success_query():
     """Listing 5.5: three designators, only D2 can be an "a3f" mug."""
     mln = make_mln(LISTING_5_1)
-    db = make_db(mln, 'task = {T}\n'
-                      'designatorHash(D1,"4e7")\ndesignatorProperty(D2,"TYPE","MUG")\n'
-                      'designatorHash(D3,"a3f")\ndesignatorProperty(D3,"TYPE","APPLE")\n')
+    db = make_db(
+        mln,
+        'task = {T}\n'
+        'designatorHash(D1,"4e7")\ndesignatorProperty(D2,"TYPE","MUG")\n'
+        'designatorHash(D3,"a3f")\ndesignatorProperty(D3,"TYPE","APPLE")\n',
+    )
     ref = oracle(mln, db, 'success')
     inf = query(mln, db, 'success')
     assert_same(inf.results, ref.probs)
@@ -106,9 +111,11 @@ def test_listing_5_3_routes_agree_with_table_5_1(route):
     db = make_db(mln, LISTING_5_4)
     e = math.exp
     z = 2 + 2 * e(40) + 2 * e(80) + 2 * e(120)
-    expected = {'foo(b)': (2 + e(80) + e(120)) / z,
-                'bar(0)': (2 * e(80) + 2 * e(120)) / z,
-                'baz(0,alpha)': (1 + e(40) + e(80) + 2 * e(120)) / z}
+    expected = {
+        'foo(b)': (2 + e(80) + e(120)) / z,
+        'bar(0)': (2 * e(80) + 2 * e(120)) / z,
+        'baz(0,alpha)': (1 + e(40) + e(80) + 2 * e(120)) / z,
+    }
     ref = oracle(mln, db, 'foo(b),bar,baz')
     assert_same(ref.probs, expected, tol=1e-12)
     inf = query(mln, db, 'foo(b),bar,baz', route=route)
@@ -201,6 +208,7 @@ def test_independent_parts_are_components():
 
 # --------------------------------------------------------------------------- hard disjunction
 
+
 def test_hard_disjunction_is_not_counted_twice():
     """Hard ``a(x) v b(x)`` with one constant: worlds (1,0), (0,1), (1,1) remain,
     P(a(X)) = 2/3.  The thesis's code split the hard formula into the DNF terms
@@ -226,6 +234,7 @@ def test_hard_implication_with_soft_conjunctions():
 
 
 # --------------------------------------------------------------------------- tweety (pracmln example)
+
 
 def _project(name):
     return '%s/%s/%s.pracmln' % (locs.examples, name, name)
@@ -262,33 +271,44 @@ def _meals_expected(mln_text: str, names: dict) -> dict:
     usesAnyIn(p,u) is true iff some usesAnyForIn(p,u,g) is (a hard
     definition), so P(usesAnyIn) = 1 - prod_g (1 - P(usesAnyForIn(p,u,g)))."""
     from pracmln.mln.util import logx
+
     weight = {}
     for line in mln_text.splitlines():
         if line.startswith('logx('):
-            value, formula = line[len('logx('):].split(') ', 1)
+            value, formula = line[len('logx(') :].split(') ', 1)
             weight[formula.strip()] = logx(float(value))
-    domain = {line.split(' = ')[0]: line.split('{')[1].rstrip('}').split(', ')
-              for line in mln_text.splitlines() if ' = {' in line}
+    domain = {
+        line.split(' = ')[0]: line.split('{')[1].rstrip('}').split(', ')
+        for line in mln_text.splitlines()
+        if ' = {' in line
+    }
     foods, utensils = domain['objType_g'], domain['domutensilT']
     expected = {}
     for person, name in names.items():
         tail = ' ^ name(p,%s) ^ mealT(m,Breakfast) ^ takesPartIn(p,m)' % name
 
-        def w(formula):
+        def w(formula, tail=tail):
             return math.exp(weight.get(formula + tail, 0.0))
 
-        log_none = {u: 0.0 for u in utensils}     # ln P(no usesAnyForIn(p,u,g) for any g)
+        log_none = {u: 0.0 for u in utensils}  # ln P(no usesAnyForIn(p,u,g) for any g)
         for g in foods:
             sign = {1: '', 0: '!'}
-            uses = {(u, c, x): w('%susesAnyForIn(p,%s,%s,m) ^ %sconsumesAnyIn(p,%s,m)'
-                                 % (sign[x], u, g, sign[c], g))
-                    for u in utensils for c in (0, 1) for x in (0, 1)}
-            mass = {c: w('%sconsumesAnyIn(p,%s,m)' % (sign[c], g))
-                    * math.prod(uses[u, c, 1] + uses[u, c, 0] for u in utensils) for c in (0, 1)}
+            uses = {
+                (u, c, x): w('%susesAnyForIn(p,%s,%s,m) ^ %sconsumesAnyIn(p,%s,m)' % (sign[x], u, g, sign[c], g))
+                for u in utensils
+                for c in (0, 1)
+                for x in (0, 1)
+            }
+            mass = {
+                c: w('%sconsumesAnyIn(p,%s,m)' % (sign[c], g))
+                * math.prod(uses[u, c, 1] + uses[u, c, 0] for u in utensils)
+                for c in (0, 1)
+            }
             expected['consumesAnyIn(%s,%s,M)' % (person, g)] = mass[1] / (mass[0] + mass[1])
             for u in utensils:
-                used = sum(mass[c] * uses[u, c, 1] / (uses[u, c, 1] + uses[u, c, 0])
-                           for c in (0, 1)) / (mass[0] + mass[1])
+                used = sum(mass[c] * uses[u, c, 1] / (uses[u, c, 1] + uses[u, c, 0]) for c in (0, 1)) / (
+                    mass[0] + mass[1]
+                )
                 log_none[u] += math.log1p(-used)
         for u in utensils:
             expected['usesAnyIn(%s,%s,M)' % (person, u)] = -math.expm1(log_none[u])
@@ -303,10 +323,9 @@ def test_meals_definitions_make_it_countable():
     answers equal the closed form of the Bayesian network the MLN encodes."""
     path = _project('meals')
     with zipfile.ZipFile(path) as z:
-        conf = eval(z.read('query.conf').decode())     # pracmln reads it with eval, too
+        conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
         mln_text = z.read('mlns/' + conf['mln']).decode()
-    assert (conf['mln'], conf['db'], conf['queries']) == \
-        ('meals_any_for.mln', 'query1.db', 'consumesAnyIn,usesAnyIn')
+    assert (conf['mln'], conf['db'], conf['queries']) == ('meals_any_for.mln', 'query1.db', 'consumesAnyIn,usesAnyIn')
     mln = MLN.load(path + ':' + conf['mln'], grammar=conf['grammar'], logic=conf['logic'])
     db = Database.load(mln, path + ':' + conf['db'])[0]
     inf = query(mln, db, conf['queries'])
@@ -322,10 +341,12 @@ FINAL_DESIGN_PREDICATES = "\n".join(FINAL_DESIGN) + "\n"  # listing 4.25
 
 # training designators (type, location type, location name), tables 7.1/7.2; the
 # first one twice, so its formulas have count 2
-TRAINING = [('MUG', 'Drawer', 'drawer_island_left_upper'),
-            ('MUG', 'Drawer', 'drawer_island_left_upper'),
-            ('MUG', 'Dishwasher', 'drawer_sinkblock_dishwasher'),
-            ('APPLE', 'CounterTop', 'kitchen_island_counter_top')]
+TRAINING = [
+    ('MUG', 'Drawer', 'drawer_island_left_upper'),
+    ('MUG', 'Drawer', 'drawer_island_left_upper'),
+    ('MUG', 'Dishwasher', 'drawer_sinkblock_dishwasher'),
+    ('APPLE', 'CounterTop', 'kitchen_island_counter_top'),
+]
 KEYS = ('object.TYPE', 'object.AT::location.ON', 'object.AT::location.NAME')
 
 
@@ -341,11 +362,13 @@ def final_design_mln(c):
                 counts[pair] = counts.get(pair, 0) + 1
     lines = [FINAL_DESIGN_PREDICATES]
     for ((k0, v0), (k1, v1)), n in counts.items():
-        lines.append('%.12f name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") '
-                     '^ goalParameter(?d,?t) ^ goalParameterKey(?d,"?OBJ") '
-                     '^ designatorProperty(?dp0,?d) ^ propertyKey(?dp0,"%s") ^ propertyValue(?dp0,"%s") '
-                     '^ designatorProperty(?dp1,?d) ^ propertyKey(?dp1,"%s") ^ propertyValue(?dp1,"%s")'
-                     % (c + math.log(n), k0, v0, k1, v1))
+        lines.append(
+            '%.12f name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") '
+            '^ goalParameter(?d,?t) ^ goalParameterKey(?d,"?OBJ") '
+            '^ designatorProperty(?dp0,?d) ^ propertyKey(?dp0,"%s") ^ propertyValue(?dp0,"%s") '
+            '^ designatorProperty(?dp1,?d) ^ propertyKey(?dp1,"%s") ^ propertyValue(?dp1,"%s")'
+            % (c + math.log(n), k0, v0, k1, v1)
+        )
     return make_mln('\n'.join(lines))
 
 
@@ -378,9 +401,9 @@ def test_large_weights_final_design(c):
     assert all(math.isfinite(p) for p in inf.results.values())
     assert_same(inf.results, ref.probs)
     check_stats(inf, ref.log_partition)
-    assert len(ref.probs) == 2 * 8        # 2 property objects x 8 values
-    others = 8 - 2                        # values that make no formula true
-    drawer = 2 / (3 + others * math.exp(-c))   # = 2e^c / (2e^c + e^c + others)
+    assert len(ref.probs) == 2 * 8  # 2 property objects x 8 values
+    others = 8 - 2  # values that make no formula true
+    drawer = 2 / (3 + others * math.exp(-c))  # = 2e^c / (2e^c + e^c + others)
     assert abs(inf.results['propertyValue(OtherProperty,"Drawer")'] - drawer) <= TOL
     assert abs(inf.results['propertyValue(OtherProperty,"Dishwasher")'] - drawer / 2) <= TOL
     enum = enumeration_ask(mln, db, 'propertyValue')
@@ -388,6 +411,7 @@ def test_large_weights_final_design(c):
 
 
 # --------------------------------------------------------------------------- huge world space
+
 
 def test_billion_worlds_closed_form():
     """12 objects, each with a functional colour (10 values) and shape (5 values):
@@ -398,18 +422,26 @@ def test_billion_worlds_closed_form():
     shapes = ['Round', 'Square', 'Flat', 'Tall', 'Long']
     objs = ['O%d' % i for i in range(12)]
     mln = make_mln('colour(obj,col!)\nshape(obj,sh!)\n1.5 colour(?o,Red) ^ shape(?o,Round)\n')
-    db = make_db(mln, 'obj = {%s}\ncol = {%s}\nsh = {%s}\nshape(O0,Round)\nshape(O1,Square)\n'
-                 % (', '.join(objs), ', '.join(colours), ', '.join(shapes)))
+    db = make_db(
+        mln,
+        'obj = {%s}\ncol = {%s}\nsh = {%s}\nshape(O0,Round)\nshape(O1,Square)\n'
+        % (', '.join(objs), ', '.join(colours), ', '.join(shapes)),
+    )
     inf = query(mln, db, 'colour(O0,Red),colour(O1,Red),colour(O5,Red),colour(O5,Blue),shape(O7,Round)')
     e = math.exp(1.5)
-    expected = {'colour(O0,Red)': e / (e + 9), 'colour(O1,Red)': 0.1,
-                'colour(O5,Red)': (e + 4) / (e + 49), 'colour(O5,Blue)': 5 / (e + 49),
-                'shape(O7,Round)': (e + 9) / (e + 49)}
+    expected = {
+        'colour(O0,Red)': e / (e + 9),
+        'colour(O1,Red)': 0.1,
+        'colour(O5,Red)': (e + 4) / (e + 49),
+        'colour(O5,Blue)': 5 / (e + 49),
+        'shape(O7,Round)': (e + 9) / (e + 49),
+    }
     assert_same(inf.results, expected)
     check_stats(inf, 10 * math.log(e + 49) + math.log(e + 9) + math.log(10))
 
 
 # --------------------------------------------------------------------------- factoring, queries, evidence
+
 
 def test_untouched_atoms_get_uniform_marginals():
     """Atoms no ground formula mentions are uniform over their variable's values:
@@ -432,8 +464,10 @@ def test_formula_queries_and_several_queries():
     (``MLNQuery(queries='f1,f2,pred')``), as EnumerationAsk expands them."""
     mln = make_mln(PIZZA, grammar='StandardGrammar')
     db = make_db(mln, 'human = {Marc, Svenja}\nmeal = {Pizza}\n!Likes(Svenja,Pizza)\n')
-    q = 'Likes(Marc,Pizza) ^ ComputerScienceStudent(Marc),!ComputerScienceStudent(h),' \
+    q = (
+        'Likes(Marc,Pizza) ^ ComputerScienceStudent(Marc),!ComputerScienceStudent(h),'
         'Likes(Marc,Pizza) v ComputerScienceStudent(Svenja),Likes'
+    )
     ref = oracle(mln, db, q)
     inf = query(mln, db, q)
     assert len(ref.probs) == 6
@@ -449,8 +483,10 @@ def test_negative_evidence():
         2.0 cs(?h) ^ likes(?h, Pizza)
         1.0 !cs(?h) ^ likes(?h, Salad)
     ''')
-    db = make_db(mln, 'human = {Marc, Svenja}\nmeal = {Pizza, Salad, Soup}\n'
-                      '!cs(Svenja)\n!likes(Marc,Pizza)\n!likes(Svenja,Soup)\n')
+    db = make_db(
+        mln,
+        'human = {Marc, Svenja}\nmeal = {Pizza, Salad, Soup}\n!cs(Svenja)\n!likes(Marc,Pizza)\n!likes(Svenja,Soup)\n',
+    )
     ref = oracle(mln, db, 'likes,cs')
     inf = query(mln, db, 'likes,cs')
     assert inf.results['likes(Marc,Pizza)'] == pytest.approx(0.0, abs=TOL)
@@ -507,7 +543,7 @@ def test_soft_disjunction_with_fallback_is_exact(route):
     assert_same(inf.results, enumeration_ask(mln, db, 'a,b,c'))
     stats = check_stats(inf, ref.log_partition)
     assert stats['fallback'] and stats['split_formulas'] == 1, stats
-    assert stats['ground_formulas'] == 2 * 2 + 2, stats   # a v b split in two, for X and Y; a ^ c
+    assert stats['ground_formulas'] == 2 * 2 + 2, stats  # a v b split in two, for X and Y; a ^ c
 
 
 def test_hard_formula_violated_by_evidence():
@@ -516,6 +552,7 @@ def test_hard_formula_violated_by_evidence():
     EnumerationAsk answers this very case with P(p0(C)) = 1.0: its grounder drops
     the ground hard formula that the evidence decides, so the check never sees it.)"""
     from pracmln.mln.errors import SatisfiabilityException
+
     mln = make_mln('p0(d0)\np1(d0)\n!p0(C).\n1.0 p0(?x) ^ p1(?x)\n')
     db = make_db(mln, 'd0 = {C}\np0(C)\n')
     with pytest.raises(SatisfiabilityException):
@@ -532,10 +569,9 @@ def test_hub_atom_is_conditioned_not_enumerated(route):
     mln = make_mln('p(d)\nq(e)\n1.0 p(?x) ^ q("C0")\n')
     db = make_db(mln, 'd = {%s}\ne = {"C0"}\n' % ', '.join('"X%d"' % i for i in range(n)))
     inf = query(mln, db, 'q', route=route)
-    expected = (1 + math.e) ** n / ((1 + math.e) ** n + 2 ** n)
+    expected = (1 + math.e) ** n / ((1 + math.e) ** n + 2**n)
     assert inf.results['q("C0")'] == pytest.approx(expected, abs=1e-12)
-    assert inf.stats['conditioned'] >= 1 and inf.stats['route'] == (
-        'enumeration' if route == 'auto' else route)
+    assert inf.stats['conditioned'] >= 1 and inf.stats['route'] == ('enumeration' if route == 'auto' else route)
 
 
 def test_soft_evidence_is_refused_clearly():

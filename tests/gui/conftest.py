@@ -1,5 +1,6 @@
 """Fixtures of the GUI tests: an Xvfb server started by the tests, a Tk root on
 it, and a memory learned with memory_builder from synthetic episodes."""
+
 from __future__ import annotations
 
 import sys
@@ -54,4 +55,3 @@ def root(xvfb):
 def memory_dir(tmp_path_factory) -> Path:
     """A memory learned by memory_builder from the episodes of gui_support.RUNS (read only)."""
     return learn_memory(tmp_path_factory.mktemp("gui-memory"))
-

@@ -1,14 +1,15 @@
 """Helpers (not tests): a few synthetic CRAM episodes and a memory learned from
 them with memory_builder, for the GUI tests and ``tools/gui_screenshot.py``;
 Tk helpers for driving pracmln's GUIs through their widgets."""
+
 from __future__ import annotations
 
 import contextlib
 import os
 import shutil
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from memory_builder import learn
 from memory_builder.designator import Designator
@@ -21,7 +22,9 @@ ARTIFACTS = REPO / "test-artifacts"
 #: (object type, supporting furniture, failure label or None); repeated rows are
 #: repeated episodes, so the memory has counts > 1 and several failure values.
 RUNS = (
-    ("MUG", "Cupboard", None), ("MUG", "Cupboard", None), ("MUG", "Cupboard", None),
+    ("MUG", "Cupboard", None),
+    ("MUG", "Cupboard", None),
+    ("MUG", "Cupboard", None),
     ("MUG", "Cupboard", "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"),
     ("MUG", "CounterTop", None),
     ("MUG", "CounterTop", "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE"),
@@ -37,10 +40,16 @@ def episode(seed: int, obj: str, place: str, failure: str | None) -> Episode:
     location = Designator("location", (("ON", place), ("NAME", "kitchen_sink_block")))
     target = Designator("object", (("TYPE", obj), ("AT", location)))
     handler = ep.begin_task("WITH-FAILURE-HANDLING", 9.0)
-    goal = ep.begin_task("GOAL-ACHIEVE", 10.0, parent=handler, goal_pattern=[["OBJECT-IN-HAND", "?OBJ"]],
-                         parameters={"?OBJ": target})
-    perceive = ep.begin_task("GOAL-PERCEIVE-OBJECT", 10.2, parent=goal, goal_pattern=["A", "?OBJ-DESIG"],
-                             parameters={"?OBJ-DESIG": Designator("object", (("TYPE", obj),))})
+    goal = ep.begin_task(
+        "GOAL-ACHIEVE", 10.0, parent=handler, goal_pattern=[["OBJECT-IN-HAND", "?OBJ"]], parameters={"?OBJ": target}
+    )
+    perceive = ep.begin_task(
+        "GOAL-PERCEIVE-OBJECT",
+        10.2,
+        parent=goal,
+        goal_pattern=["A", "?OBJ-DESIG"],
+        parameters={"?OBJ-DESIG": Designator("object", (("TYPE", obj),))},
+    )
     ep.end_task(perceive, 10.5)
     if failure:
         ep.fail(goal, failure, 12.0)
@@ -70,6 +79,7 @@ def learn_memory(folder: Path) -> Path:
 
 # -- Xvfb -------------------------------------------------------------------------------------
 
+
 class XvfbError(RuntimeError):
     """Xvfb is missing or did not start."""
 
@@ -83,12 +93,17 @@ def xvfb(screen: str = "1400x1500x24") -> Iterator[str]:
     """
     binary = shutil.which("Xvfb")
     if binary is None:
-        raise XvfbError("Xvfb is not installed, but the GUI tests need it: run tools/ensure_xvfb.sh "
-                        "as root (make test does) or install your system's xvfb package")
+        raise XvfbError(
+            "Xvfb is not installed, but the GUI tests need it: run tools/ensure_xvfb.sh "
+            "as root (make test does) or install your system's xvfb package"
+        )
     read_fd, write_fd = os.pipe()
-    proc = subprocess.Popen([binary, "-displayfd", str(write_fd), "-screen", "0", screen,
-                             "-nolisten", "tcp", "-noreset"],
-                            pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [binary, "-displayfd", str(write_fd), "-screen", "0", screen, "-nolisten", "tcp", "-noreset"],
+        pass_fds=(write_fd,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     os.close(write_fd)
     with os.fdopen(read_fd) as pipe:
         number = pipe.readline().strip()  # EOF (empty) if Xvfb exits first
@@ -108,6 +123,7 @@ def xvfb(screen: str = "1400x1500x24") -> Iterator[str]:
 
 
 # -- Tk helpers ---------------------------------------------------------------------------------
+
 
 def pump(widget, rounds: int = 5) -> None:
     """Process pending Tk events (instead of running mainloop)."""

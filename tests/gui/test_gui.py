@@ -1,5 +1,6 @@
 """pracmln's GUIs on Python 3.11 with FastExact (issue 7), driven through their Tk
 widgets on a private Xvfb display (see conftest.py)."""
+
 from __future__ import annotations
 
 import json
@@ -10,14 +11,13 @@ from pathlib import Path
 
 import pytest
 from gui_support import ARTIFACTS, choose, find_button, menu_labels, pump, screenshot
-
-from memory_builder import Memory
 from pracmln import MLN, Database, MLNQuery
 from pracmln.mln.methods import InferenceMethods, LearningMethods
 from pracmln.utils.project import MLNProject, PRACMLNConfig
-from pracmln_fastexact import METHOD_ID, METHOD_NAME
-from pracmln_fastexact import gui
+
+from memory_builder import Memory
 from memory_builder.project import QUERY_PRESET, SUCCESS_DB, success_evidence
+from pracmln_fastexact import METHOD_ID, METHOD_NAME, gui
 
 START = ">> Start Inference <<"
 
@@ -33,11 +33,13 @@ def python_api_results(project_path: Path) -> dict[str, float]:
     db = Database.load(mln, f"{project_path}:{SUCCESS_DB}")
     assert len(db) == 1
     assert project.queryconf["queries"] == "failure"
-    return MLNQuery(mln=mln, db=db[0], method=METHOD_ID, queries="failure",
-                    multicore=False, verbose=False).run().results
+    return (
+        MLNQuery(mln=mln, db=db[0], method=METHOD_ID, queries="failure", multicore=False, verbose=False).run().results
+    )
 
 
 # -- the query GUI ------------------------------------------------------------------------------
+
 
 def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, memory_dir, xvfb):
     own_project = (memory_dir / "memory.pracmln").read_bytes()
@@ -50,10 +52,9 @@ def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, mem
     assert editor_text(app.mln_container) == (memory_dir / "memory.mln").read_text().strip()
     assert app.db_container.selected_file.get() == SUCCESS_DB
     evidence = editor_text(app.db_container)
-    assert evidence == MLNProject.open(str((memory_dir / "memory.pracmln"))).dbs[SUCCESS_DB].strip()
+    assert evidence == MLNProject.open(str(memory_dir / "memory.pracmln")).dbs[SUCCESS_DB].strip()
     atoms = [line for line in evidence.splitlines() if not line.startswith("//")]
-    for constant in ('"ACHIEVE"', '"OBJECT-IN-HAND ?OBJ"', '"?OBJ"', '"kitchen_sink_block"',
-                     '"Cupboard"', '"MUG"'):
+    for constant in ('"ACHIEVE"', '"OBJECT-IN-HAND ?OBJ"', '"?OBJ"', '"kitchen_sink_block"', '"Cupboard"', '"MUG"'):
         assert any(constant in atom for atom in atoms), constant  # thesis listing 4.30
     assert not any(atom.startswith("failure(") for atom in atoms)
     assert set(app.project.dbs) >= {"training.db", SUCCESS_DB}
@@ -80,7 +81,7 @@ def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, mem
     assert app.project.queryconf["method"] == METHOD_ID  # the run used FastExact
     assert type(app.last_result).__name__ == "FastExact"
     got = app.last_results
-    expected = python_api_results((memory_dir / "memory.pracmln"))
+    expected = python_api_results(memory_dir / "memory.pracmln")
     assert set(got) == set(expected)
     assert len(got) == 3  # success and the two failures of the episodes
     for atom, p in expected.items():
@@ -128,6 +129,7 @@ def test_the_memory_project_is_ready_for_a_success_query(memory_dir):
 
 # -- settings -----------------------------------------------------------------------------------
 
+
 def test_settings_are_kept_where_pracmln_keeps_them(root, memory_dir, tmp_path, monkeypatch):
     import appdirs
     from pracmln import mlnquery
@@ -144,7 +146,7 @@ def test_settings_are_kept_where_pracmln_keeps_them(root, memory_dir, tmp_path, 
     app = gui.start_query_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
     settings = json.loads(path.read_text())  # written by pracmln when it opened the project
-    project = (memory_dir / "memory.pracmln")
+    project = memory_dir / "memory.pracmln"
     assert settings["prev_query_path"] == str(project.parent)
     assert settings["prev_query_project"] == {str(project.parent): "memory.pracmln"}
     app.quit()  # unmodified: pracmln writes the settings (with geometry) and closes
@@ -157,8 +159,16 @@ def _project_with_method(folder: Path, method: str) -> Path:
     project = MLNProject("stale")
     project.add_mln("m.mln", "foo(x)\n1.0 foo(?x)\n")
     project.add_db("e.db", "foo(A)\n")
-    project.queryconf.update({"mln": "m.mln", "db": "e.db", "method": method, "queries": "foo",
-                              "grammar": "PRACGrammar", "logic": "FirstOrderLogic"})
+    project.queryconf.update(
+        {
+            "mln": "m.mln",
+            "db": "e.db",
+            "method": method,
+            "queries": "foo",
+            "grammar": "PRACGrammar",
+            "logic": "FirstOrderLogic",
+        }
+    )
     folder.mkdir(parents=True, exist_ok=True)
     project.save(str(folder))
     return folder / "stale.pracmln"
@@ -169,11 +179,12 @@ BROKEN = {
     "not an object": lambda tmp: "[1, 2, 3]",
     "wrong types": lambda tmp: json.dumps({"prev_query_path": 42, "window_loc_query": [1, 2]}),
     "bad geometry": lambda tmp: json.dumps({"window_loc_query": "huge"}),
-    "project gone": lambda tmp: json.dumps({"prev_query_path": str(tmp),
-                                            "prev_query_project": {str(tmp): "gone.pracmln"}}),
-    "unregistered method": lambda tmp: json.dumps({
-        "prev_query_path": str(tmp),
-        "prev_query_project": {str(tmp): _project_with_method(tmp, "NoSuchMethod").name}}),
+    "project gone": lambda tmp: json.dumps(
+        {"prev_query_path": str(tmp), "prev_query_project": {str(tmp): "gone.pracmln"}}
+    ),
+    "unregistered method": lambda tmp: json.dumps(
+        {"prev_query_path": str(tmp), "prev_query_project": {str(tmp): _project_with_method(tmp, "NoSuchMethod").name}}
+    ),
 }
 
 
@@ -200,8 +211,7 @@ def test_unregistered_method_breaks_plain_pracmln(root, tmp_path):
     stale = _project_with_method(folder, "NoSuchMethod")
     path = gui.settings_path()
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"prev_query_path": str(folder),
-                                "prev_query_project": {str(folder): stale.name}}))
+    path.write_text(json.dumps({"prev_query_path": str(folder), "prev_query_project": {str(folder): stale.name}}))
     with pytest.raises(KeyError, match="NoSuchMethod"):
         MLNQueryGUI(root, PRACMLNConfig(str(path)))
 
@@ -211,8 +221,15 @@ def test_good_settings_are_used_without_warning(root, tmp_path):
     project = _project_with_method(folder, METHOD_ID)
     path = gui.settings_path()
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"prev_query_path": str(folder), "window_loc_query": "900x1300+0+0",
-                                "prev_query_project": {str(folder): project.name}}))
+    path.write_text(
+        json.dumps(
+            {
+                "prev_query_path": str(folder),
+                "window_loc_query": "900x1300+0+0",
+                "prev_query_project": {str(folder): project.name},
+            }
+        )
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error", gui.SettingsWarning)
         app = gui.start_query_gui(master=root)
@@ -234,6 +251,7 @@ def test_broken_settings_do_not_stop_opening_a_memory(root, memory_dir):
 
 # -- the learning GUI ---------------------------------------------------------------------------
 
+
 def test_learn_gui_opens_the_memory(root, memory_dir):
     app = gui.start_learn_gui(memory_dir / "memory.pracmln", master=root)
     pump(root)
@@ -243,15 +261,15 @@ def test_learn_gui_opens_the_memory(root, memory_dir):
     assert editor_text(app.mln_container) == (memory_dir / "memory.mln").read_text().strip()
     assert app.db_container.selected_file.get() == "training.db"
     assert editor_text(app.db_container) == (memory_dir / "training.db").read_text().strip()
-    learn_conf = MLNProject.open(str((memory_dir / "memory.pracmln"))).learnconf
+    learn_conf = MLNProject.open(str(memory_dir / "memory.pracmln")).learnconf
     assert app.selected_method.get() == LearningMethods.name(learn_conf["method"])
     assert app.selected_method.get() in menu_labels(app.list_methods)
     settings = json.loads(gui.settings_path().read_text())
-    assert settings["prev_learnwts_project"] == {str((memory_dir / "memory.pracmln").parent):
-                                                 "memory.pracmln"}
+    assert settings["prev_learnwts_project"] == {str((memory_dir / "memory.pracmln").parent): "memory.pracmln"}
 
 
 # -- the command line ---------------------------------------------------------------------------
+
 
 @pytest.fixture
 def no_mainloop(monkeypatch):

@@ -2,6 +2,7 @@
 at random moments, or a full disk, the memory opens and answers exactly as
 before an episode or as after it, never a mixture, and the next writer
 leaves no temporary file behind."""
+
 from __future__ import annotations
 
 import errno
@@ -31,9 +32,17 @@ def _episodes(root: Path) -> list[Path]:
     episodes = []
     for i in range(EPISODES):
         goals = [Goal([["OBJECT-IN-HAND", "?OBJ"]], MUG, "DROPPED" if i % 2 else None)]
-        goals += [Goal([["OBJECT-IN-HAND", "?OBJ"]],
-                       {"?OBJ": Designator("object", (("TYPE", f"THING-{i}-{j}"), ("COLOR", f"C{j % 7}"),
-                                                      ("SIZE", f"S{j % 5}")))}) for j in range(60)]
+        goals += [
+            Goal(
+                [["OBJECT-IN-HAND", "?OBJ"]],
+                {
+                    "?OBJ": Designator(
+                        "object", (("TYPE", f"THING-{i}-{j}"), ("COLOR", f"C{j % 7}"), ("SIZE", f"S{j % 5}"))
+                    )
+                },
+            )
+            for j in range(60)
+        ]
         episodes.append(write_goals(root / f"episode-{i}", goals, seed=i))
     return episodes
 
@@ -99,13 +108,16 @@ def test_kill_9_at_random_moments_leaves_a_whole_memory(prepared):
         mid_save += bool(_leftovers(directory))
         learn([], directory)  # the next writer removes what the killed save left
         assert _leftovers(directory) == [] and Memory.open(directory).task_counts == dict(state[0])
-    print(f"{KILLS} kills after 0-{duration:.2f} s: episodes learned {outcomes}; "
-          f"{mid_save} killed saves left a partial generation")
+    print(
+        f"{KILLS} kills after 0-{duration:.2f} s: episodes learned {outcomes}; "
+        f"{mid_save} killed saves left a partial generation"
+    )
     assert len(set(outcomes)) > 1  # the kills landed at different moments
 
 
-@pytest.mark.parametrize("failing, after", [("write", 2), ("write", 9), ("mkdir", 1), ("rename", 0),
-                                            ("replace", 0), ("link", 0)])
+@pytest.mark.parametrize(
+    "failing, after", [("write", 2), ("write", 9), ("mkdir", 1), ("rename", 0), ("replace", 0), ("link", 0)]
+)
 def test_a_full_disk_leaves_the_memory_unchanged(prepared, tmp_path, monkeypatch, failing, after):
     """ENOSPC at the n-th write, while making the generation's directory, at
     its rename or at the switch of ``current``; a failing link of an unnamed
@@ -140,8 +152,8 @@ def test_a_full_disk_leaves_the_memory_unchanged(prepared, tmp_path, monkeypatch
 
 
 def test_the_cli_reports_a_full_disk_without_a_traceback(prepared, tmp_path, monkeypatch, capsys):
-    from robot_memory_cli.main import main
     import memory_builder.storage as storage
+    from robot_memory_cli.main import main
 
     root, episodes, _ = prepared
     shutil.copytree(root / "base", tmp_path / "memory", symlinks=True)

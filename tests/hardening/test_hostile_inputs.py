@@ -2,6 +2,7 @@
 (issue 18 items 1-5, 7, 8).  Every bad input is generated here; each case
 asserts its message and, where the input is refused, that the memory is
 byte-identical to the one learned without it."""
+
 from __future__ import annotations
 
 import importlib
@@ -14,8 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from memory_builder import LogError, Memory, MemoryFormatError, learn
-from memory_builder import xml_guard
+from memory_builder import LogError, Memory, MemoryFormatError, learn, xml_guard
 from memory_builder.designator import Designator
 from memory_builder.log_writer import Episode, Goal, write_goals
 from memory_builder.storage import StorageError
@@ -23,14 +23,18 @@ from queries import QueryError, RobotMemory, parse_designator
 from queries.notation import DesignatorSyntaxError
 from robot_memory_cli.main import main
 
-HEADER = ('<?xml version="1.0" encoding="utf-8"?>\n<!DOCTYPE rdf:RDF [\n'
-          '<!ENTITY xsd "http://www.w3.org/2001/XMLSchema#">\n<!ENTITY knowrob "http://knowrob.org/kb/knowrob.owl#">\n'
-          '<!ENTITY log "http://knowrob.org/kb/cram_log.owl#">\n{entities}]>\n')
-BODY = ('<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#" '
-        'xmlns:owl="http://www.w3.org/2002/07/owl#" xmlns:knowrob="http://knowrob.org/kb/knowrob.owl#">\n'
-        '<owl:NamedIndividual rdf:about="&log;CRAMAchieve_aaaaaaaaaaaaaaaa">\n'
-        '<knowrob:taskContext rdf:datatype="&xsd;string">{context}</knowrob:taskContext>\n'
-        '</owl:NamedIndividual>\n</rdf:RDF>\n')
+HEADER = (
+    '<?xml version="1.0" encoding="utf-8"?>\n<!DOCTYPE rdf:RDF [\n'
+    '<!ENTITY xsd "http://www.w3.org/2001/XMLSchema#">\n<!ENTITY knowrob "http://knowrob.org/kb/knowrob.owl#">\n'
+    '<!ENTITY log "http://knowrob.org/kb/cram_log.owl#">\n{entities}]>\n'
+)
+BODY = (
+    '<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#" '
+    'xmlns:owl="http://www.w3.org/2002/07/owl#" xmlns:knowrob="http://knowrob.org/kb/knowrob.owl#">\n'
+    '<owl:NamedIndividual rdf:about="&log;CRAMAchieve_aaaaaaaaaaaaaaaa">\n'
+    '<knowrob:taskContext rdf:datatype="&xsd;string">{context}</knowrob:taskContext>\n'
+    '</owl:NamedIndividual>\n</rdf:RDF>\n'
+)
 
 
 def owl(entities: str = "", context: str = "GOAL-ACHIEVE") -> str:
@@ -42,8 +46,9 @@ def snapshot(directory: Path) -> dict[str, bytes]:
 
 
 def goal(seed: int, obj: str = "MUG", failure: str | None = None) -> Goal:
-    return Goal([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": Designator("object", (("TYPE", obj), ("COLOR", "RED")))},
-                failure)
+    return Goal(
+        [["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": Designator("object", (("TYPE", obj), ("COLOR", "RED")))}, failure
+    )
 
 
 @pytest.fixture
@@ -74,24 +79,35 @@ def _deep_xml(levels: int) -> str:
 
 
 def _duplicate_task() -> str:
-    return owl().replace("</owl:NamedIndividual>", '<knowrob:taskContext rdf:datatype="&xsd;string">INJECTED'
-                                                   '</knowrob:taskContext></owl:NamedIndividual>')
+    return owl().replace(
+        "</owl:NamedIndividual>",
+        '<knowrob:taskContext rdf:datatype="&xsd;string">INJECTED</knowrob:taskContext></owl:NamedIndividual>',
+    )
 
 
 #: name -> (file name, content, what the skip message says)
 OWL_CASES = {
     "billion laughs": ("log.owl", _laughs(), "nested entity expansion is refused"),
-    "quadratic blowup": ("log.owl", owl(f'<!ENTITY big "{"x" * 100_000}">\n', "&big;" * 2_000),
-                         "a 'quadratic blowup' file?"),
-    "external entity": ("log.owl", owl('<!ENTITY ext SYSTEM "file:///etc/passwd">\n', "&ext;"),
-                        "an external entity; refused"),
+    "quadratic blowup": (
+        "log.owl",
+        owl(f'<!ENTITY big "{"x" * 100_000}">\n', "&big;" * 2_000),
+        "a 'quadratic blowup' file?",
+    ),
+    "external entity": (
+        "log.owl",
+        owl('<!ENTITY ext SYSTEM "file:///etc/passwd">\n', "&ext;"),
+        "an external entity; refused",
+    ),
     "parameter entity": ("log.owl", owl('<!ENTITY % pe "x">\n'), "a parameter entity; refused"),
     "truncated": ("log.owl", owl()[:-60], "not a readable OWL file"),
     "binary": ("log.owl", bytes(range(256)) * 40, "not a readable OWL file"),
     "empty": ("log.owl", b"", "not a readable OWL file"),
     "html": ("log.owl", "<!DOCTYPE html><html><body><p>not a log</body></html>", "not a readable OWL file"),
-    "rdf without tasks": ("log.owl", owl().replace("knowrob:taskContext", "knowrob:note"),
-                          "no individual has a knowrob:taskContext"),
+    "rdf without tasks": (
+        "log.owl",
+        owl().replace("knowrob:taskContext", "knowrob:note"),
+        "no individual has a knowrob:taskContext",
+    ),
     "duplicate task id": ("log.owl", _duplicate_task(), "2 different taskContext values"),
     "unclosed literals": ("log.owl", owl() + '<a:b rdf:datatype="x">' * 20_000, "not a readable OWL file"),
     "no cram context": ("log.owl", owl(context="Contact-Table-Cup"), "is a CRAM context"),
@@ -180,8 +196,10 @@ def test_designators_nested_too_deep_lose_only_the_deep_part(tmp_path):
     deep = '{"NAME": "deep", "_DESIGNATOR_TYPE": "LOCATION"}'
     for _ in range(400):
         deep = '{"AT": ' + deep + ', "_DESIGNATOR_TYPE": "LOCATION"}'
-    line = (f'{{"_id": {{"$oid": "65a0f0c8aa11bb22cc33dd55"}}, "designator": {{"TYPE": "MUG", "AT": {deep}, '
-            f'"_id": "{ident}", "_designator_type": "object"}}}}')
+    line = (
+        f'{{"_id": {{"$oid": "65a0f0c8aa11bb22cc33dd55"}}, "designator": {{"TYPE": "MUG", "AT": {deep}, '
+        f'"_id": "{ident}", "_designator_type": "object"}}}}'
+    )
     (tmp_path / "deep" / "logged_designators.json").write_text(line + "\n", encoding="utf-8")
     summary = learn([path], tmp_path / "memory", strict=True)
     assert summary.learned, summary.failed
@@ -197,9 +215,11 @@ def test_a_reader_bug_costs_one_episode(goods, tmp_path, monkeypatch):
     learn_module = importlib.import_module("memory_builder.learn")  # the package exports the function
 
     real = learn_module.read_owl
-    monkeypatch.setattr(learn_module, "read_owl",
-                        lambda path: (_ for _ in ()).throw(KeyError("boom")) if Path(path).parent.name == "bug"
-                        else real(path))
+    monkeypatch.setattr(
+        learn_module,
+        "read_owl",
+        lambda path: (_ for _ in ()).throw(KeyError("boom")) if Path(path).parent.name == "bug" else real(path),
+    )
     summary = learn([episodes[0], bad, episodes[1]], tmp_path / "memory")
     assert [s for s, _ in summary.failed] == [str(bad)] and "KeyError" in summary.failed[0][1]
     assert snapshot(tmp_path / "memory") == reference
@@ -269,9 +289,11 @@ def test_a_damaged_memory_json_names_the_field(goods, tmp_path, capsys, case):
     with pytest.raises(MemoryFormatError, match="field") as info:
         Memory.open(tmp_path / "memory")
     assert message in str(info.value) and "memory.json" in str(info.value)
-    for argv in (["learn", str(episodes[1]), "--memory", str(tmp_path / "memory")],
-                 ["info", "--memory", str(tmp_path / "memory")],
-                 ["success", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal", "X"]):
+    for argv in (
+        ["learn", str(episodes[1]), "--memory", str(tmp_path / "memory")],
+        ["info", "--memory", str(tmp_path / "memory")],
+        ["success", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal", "X"],
+    ):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err
@@ -337,9 +359,17 @@ def test_a_lock_held_by_a_stopped_learner_times_out_clearly(goods, tmp_path, cap
     episodes, _ = goods
     memory_dir = tmp_path / "memory"
     learn(episodes[:1], memory_dir)
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from memory_builder import Memory\n"
-                               "with Memory.lock(sys.argv[1]):\n    print('held', flush=True); time.sleep(60)",
-                               str(memory_dir)], stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from memory_builder import Memory\n"
+            "with Memory.lock(sys.argv[1]):\n    print('held', flush=True); time.sleep(60)",
+            str(memory_dir),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "held"
         with pytest.raises(StorageError, match="stayed locked for 2 s"):
@@ -363,7 +393,8 @@ def test_queries_are_right_for_every_constant_learn_accepts(tmp_path, constant):
     path = write_goals(tmp_path / "ep", [goal(0), goal(1), goal(2, failure="DROPPED")])
     learn([path], tmp_path / "memory", constant=constant)
     estimate = RobotMemory(tmp_path / "memory").success_probability(
-        "ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")))})
+        "ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")))}
+    )
     total = estimate.success + sum(p for _, p in estimate.failures.ranking)
     assert total == pytest.approx(1.0, abs=1e-9) and 0 <= estimate.success <= 1
     if constant >= 30:  # exp(c) >> worlds: the closed form 2 : 1 of the counts
@@ -375,10 +406,26 @@ def test_learned_keys_come_back_escaped(tmp_path, capsys):
     comes back from ``complete --json`` as one key of the same designator."""
     key = 'NOTE "x") (TYPE KNIFE) (AT (a location (name "stove"))) (X'
     designator = Designator("object", (("TYPE", "MUG"), (key, "hi"), ("A::B", "c")))
-    learn([write_goals(tmp_path / "ep", [Goal([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator})])],
-          tmp_path / "memory")
-    assert main(["complete", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal",
-                 "OBJECT-IN-HAND ?OBJ", "--parameter", "?OBJ=(:type :mug)", "--json"]) == 0
+    learn(
+        [write_goals(tmp_path / "ep", [Goal([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator})])], tmp_path / "memory"
+    )
+    assert (
+        main(
+            [
+                "complete",
+                "--memory",
+                str(tmp_path / "memory"),
+                "--task",
+                "ACHIEVE",
+                "--goal",
+                "OBJECT-IN-HAND ?OBJ",
+                "--parameter",
+                "?OBJ=(:type :mug)",
+                "--json",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     (candidate,) = [c for c in out["candidates"] if len(c["steps"]) == 2]
     parsed = parse_designator(candidate["designator"])
@@ -394,8 +441,22 @@ def test_query_size_is_bounded(goods, tmp_path, capsys):
     estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": many})
     assert estimate.experience and estimate.success == pytest.approx(1.0, abs=1e-6)
     too_many = "(an object " + " ".join(f"(k{i} v)" for i in range(1001)) + ")"
-    assert main(["success", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal",
-                 "OBJECT-IN-HAND ?OBJ", "--parameter", f"?OBJ={too_many}"]) == 2
+    assert (
+        main(
+            [
+                "success",
+                "--memory",
+                str(tmp_path / "memory"),
+                "--task",
+                "ACHIEVE",
+                "--goal",
+                "OBJECT-IN-HAND ?OBJ",
+                "--parameter",
+                f"?OBJ={too_many}",
+            ]
+        )
+        == 2
+    )
     assert "more than the limit of 1000" in capsys.readouterr().err
     deep = "(an object " + "(at (a location " * 40 + '(name "x")' + "))" * 40 + ")"
     with pytest.raises(DesignatorSyntaxError, match="nested deeper than 32"):

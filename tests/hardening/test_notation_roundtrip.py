@@ -2,21 +2,23 @@
 item 7): keys and values with quotes, parentheses, bars, backslashes, ``::``,
 lower case, blanks and control characters included; and flattened keys
 (thesis 4.6) keep a key's own ``::`` apart from the nesting."""
+
 from __future__ import annotations
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from memory_builder.designator import KINDS, Designator
 from queries.notation import parse_designator, to_cram
 
-texts = st.text(max_size=12) | st.sampled_from(["::", "A::B", "|", "\\", '"', ")", "(", "a", "an", "make-designator",
-                                                 "OBJECT", "%3A", "%", ":TYPE", "MUG", " "])
+texts = st.text(max_size=12) | st.sampled_from(
+    ["::", "A::B", "|", "\\", '"', ")", "(", "a", "an", "make-designator", "OBJECT", "%3A", "%", ":TYPE", "MUG", " "]
+)
 
 
 def designators(depth: int = 2):
     values = texts if depth == 0 else texts | st.deferred(lambda: designators(depth - 1))
-    return st.builds(Designator, st.sampled_from(KINDS),
-                     st.lists(st.tuples(texts, values), max_size=4).map(tuple))
+    return st.builds(Designator, st.sampled_from(KINDS), st.lists(st.tuples(texts, values), max_size=4).map(tuple))
 
 
 @settings(max_examples=400, deadline=None, derandomize=True, database=None)

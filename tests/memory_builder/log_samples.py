@@ -1,5 +1,6 @@
 """Helpers (not tests): episodes written by hand in the spec's format (log-format.md §1.9, §2.6),
 and a small log_writer episode, for the memory_builder tests."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -102,34 +103,47 @@ CURRENT = {"knowrob": "http://knowrob.org/kb/knowrob.owl#", "log": "http://knowr
 OLD = {"knowrob": "http://ias.cs.tum.edu/kb/knowrob.owl#", "log": "http://ias.cs.tum.edu/kb/cram_log.owl#"}
 
 
-def owl_1_9(namespaces: dict = CURRENT, element: str = "owl:NamedIndividual", link_namespace: str = "log",
-            label: str = "MANIPULATION-POSE-UNREACHABLE") -> str:
+def owl_1_9(
+    namespaces: dict = CURRENT,
+    element: str = "owl:NamedIndividual",
+    link_namespace: str = "log",
+    label: str = "MANIPULATION-POSE-UNREACHABLE",
+) -> str:
     """The §1.9 example with a choice of namespaces, element spelling and link namespace."""
     return HEADER.format(**namespaces) + BODY_1_9.format(ni=element, linkns=link_namespace, label=label)
 
 
 #: mongoexport relaxed lines for the three designators of §1.9; the goal
 #: designator uses the empty-key PARAMETERS of §2.6 (repeated "" keys).
-GOAL_DOC = ('{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd55"}, "designator": {"NAME": "ACHIEVE", '
-            '"PATTERN": {"": {"": "OBJECT-IN-HAND", "": "?OBJ"}}, '
-            '"PARAMETERS": {"": {"": "?OBJ", "": {"": {"": "TYPE", "": "MUG"}, '
-            '"": {"": "AT", "": {"": {"": "ON", "": "Cupboard"}, "": {"": "NAME", "": "kitchen_sink_block"}, '
-            '"": {"": "_DESIGNATOR_TYPE", "": "LOCATION"}, "": {"": "_DESIGNATOR_MEMORY_ADDRESS", "": "68733112208"}}}, '
-            '"": {"": "_DESIGNATOR_TYPE", "": "OBJECT"}, "": {"": "_DESIGNATOR_MEMORY_ADDRESS", "": "68733113040"}}}}, '
-            '"BODY-CODE": {"": {"": "AT-LOCATION", "": {"": "?LOC"}}}, "_time_created": "1700000010.010", '
-            '"_id": "action_Hk2PzR8sLw4TqX", "_annotation": "task-details", "_designator_type": "action"}, '
-            '"__recorded": {"$date": "2023-11-14T22:13:30Z"}, "__topic": "/logged_designators"}')
+GOAL_DOC = (
+    '{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd55"}, "designator": {"NAME": "ACHIEVE", '
+    '"PATTERN": {"": {"": "OBJECT-IN-HAND", "": "?OBJ"}}, '
+    '"PARAMETERS": {"": {"": "?OBJ", "": {"": {"": "TYPE", "": "MUG"}, '
+    '"": {"": "AT", "": {"": {"": "ON", "": "Cupboard"}, "": {"": "NAME", "": "kitchen_sink_block"}, '
+    '"": {"": "_DESIGNATOR_TYPE", "": "LOCATION"}, "": {"": "_DESIGNATOR_MEMORY_ADDRESS", "": "68733112208"}}}, '
+    '"": {"": "_DESIGNATOR_TYPE", "": "OBJECT"}, "": {"": "_DESIGNATOR_MEMORY_ADDRESS", "": "68733113040"}}}}, '
+    '"BODY-CODE": {"": {"": "AT-LOCATION", "": {"": "?LOC"}}}, "_time_created": "1700000010.010", '
+    '"_id": "action_Hk2PzR8sLw4TqX", "_annotation": "task-details", "_designator_type": "action"}, '
+    '"__recorded": {"$date": "2023-11-14T22:13:30Z"}, "__topic": "/logged_designators"}'
+)
 GRASP_DOCS = [
-    ('{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd6%d"}, "designator": {"TO": "GRASP", "SIDE": "%s", '
-     '"OBJ": {"TYPE": "MUG", "_DESIGNATOR_TYPE": "OBJECT", "_DESIGNATOR_MEMORY_ADDRESS": "68733113040"}, '
-     '"POSE": {"header": {"seq": 0, "stamp": {"$date": "1970-01-01T00:00:00Z"}, "frame_id": "map"}, '
-     '"pose": {"position": {"x": 1.5, "y": 0.0, "z": 0.9}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}, '
-     '"_id": "%s", "_designator_type": "action"}, "__recorded": {"$date": "2023-11-14T22:13:31Z"}, '
-     '"__topic": "/logged_designators"}') % (i, side, ident)
-    for i, (side, ident) in enumerate([("LEFT", "action_Pq1Rs2Tu3Vw4Xy"), ("RIGHT", "action_Zz9Yy8Xx7Ww6Vv")])]
-UNRELATED_DOC = ('{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd99"}, "designator": {"TYPE": "SPOON", '
-                 '"_id": "object_Unrelated1234a", "_designator_type": "object"}, '
-                 '"__recorded": {"$date": "2023-11-14T22:13:31Z"}, "__topic": "/logged_designators"}')
+    (
+        '{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd6%d"}, "designator": {"TO": "GRASP", "SIDE": "%s", '
+        '"OBJ": {"TYPE": "MUG", "_DESIGNATOR_TYPE": "OBJECT", "_DESIGNATOR_MEMORY_ADDRESS": "68733113040"}, '
+        '"POSE": {"header": {"seq": 0, "stamp": {"$date": "1970-01-01T00:00:00Z"}, "frame_id": "map"}, '
+        '"pose": {"position": {"x": 1.5, "y": 0.0, "z": 0.9}, '
+        '"orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}, '
+        '"_id": "%s", "_designator_type": "action"}, "__recorded": {"$date": "2023-11-14T22:13:31Z"}, '
+        '"__topic": "/logged_designators"}'
+    )
+    % (i, side, ident)
+    for i, (side, ident) in enumerate([("LEFT", "action_Pq1Rs2Tu3Vw4Xy"), ("RIGHT", "action_Zz9Yy8Xx7Ww6Vv")])
+]
+UNRELATED_DOC = (
+    '{"_id": {"$oid": "65a0f0c8aa11bb22cc33dd99"}, "designator": {"TYPE": "SPOON", '
+    '"_id": "object_Unrelated1234a", "_designator_type": "object"}, '
+    '"__recorded": {"$date": "2023-11-14T22:13:31Z"}, "__topic": "/logged_designators"}'
+)
 
 
 def write_raw_episode(folder: Path, owl: str | None = None, docs: list[str] | None = None) -> Path:
@@ -145,21 +159,35 @@ LOCATION = Designator("location", (("ON", "Cupboard"), ("NAME", "kitchen_sink_bl
 MUG = Designator("object", (("TYPE", "MUG"), ("AT", LOCATION)))
 
 
-def generated_episode(seed: int, obj: str = "MUG", place: str = "Cupboard", fail: bool = False,
-                      keyed: bool = False) -> Episode:
+def generated_episode(
+    seed: int, obj: str = "MUG", place: str = "Cupboard", fail: bool = False, keyed: bool = False
+) -> Episode:
     """An ACHIEVE goal with a caught failing PERFORM, a perception and a parameterless task."""
     ep = Episode(seed=seed)
     location = Designator("location", (("ON", place), ("NAME", "kitchen_sink_block")))
     target = Designator("object", (("TYPE", obj), ("AT", location)))
-    goal = ep.begin_task("GOAL-ACHIEVE", 10.0, goal_pattern=[["OBJECT-IN-HAND", "?OBJ"]],
-                         parameters={"?OBJ": target}, keyed_parameters=keyed)
+    goal = ep.begin_task(
+        "GOAL-ACHIEVE",
+        10.0,
+        goal_pattern=[["OBJECT-IN-HAND", "?OBJ"]],
+        parameters={"?OBJ": target},
+        keyed_parameters=keyed,
+    )
     handler = ep.begin_task("WITH-FAILURE-HANDLING", 10.1, parent=goal)
-    perceive = ep.begin_task("GOAL-PERCEIVE-OBJECT", 10.2, parent=handler, goal_pattern=["A", "?OBJ-DESIG"],
-                             parameters={"?OBJ-DESIG": Designator("object", (("TYPE", obj),))})
+    perceive = ep.begin_task(
+        "GOAL-PERCEIVE-OBJECT",
+        10.2,
+        parent=handler,
+        goal_pattern=["A", "?OBJ-DESIG"],
+        parameters={"?OBJ-DESIG": Designator("object", (("TYPE", obj),))},
+    )
     ep.end_task(perceive, 10.5)
     grasp = ep.begin_task("GOAL-PERFORM", 11.0, parent=handler)
-    ep.attach(grasp, Designator("action", (("TO", "GRASP"), ("OBJ", target))),
-              poses={"POSE": PoseStamped("map", (1.5, 0.0, 0.9))})
+    ep.attach(
+        grasp,
+        Designator("action", (("TO", "GRASP"), ("OBJ", target))),
+        poses={"POSE": PoseStamped("map", (1.5, 0.0, 0.9))},
+    )
     if fail:
         ep.fail(grasp, "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE", 12.0)
         ep.catch(handler, grasp)

@@ -1,5 +1,6 @@
 """Learning into a memory: formulas, weights, lifelong learning, files, errors,
 locking and the CLI (issue 4 items 4, 6-9)."""
+
 from __future__ import annotations
 
 import importlib
@@ -12,7 +13,8 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from log_samples import generated_episode, write_raw_episode
 from pracmln import MLN, Database
 from pracmln.utils.project import MLNProject
@@ -21,10 +23,12 @@ from memory_builder import EpisodeSkipped, LogError, Memory, NotAMemoryError, le
 from memory_builder.weights import merge_weight
 from robot_memory_cli.main import main
 
-LISTING_4_26 = ('name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") ^ '
-                'goalParameter(?d,?t) ^ goalParameterKey(?d,"?OBJ") ^ designatorProperty(?p0,?d) ^ '
-                'propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard") ^ '
-                'designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")')
+LISTING_4_26 = (
+    'name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") ^ '
+    'goalParameter(?d,?t) ^ goalParameterKey(?d,"?OBJ") ^ designatorProperty(?p0,?d) ^ '
+    'propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard") ^ '
+    'designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")'
+)
 FILES = ("memory.json", "memory.mln", "memory-taskless.mln", "training.db", "training-taskless.db", "memory.pracmln")
 
 
@@ -39,8 +43,10 @@ def test_raw_episode_gives_the_thesis_formulas(tmp_path):
     assert len(weights) == 3 and summary.learned and not summary.failed
     assert weights[LISTING_4_26] == pytest.approx(memory.constant)  # count 1: w = c
     taskless = memory.weights(taskless=True)
-    assert ('designatorProperty(?p0,?d) ^ propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard")'
-            ' ^ designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")') in taskless
+    assert (
+        'designatorProperty(?p0,?d) ^ propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard")'
+        ' ^ designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")'
+    ) in taskless
     mln = memory.load_mln()
     assert len(mln.formulas) == 3 and len(mln.predicates) == 8
     assert len(memory.load_mln(taskless=True).predicates) == 3
@@ -71,7 +77,9 @@ def test_beyond_thesis_shapes_are_learned(tmp_path):
     perceive = [f for f in counts if f.name == "PERCEIVE-OBJECT"]
     assert [f.properties for f in perceive] == [(("<no property>", " "), ("object.TYPE", "MUG"))]
     park = [f for f in counts if f.name == "PARK-ARMS"]
-    assert [(f.parameter, f.properties) for f in park] == [(" ", (("<no other property>", " "), ("<no property>", " ")))]
+    assert [(f.parameter, f.properties) for f in park] == [
+        (" ", (("<no other property>", " "), ("<no property>", " ")))
+    ]
 
 
 def test_relearning_an_episode_is_detected(tmp_path):
@@ -90,8 +98,12 @@ POOL_SIZE = 6
 def pool(tmp_path_factory):
     root = tmp_path_factory.mktemp("pool")
     objects = ["MUG", "CUP", "PLATE"]
-    return [generated_episode(i, obj=objects[i % 3], place=["Cupboard", "Table"][i % 2], fail=i % 2 == 0)
-            .write(root / f"ep{i}") for i in range(POOL_SIZE)]
+    return [
+        generated_episode(i, obj=objects[i % 3], place=["Cupboard", "Table"][i % 2], fail=i % 2 == 0).write(
+            root / f"ep{i}"
+        )
+        for i in range(POOL_SIZE)
+    ]
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -177,9 +189,13 @@ def test_bad_episode_aborts_or_is_skipped_without_touching_the_memory(pool, tmp_
         text = bad.read_text()
         root = text.split('<knowrob:subAction rdf:resource="&log;')[-1].split('"')[0]
         child = text.split('<knowrob:subAction rdf:resource="&log;')[1].split('"')[0]
-        bad.write_text(text.replace(f'<owl:NamedIndividual rdf:about="&log;{child}">\n',
-                                    f'<owl:NamedIndividual rdf:about="&log;{child}">\n'
-                                    f'        <knowrob:subAction rdf:resource="&log;{root}"/>\n'))
+        bad.write_text(
+            text.replace(
+                f'<owl:NamedIndividual rdf:about="&log;{child}">\n',
+                f'<owl:NamedIndividual rdf:about="&log;{child}">\n'
+                f'        <knowrob:subAction rdf:resource="&log;{root}"/>\n',
+            )
+        )
     else:  # a missing document skips the episode only in strict mode (issue 12)
         (tmp_path / "bad" / "logged_designators.bson").unlink()
         lines = (tmp_path / "bad" / "logged_designators.json").read_text().splitlines()
@@ -196,11 +212,9 @@ def test_bad_episode_aborts_or_is_skipped_without_touching_the_memory(pool, tmp_
 
 def test_concurrent_learners_lose_no_update(pool, tmp_path):
     memory_dir = tmp_path / "mem"
-    script = ("import sys; from memory_builder import learn; "
-              "[learn([p], sys.argv[1]) for p in sys.argv[2:]]")
+    script = "import sys; from memory_builder import learn; [learn([p], sys.argv[1]) for p in sys.argv[2:]]"
     halves = [pool[0::2], pool[1::2]]
-    processes = [subprocess.Popen([sys.executable, "-c", script, str(memory_dir), *map(str, half)])
-                 for half in halves]
+    processes = [subprocess.Popen([sys.executable, "-c", script, str(memory_dir), *map(str, half)]) for half in halves]
     assert [p.wait(timeout=300) for p in processes] == [0, 0]
     memory = Memory.open(memory_dir)
     assert len(memory.episodes) == POOL_SIZE
@@ -236,12 +250,15 @@ def test_worker_processes_learn_the_same_memory(pool, tmp_path, monkeypatch):
     the same way, the memory updated in the given order."""
     learn_module = importlib.import_module("memory_builder.learn")  # the package exports learn()
 
-    episodes = pool + [generated_episode(50 + i, obj="BOWL", place="Sink").write(tmp_path / f"more{i}")
-                       for i in range(learn_module.PARALLEL_THRESHOLD)]
+    episodes = pool + [
+        generated_episode(50 + i, obj="BOWL", place="Sink").write(tmp_path / f"more{i}")
+        for i in range(learn_module.PARALLEL_THRESHOLD)
+    ]
     pools = []
     real_pool = learn_module.ProcessPoolExecutor
-    monkeypatch.setattr(learn_module, "ProcessPoolExecutor",
-                        lambda *a, **k: pools.append(k["max_workers"]) or real_pool(*a, **k))
+    monkeypatch.setattr(
+        learn_module, "ProcessPoolExecutor", lambda *a, **k: pools.append(k["max_workers"]) or real_pool(*a, **k)
+    )
     learn(episodes, tmp_path / "one", jobs=1)
     learn(episodes, tmp_path / "two", jobs=2)
     assert pools == [2]

@@ -1,5 +1,6 @@
 """OWL and designator readers, task tree and normalisation on hand-written logs
 (log-format.md §1-§5, quirks Q2, Q4, Q6, Q7, Q8, Q11, Q17)."""
+
 from __future__ import annotations
 
 import pytest
@@ -7,8 +8,7 @@ from bson.raw_bson import RawBSONDocument
 from log_samples import CURRENT, GOAL_DOC, GRASP_DOCS, OLD, generated_episode, owl_1_9, write_raw_episode
 
 from memory_builder.designator import Designator
-from memory_builder.designator_reader import (Pairs, index_documents, read_bson, read_collection,
-                                              read_json_lines)
+from memory_builder.designator_reader import Pairs, index_documents, read_bson, read_collection, read_json_lines
 from memory_builder.documents import extract_designator, fold_parameters, goal_pattern
 from memory_builder.errors import LogError
 from memory_builder.learn import EpisodeSource, read_episode
@@ -17,8 +17,9 @@ from memory_builder.normalise import normalise_designator, normalise_text
 from memory_builder.owl_reader import read_owl
 from memory_builder.task_tree import build_tree, iter_tasks
 
-EXPECTED_MUG = Designator("object", (("TYPE", "MUG"), ("AT", Designator(
-    "location", (("ON", "Cupboard"), ("NAME", "kitchen_sink_block"))))))
+EXPECTED_MUG = Designator(
+    "object", (("TYPE", "MUG"), ("AT", Designator("location", (("ON", "Cupboard"), ("NAME", "kitchen_sink_block")))))
+)
 
 
 def _tree(tmp_path, owl_text):
@@ -28,9 +29,14 @@ def _tree(tmp_path, owl_text):
     return log, build_tree(log)
 
 
-@pytest.mark.parametrize("namespaces, element, link_ns", [
-    (CURRENT, "owl:NamedIndividual", "log"), (OLD, "owl:namedIndividual", "log"),
-    (CURRENT, "owl:NamedIndividual", "knowrob")])
+@pytest.mark.parametrize(
+    "namespaces, element, link_ns",
+    [
+        (CURRENT, "owl:NamedIndividual", "log"),
+        (OLD, "owl:namedIndividual", "log"),
+        (CURRENT, "owl:NamedIndividual", "knowrob"),
+    ],
+)
 def test_the_spec_example_tree(tmp_path, namespaces, element, link_ns):
     log, roots = _tree(tmp_path, owl_1_9(namespaces, element, link_ns))
     assert [t.context for t in roots] == ["GOAL-ACHIEVE"]
@@ -58,18 +64,25 @@ def test_uncaught_failure_goes_to_its_failed_emitter_only(tmp_path):
 
 def test_failure_goes_up_to_the_catcher(tmp_path):
     text = owl_1_9().replace('<knowrob:caughtFailure rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8_failure_0"/>', "")
-    text = text.replace('<knowrob:goalContext', '<knowrob:caughtFailure rdf:resource="&log;'
-                        'CRAMPerform_a1B2c3D4e5F6g7H8_failure_1"/>\n<knowrob:goalContext')
+    text = text.replace(
+        '<knowrob:goalContext',
+        '<knowrob:caughtFailure rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8_failure_1"/>\n<knowrob:goalContext',
+    )
     _, roots = _tree(tmp_path, text)
-    assert [t.failure for t in iter_tasks(roots)] == [None, "MANIPULATION-POSE-UNREACHABLE",
-                                                      "MANIPULATION-POSE-UNREACHABLE", None]
+    assert [t.failure for t in iter_tasks(roots)] == [
+        None,
+        "MANIPULATION-POSE-UNREACHABLE",
+        "MANIPULATION-POSE-UNREACHABLE",
+        None,
+    ]
 
 
 def test_merged_failures_take_the_smallest_label(tmp_path):  # Q8
     text = owl_1_9(label="Z-FAILURE").replace(
         '<rdfs:label rdf:datatype="&xsd;string">Z-FAILURE</rdfs:label>',
         '<rdfs:label rdf:datatype="&xsd;string">Z-FAILURE</rdfs:label>'
-        '<rdfs:label rdf:datatype="&xsd;string">A-FAILURE</rdfs:label>')
+        '<rdfs:label rdf:datatype="&xsd;string">A-FAILURE</rdfs:label>',
+    )
     log, roots = _tree(tmp_path, text)
     assert roots[0].children[0].children[0].failure == "A-FAILURE"
     assert any("Q8" in w for w in log.warnings)
@@ -77,8 +90,10 @@ def test_merged_failures_take_the_smallest_label(tmp_path):  # Q8
 
 def test_broken_next_chain_falls_back_to_start_time(tmp_path):
     text = owl_1_9().replace('<knowrob:nextAction rdf:resource="&log;CRAMPerform_z9Y8x7W6v5U4t3S2"/>', "")
-    text = text.replace('<knowrob:previousAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>',
-                        '<knowrob:previousAction rdf:resource="&log;CRAMPerform_Nothing000000000"/>')
+    text = text.replace(
+        '<knowrob:previousAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>',
+        '<knowrob:previousAction rdf:resource="&log;CRAMPerform_Nothing000000000"/>',
+    )
     text = text.replace("timepoint_1700000015.000", "timepoint_1700000009.000")
     log, roots = _tree(tmp_path, text)
     names = [t.local_name for t in roots[0].children[0].children]
@@ -87,19 +102,31 @@ def test_broken_next_chain_falls_back_to_start_time(tmp_path):
 
 def test_order_follows_next_action_not_names(tmp_path):
     # swap the chain: z9 first, a1 second, whatever the start times say
-    text = owl_1_9().replace('<knowrob:nextAction rdf:resource="&log;CRAMPerform_z9Y8x7W6v5U4t3S2"/>',
-                             '<knowrob:previousAction rdf:resource="&log;CRAMPerform_z9Y8x7W6v5U4t3S2"/>')
-    text = text.replace('<knowrob:previousAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>',
-                        '<knowrob:nextAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>')
+    text = owl_1_9().replace(
+        '<knowrob:nextAction rdf:resource="&log;CRAMPerform_z9Y8x7W6v5U4t3S2"/>',
+        '<knowrob:previousAction rdf:resource="&log;CRAMPerform_z9Y8x7W6v5U4t3S2"/>',
+    )
+    text = text.replace(
+        '<knowrob:previousAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>',
+        '<knowrob:nextAction rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8"/>',
+    )
     _, roots = _tree(tmp_path, text)
     assert [t.local_name for t in roots[0].children[0].children] == [
-        "CRAMPerform_z9Y8x7W6v5U4t3S2", "CRAMPerform_a1B2c3D4e5F6g7H8"]
+        "CRAMPerform_z9Y8x7W6v5U4t3S2",
+        "CRAMPerform_a1B2c3D4e5F6g7H8",
+    ]
 
 
-@pytest.mark.parametrize("text", [
-    owl_1_9(), owl_1_9(OLD, "owl:namedIndividual"), owl_1_9(link_namespace="knowrob"),
-    owl_1_9(label="#<MANIPULATION-POSE-UNREACHABLE {1004A2B3C3}> & more"),     # repaired
-    None])                                                                        # generated
+@pytest.mark.parametrize(
+    "text",
+    [
+        owl_1_9(),
+        owl_1_9(OLD, "owl:namedIndividual"),
+        owl_1_9(link_namespace="knowrob"),
+        owl_1_9(label="#<MANIPULATION-POSE-UNREACHABLE {1004A2B3C3}> & more"),  # repaired
+        None,
+    ],
+)  # generated
 def test_parse_keeps_exactly_rdflibs_triples(tmp_path, text):
     """read_owl parses into a plain triple list (no indexed store): the same
     triples rdflib's own Graph holds, each once."""
@@ -117,8 +144,9 @@ def test_parse_keeps_exactly_rdflibs_triples(tmp_path, text):
         expected = Graph().parse(str(path), format="xml")
     except Exception:
         assert repaired
-        expected = Graph().parse(data=repair_xml(path.read_text()), format="xml",
-                                 publicID="http://knowrob.org/kb/cram_log.owl")
+        expected = Graph().parse(
+            data=repair_xml(path.read_text()), format="xml", publicID="http://knowrob.org/kb/cram_log.owl"
+        )
     triples = list(graph)
     assert len(triples) == len(set(triples)) == len(expected) and set(triples) == set(expected)
 
@@ -146,11 +174,14 @@ def test_malformed_owl_names_file_and_line(tmp_path):
 
 def test_sub_action_cycle_is_an_error(tmp_path):  # Q7
     text = owl_1_9().replace(
-        '<knowrob:caughtFailure', '<knowrob:subAction rdf:resource="&log;CRAMAchieve_Qm3xT8bV1LpZ0aRc"/>'
-        '<knowrob:caughtFailure')
-    text = text.replace('<knowrob:subAction rdf:resource="&log;CRAMAchieve_Qm3xT8bV1LpZ0aRc"/>\n'
-                        '        <knowrob:startTime rdf:resource="&log;timepoint_1700000010.000"/>',
-                        '<knowrob:startTime rdf:resource="&log;timepoint_1700000010.000"/>')
+        '<knowrob:caughtFailure',
+        '<knowrob:subAction rdf:resource="&log;CRAMAchieve_Qm3xT8bV1LpZ0aRc"/><knowrob:caughtFailure',
+    )
+    text = text.replace(
+        '<knowrob:subAction rdf:resource="&log;CRAMAchieve_Qm3xT8bV1LpZ0aRc"/>\n'
+        '        <knowrob:startTime rdf:resource="&log;timepoint_1700000010.000"/>',
+        '<knowrob:startTime rdf:resource="&log;timepoint_1700000010.000"/>',
+    )
     path = tmp_path / "log.owl"
     path.write_text(text, encoding="utf-8")
     with pytest.raises(LogError, match="subAction cycle") as info:
@@ -184,9 +215,12 @@ def test_keyed_parameters_pass_unchanged():
 
 def test_canonical_json_dialect(tmp_path):
     path = tmp_path / "d.json"
-    path.write_text('{"designator": {"X": {"$numberDouble": "0.87"}, "N": {"$numberInt": "3"}, '
-                    '"_id": "object_Abc", "_designator_type": "object"}, '
-                    '"__recorded": {"$date": {"$numberLong": "1454493600000"}}}\n', encoding="utf-8")
+    path.write_text(
+        '{"designator": {"X": {"$numberDouble": "0.87"}, "N": {"$numberInt": "3"}, '
+        '"_id": "object_Abc", "_designator_type": "object"}, '
+        '"__recorded": {"$date": {"$numberLong": "1454493600000"}}}\n',
+        encoding="utf-8",
+    )
     (doc,), _ = read_json_lines(path)
     assert doc["designator"]["X"] == 0.87 and doc["designator"]["N"] == 3
     assert extract_designator(doc["designator"], [], "t").properties == (("X", "0.87"), ("N", "3"))
@@ -244,10 +278,17 @@ def test_normalisation_rules():
     assert [normalise_text(t) for t in ("12.5", "-0.3", "1", "2.0e-3")] == ["12.5", "-0.3", "1", "2.0e-3"]
     assert normalise_text("(map,1.500,0.000,0.900,1.000,0.000,0.000,0.000)") == "<hard coded pose>"
     assert normalise_text("(base_link,1.500)") == "(base_link,1.500)"
-    d = Designator("object", (("PARAMETERS", "a\nb"), ("PARAMETERS", "one line"),
-                              ("AT", Designator("location", (("PARAMETERS", "x\ny"), ("X", "0.5"))))))
-    assert normalise_designator(d) == Designator("object", (("PARAMETERS", "one line"),
-                                                            ("AT", Designator("location", (("X", "0.500"),)))))
+    d = Designator(
+        "object",
+        (
+            ("PARAMETERS", "a\nb"),
+            ("PARAMETERS", "one line"),
+            ("AT", Designator("location", (("PARAMETERS", "x\ny"), ("X", "0.5")))),
+        ),
+    )
+    assert normalise_designator(d) == Designator(
+        "object", (("PARAMETERS", "one line"), ("AT", Designator("location", (("X", "0.500"),))))
+    )
 
 
 def test_episode_joins_documents_and_drops_contexts(tmp_path):
@@ -257,8 +298,7 @@ def test_episode_joins_documents_and_drops_contexts(tmp_path):
     assert result.record.tasks == 1 and result.record.designators == 1
     assert sum(result.task_counts.values()) == 3
     assert {f.name for f in result.task_counts} == {"ACHIEVE"}
-    kept = read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"),
-                        keep_goal_perform=True)
+    kept = read_episode(EpisodeSource(folder / "log.owl", folder / "logged_designators.json"), keep_goal_perform=True)
     performs = [f for f in kept.task_counts if f.name == "PERFORM"]
     assert {f.failure for f in performs} == {"MANIPULATION-POSE-UNREACHABLE", " "}
     assert {f.parameter for f in performs} == {"designator"}

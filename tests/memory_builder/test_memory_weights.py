@@ -1,5 +1,6 @@
 """Closed-form weights against pracmln's own learner and world count
 (thesis 4.3 and appendix A; issue 4 item 5)."""
+
 from __future__ import annotations
 
 import math
@@ -11,15 +12,18 @@ from pracmln import MLN, Database, MLNLearn
 from memory_builder.designator import Designator
 from memory_builder.mln_design import PREDICATES, TaskFormula, task_database, task_formula
 from memory_builder.training import property_pairs
-from memory_builder.weights import (ConstantCheck, choose_constant, log_world_count, merge_weight,
-                                    weight)
+from memory_builder.weights import ConstantCheck, choose_constant, log_world_count, merge_weight, weight
 
 MUG = Designator("object", (("TYPE", "MUG"),))
 PAIR = Designator("object", (("TYPE", "CUP"), ("COLOR", "RED")))
 #: a single-property designator, a parameterless task and a thesis pair, counts 3, 2, 1
-COUNTS = Counter({TaskFormula("A", " ", "X ?OBJ", "?OBJ", property_pairs(MUG)[0]): 3,
-                  TaskFormula("B", "F", " ", " ", property_pairs(None)[0]): 2,
-                  TaskFormula("A", " ", "X ?OBJ", "?OBJ", property_pairs(PAIR)[0]): 1})
+COUNTS = Counter(
+    {
+        TaskFormula("A", " ", "X ?OBJ", "?OBJ", property_pairs(MUG)[0]): 3,
+        TaskFormula("B", "F", " ", " ", property_pairs(None)[0]): 2,
+        TaskFormula("A", " ", "X ?OBJ", "?OBJ", property_pairs(PAIR)[0]): 1,
+    }
+)
 
 
 def _mln(counts) -> MLN:

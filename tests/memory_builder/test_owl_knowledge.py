@@ -1,9 +1,11 @@
 """What the OWL file itself knows is learned (issue 12 items 2-4): annotated
 parameters, goalContext, taskSuccess false, and files that are not semrec
 CRAM logs refused clearly."""
+
 from __future__ import annotations
 
 import pytest
+
 from memory_builder import LogError, Memory, learn
 from memory_builder.designator import Designator
 from memory_builder.format_check import check_cram_log
@@ -31,16 +33,21 @@ def _pick(seed: int, obj: str, failure: str | None) -> Episode:
 
 
 def test_annotated_parameters_become_the_tasks_parameters(tmp_path):
-    sources = [_owl_only(_pick(0, "cheese", None), tmp_path / "a"),
-               _owl_only(_pick(1, "cheese", "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"), tmp_path / "b")]
+    sources = [
+        _owl_only(_pick(0, "cheese", None), tmp_path / "a"),
+        _owl_only(_pick(1, "cheese", "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"), tmp_path / "b"),
+    ]
     results = [read_episode(s) for s in sources]
     assert [r.record.unresolved for r in results] == [0, 0]  # parameterAnnotation links are not looked up
     pair = TasklessFormula(("object.CALLPATTERN", "(PICK ?OBJECT)"), ("object.OBJECT", "cheese"))
     assert set(results[0].task_counts) == {
-        TaskFormula("REPLACEABLE-FUNCTION-PICK", NO_FAILURE, NO_GOAL_PATTERN, ANNOTATION_KEY, pair)}
+        TaskFormula("REPLACEABLE-FUNCTION-PICK", NO_FAILURE, NO_GOAL_PATTERN, ANNOTATION_KEY, pair)
+    }
     assert set(results[1].task_counts) == {
-        TaskFormula("REPLACEABLE-FUNCTION-PICK", "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND", NO_GOAL_PATTERN,
-                    ANNOTATION_KEY, pair)}
+        TaskFormula(
+            "REPLACEABLE-FUNCTION-PICK", "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND", NO_GOAL_PATTERN, ANNOTATION_KEY, pair
+        )
+    }
     assert set(results[0].taskless_counts) == {pair}
 
 
@@ -63,8 +70,9 @@ def test_annotations_of_dropped_contexts_move_to_the_kept_ancestor(tmp_path):
     result = read_episode(EpisodeSource(path, None))
     achieve = {f for f in result.task_counts if f.name == "ACHIEVE"}
     pair = TasklessFormula(("object.DISTANCE-2D", "0.736"), ("object.OBJECT-TYPE", "SPOON"))
-    assert achieve == {TaskFormula("ACHIEVE", "CRAM-PLAN-FAILURES:MANIPULATION-FAILURE", "OBJECT-PUT ?OBJ ?LOC",
-                                   ANNOTATION_KEY, pair)}
+    assert achieve == {
+        TaskFormula("ACHIEVE", "CRAM-PLAN-FAILURES:MANIPULATION-FAILURE", "OBJECT-PUT ?OBJ ?LOC", ANNOTATION_KEY, pair)
+    }
 
 
 def test_book_keeping_annotations_are_not_parameters(tmp_path):
@@ -76,8 +84,11 @@ def test_book_keeping_annotations_are_not_parameters(tmp_path):
     (raw,) = log.tasks.values()
     assert raw.annotations == [("TAGNAME", "MAIN-TASK")]  # _time_created is listed but left out
     # a literal whose name nobody lists is not a parameter either
-    text = (tmp_path / "ep" / "log.owl").read_text().replace(
-        "<knowrob:TAGNAME>", "<knowrob:NOTE>unlisted</knowrob:NOTE><knowrob:TAGNAME>")
+    text = (
+        (tmp_path / "ep" / "log.owl")
+        .read_text()
+        .replace("<knowrob:TAGNAME>", "<knowrob:NOTE>unlisted</knowrob:NOTE><knowrob:TAGNAME>")
+    )
     (tmp_path / "ep" / "log.owl").write_text(text)
     (raw,) = read_owl(tmp_path / "ep" / "log.owl").tasks.values()
     assert raw.annotations == [("TAGNAME", "MAIN-TASK")]
@@ -94,7 +105,7 @@ def test_a_task_that_says_it_failed_is_never_a_success(tmp_path):
     ep = Episode(seed=5)
     root = ep.begin_task("REPLACEABLE-FUNCTION-DEMO", 1.0)
     perceive = ep.begin_task("UIMA-PERCEIVE", 1.1, parent=root)
-    ep.end_task(perceive, 1.2, success=False)        # no failure individual
+    ep.end_task(perceive, 1.2, success=False)  # no failure individual
     retry = ep.begin_task("GOAL-PERCEIVE-OBJECT", 1.3, parent=root)
     ep.fail(retry, "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND", 1.4)  # nobody catches it (first retry)
     ep.end_task(retry, 1.5)
@@ -118,12 +129,15 @@ def test_an_episode_with_no_task_left_is_reported(tmp_path):
     assert Memory.open(tmp_path / "mem").stats()["episodes"] == 0
 
 
-@pytest.mark.parametrize("contexts, expected", [
-    (None, "no individual has a knowrob:taskContext"),
-    (["TableSetting"] * 3, "cram_cloud_logger"),
-    (["Contact-Table-Cup", "Grasp_Spoon_1"], "none of its 2 task contexts is a CRAM context"),
-    (["GOAL-ACHIEVE", "Contact-Table-Cup"], None),
-])
+@pytest.mark.parametrize(
+    "contexts, expected",
+    [
+        (None, "no individual has a knowrob:taskContext"),
+        (["TableSetting"] * 3, "cram_cloud_logger"),
+        (["Contact-Table-Cup", "Grasp_Spoon_1"], "none of its 2 task contexts is a CRAM context"),
+        (["GOAL-ACHIEVE", "Contact-Table-Cup"], None),
+    ],
+)
 def test_look_alike_files_are_refused(tmp_path, contexts, expected):
     ep = Episode(seed=7)
     for i, context in enumerate(contexts or ["GOAL-ACHIEVE"]):

@@ -1,5 +1,6 @@
 """Episodes whose designator dump is partial or absent (issue 12 item 1): a
 missing document costs only itself; --strict restores skipping."""
+
 from __future__ import annotations
 
 import json
@@ -106,8 +107,20 @@ def test_cli_reports_unresolved_links_and_strict(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["unresolved_designators"] == 2
     assert main(["learn", str(partial), "--memory", str(tmp_path / "m3"), "--keep-goal-perform", "--strict"]) == 1
     assert "strict" in capsys.readouterr().err
-    assert main(["learn", str(partial), "--memory", str(tmp_path / "m4"), "--keep-goal-perform", "--strict",
-                 "--abort-on-error"]) == 2
+    assert (
+        main(
+            [
+                "learn",
+                str(partial),
+                "--memory",
+                str(tmp_path / "m4"),
+                "--keep-goal-perform",
+                "--strict",
+                "--abort-on-error",
+            ]
+        )
+        == 2
+    )
     assert not (tmp_path / "m4" / "memory.json").exists()
 
 

@@ -1,6 +1,7 @@
 """Queries on real-format memories (issue 13): completions when every learned
 object carries a hard-coded pose, designators that name fewer properties than
 the memory learned, parameterless tasks, and what the answers carry."""
+
 from __future__ import annotations
 
 import math
@@ -41,25 +42,35 @@ def closed_form_success(memory: RobotMemory, named: tuple[str, str]) -> float:
         if (f.name, f.goal_pattern, f.parameter) == (TASK, GOAL, "?OBJ") and named in f.properties:
             (other,) = [p for p in f.properties if p != named]
             learned[(f.failure, other)] = n
-    totals = {failure: sum(math.exp(c + math.log(learned[(failure, (k, v))])) if (failure, (k, v)) in learned
-                           else 1.0 for k in keys - {named[0]} for v in values)
-              for failure in failures}
+    totals = {
+        failure: sum(
+            math.exp(c + math.log(learned[(failure, (k, v))])) if (failure, (k, v)) in learned else 1.0
+            for k in keys - {named[0]}
+            for v in values
+        )
+        for failure in failures
+    }
     return totals[NO_FAILURE] / sum(totals.values())
 
 
 @pytest.fixture
 def posed(learn_memory):
     """A mug picked up twice, failed once (every object with a pose), and a plate."""
-    return learn_memory([pick(obj("mug", "Cupboard", "kitchen_sink_block")),
-                         pick(obj("mug", "Cupboard", "pancake_table")),
-                         pick(obj("mug", "CounterTop", "kitchen_sink_block"), NOT_FOUND),
-                         pick(obj("plate", "Cupboard", "kitchen_sink_block"))])
+    return learn_memory(
+        [
+            pick(obj("mug", "Cupboard", "kitchen_sink_block")),
+            pick(obj("mug", "Cupboard", "pancake_table")),
+            pick(obj("mug", "CounterTop", "kitchen_sink_block"), NOT_FOUND),
+            pick(obj("plate", "Cupboard", "kitchen_sink_block")),
+        ]
+    )
 
 
 def test_every_learned_object_carries_a_hard_coded_pose(posed):
     for f in posed.memory.task_counts:
-        assert any(key == "object.POSE" and value == HARD_CODED_POSE for key, value in f.properties) or \
-            "object.POSE" not in {k for k, _ in f.properties}
+        assert any(
+            key == "object.POSE" and value == HARD_CODED_POSE for key, value in f.properties
+        ) or "object.POSE" not in {k for k, _ in f.properties}
     assert any(("object.POSE", HARD_CODED_POSE) in f.properties for f in posed.memory.task_counts)
 
 
@@ -104,7 +115,9 @@ def test_fully_named_designators_keep_the_thesis_answer(posed):
 
 
 def test_an_unknown_property_beside_a_known_one_answers_from_the_known(posed):
-    estimate = posed.success_probability(TASK, GOAL, {"?OBJ": parse_designator('(an object (type mug) (color "purple"))')})
+    estimate = posed.success_probability(
+        TASK, GOAL, {"?OBJ": parse_designator('(an object (type mug) (color "purple"))')}
+    )
     assert estimate.experience and 0.5 < estimate.success < 0.8
 
 
@@ -141,20 +154,55 @@ def test_python_answers_and_cli_json_agree(posed, capsys):
     mem = str(posed.memory.directory)
     mug = "(an object (type mug))"
     estimate = posed.success_probability(TASK, GOAL, {"?OBJ": parse_designator(mug)})
-    assert main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json", "--parameter", f"?OBJ={mug}"]) == 0
+    assert (
+        main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json", "--parameter", f"?OBJ={mug}"]) == 0
+    )
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(estimate.to_json()))
     ranking = posed.expected_objects(parse_designator('(a location (on "Cupboard"))'), TASK, GOAL)
-    assert main(["expect", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
-                 "--location", '(a location (on "Cupboard"))']) == 0
+    assert (
+        main(
+            [
+                "expect",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--location",
+                '(a location (on "Cupboard"))',
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(ranking.to_json()))
     candidates = list(posed.complete(parse_designator(mug), TASK, GOAL))[:2]
-    assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json", "--max", "2",
-                 "--parameter", f"?OBJ={mug}"]) == 0
+    assert (
+        main(
+            [
+                "complete",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--max",
+                "2",
+                "--parameter",
+                f"?OBJ={mug}",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out == json.loads(json.dumps({"experience": True, "candidates": [c.to_json() for c in candidates]}))
     assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
-        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))']
+        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))',
+    ]
 
 
 def test_cram_forms_of_designators_are_read():
@@ -162,13 +210,19 @@ def test_cram_forms_of_designators_are_read():
     from queries.cli import _kind_for
     from queries.notation import DesignatorSyntaxError
 
-    printed = parse_designator('#<OBJECT-DESIGNATOR ((:TYPE :MUG) (:AT #<LOCATION-DESIGNATOR ((:ON "Cupboard")) '
-                               '{1008F3B113}>)) {1008F3B2E3}>')
+    printed = parse_designator(
+        '#<OBJECT-DESIGNATOR ((:TYPE :MUG) (:AT #<LOCATION-DESIGNATOR ((:ON "Cupboard")) {1008F3B113}>)) {1008F3B2E3}>'
+    )
     assert printed == parse_designator('(an object (type mug) (at (a location (on "Cupboard"))))')
     posed = parse_designator('(an object (type mug) ; perceived\n (pose ((1.0 2.0 0.0) (0 0 0 1))))')
     assert posed.get("POSE") == "((1.0 2.0 0.0) (0 0 0 1))" and posed.get("TYPE") == "MUG"
     assert parse_designator(to_cram(posed)) == posed
     assert [_kind_for(v) for v in ("?OBJ", "?BLOCK", "?LOC", "?PUTDOWN-LOCATION", "?ACTION-DESIGNATOR")] == [
-        "object", "object", "location", "location", "action"]
+        "object",
+        "object",
+        "location",
+        "location",
+        "action",
+    ]
     with pytest.raises(DesignatorSyntaxError, match="more than one value"):
         parse_designator("(an object (type mug) (x 1 2))")

@@ -1,14 +1,14 @@
 """The queries a plan makes (thesis 4.6 listings 4.27-4.31, 6.3, 7.1, 7.2), on
 memories learned from episodes written by the tests."""
+
 from __future__ import annotations
 
 import pytest
+from query_episodes import Experience
 
 from memory_builder import NotAMemoryError
 from queries import QueryError, RobotMemory, parse_designator, to_cram, with_completed_designator
 from queries.completion import NoCompletionLeft
-
-from query_episodes import Experience
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
@@ -93,29 +93,42 @@ def test_with_completed_designator_tries_until_success(walkthrough):
             raise RuntimeError("object not found")
         return "grasped"
 
-    used, result = with_completed_designator(
-        walkthrough, parse_designator("(an object (type mug))"), grasp, TASK, GOAL)
+    used, result = with_completed_designator(walkthrough, parse_designator("(an object (type mug))"), grasp, TASK, GOAL)
     assert result == "grasped" and len(tried) == 2
     assert used.get("AT").get("NAME") == "pancake_table"
     with pytest.raises(NoCompletionLeft):
-        with_completed_designator(walkthrough, parse_designator("(an object (type mug))"),
-                                  lambda d: 1 / 0, TASK, GOAL, failures=(ZeroDivisionError,))
+        with_completed_designator(
+            walkthrough,
+            parse_designator("(an object (type mug))"),
+            lambda d: 1 / 0,
+            TASK,
+            GOAL,
+            failures=(ZeroDivisionError,),
+        )
 
 
 def test_cross_designator_influence_section_7_2(learn_memory):
     """Mug on kitchen_sink_block, mug and plate on pancake_table: the plate
     raises (ON Cupboard, NAME pancake_table), so 2/3 vs 1/3, not 1/2 vs 1/2."""
-    memory = learn_memory([pick(obj("mug", "Cupboard", "kitchen_sink_block")),
-                           pick(obj("mug", "Cupboard", "pancake_table")),
-                           pick(obj("plate", "Cupboard", "pancake_table"))])
+    memory = learn_memory(
+        [
+            pick(obj("mug", "Cupboard", "kitchen_sink_block")),
+            pick(obj("mug", "Cupboard", "pancake_table")),
+            pick(obj("plate", "Cupboard", "pancake_table")),
+        ]
+    )
     dist = memory.other_value(ON_CUPBOARD, "object.AT::location.NAME", TASK, GOAL, None, 0.0)
     approx_ranking(dist, {"pancake_table": 2 / 3, "kitchen_sink_block": 1 / 3})
 
 
 def test_success_probability_listing_4_30(learn_memory):
-    memory = learn_memory([pick(obj("mug", "Cupboard", "kitchen_sink_block")),
-                           pick(obj("mug", "Cupboard", "kitchen_sink_block")),
-                           pick(obj("mug", "Cupboard", "kitchen_sink_block"), NOT_FOUND)])
+    memory = learn_memory(
+        [
+            pick(obj("mug", "Cupboard", "kitchen_sink_block")),
+            pick(obj("mug", "Cupboard", "kitchen_sink_block")),
+            pick(obj("mug", "Cupboard", "kitchen_sink_block"), NOT_FOUND),
+        ]
+    )
     mug = parse_designator(obj("mug", "Cupboard", "kitchen_sink_block"))
     estimate = memory.success_probability(TASK, GOAL, {"?OBJ": mug})
     assert estimate.experience
@@ -126,16 +139,24 @@ def test_success_probability_listing_4_30(learn_memory):
 
 def test_expected_objects_listing_4_29(learn_memory):
     perceive = [["A", "?OBJ-DESIG"]]
-    memory = learn_memory([
-        Experience(perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")},
-                   context="GOAL-PERCEIVE-OBJECT"),
-        Experience(perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")},
-                   context="GOAL-PERCEIVE-OBJECT"),
-        Experience(perceive, {"?OBJ-DESIG": obj("bowl", "Cupboard", "kitchen_sink_block")},
-                   context="GOAL-PERCEIVE-OBJECT"),
-        Experience(perceive, {"?OBJ-DESIG": obj("fork", "Drawer", "drawer_island_left_upper")},
-                   context="GOAL-PERCEIVE-OBJECT"),
-    ])
+    memory = learn_memory(
+        [
+            Experience(
+                perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
+            ),
+            Experience(
+                perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
+            ),
+            Experience(
+                perceive, {"?OBJ-DESIG": obj("bowl", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
+            ),
+            Experience(
+                perceive,
+                {"?OBJ-DESIG": obj("fork", "Drawer", "drawer_island_left_upper")},
+                context="GOAL-PERCEIVE-OBJECT",
+            ),
+        ]
+    )
     location = parse_designator('(a location (on "Cupboard") (name "kitchen_sink_block"))')
     ranking = memory.expected_objects(location, "PERCEIVE-OBJECT", "A ?OBJ-DESIG")
     assert [v for v, _ in ranking.ranking] == ["MUG", "BOWL"]
@@ -149,8 +170,12 @@ def test_expected_objects_listing_4_29(learn_memory):
 def test_generalisation_with_an_unseen_dummy_property(learn_memory):
     """Section 7.1: a test designator with a dummy key/value never seen in
     training still completes to its training location."""
-    memory = learn_memory([pick(obj("apple", "CounterTop", "kitchen_sink_block_counter_top")),
-                           pick(obj("fork", "Drawer", "drawer_island_left_upper"))])
+    memory = learn_memory(
+        [
+            pick(obj("apple", "CounterTop", "kitchen_sink_block_counter_top")),
+            pick(obj("fork", "Drawer", "drawer_island_left_upper")),
+        ]
+    )
     test = parse_designator('(an object (type apple) (dummy-key-0 "dummy-val-3"))')
     first = next(memory.complete(test, TASK, GOAL)).designator
     assert first.get("DUMMY-KEY-0") == "dummy-val-3"
@@ -158,8 +183,9 @@ def test_generalisation_with_an_unseen_dummy_property(learn_memory):
 
 
 def test_unknown_task_is_no_experience_not_an_error(walkthrough):
-    estimate = walkthrough.success_probability("FLY-TO-MOON", GOAL,
-                                               {"?OBJ": parse_designator("(an object (type mug))")})
+    estimate = walkthrough.success_probability(
+        "FLY-TO-MOON", GOAL, {"?OBJ": parse_designator("(an object (type mug))")}
+    )
     assert estimate.experience is False
     first = next(walkthrough.complete(parse_designator("(an object (type mug))"), "FLY-TO-MOON", GOAL))
     assert first.designator.flatten() == MUG  # nothing learned: the designator comes back unchanged
@@ -167,8 +193,7 @@ def test_unknown_task_is_no_experience_not_an_error(walkthrough):
 
 
 def test_general_query_and_bad_input(walkthrough, tmp_path):
-    answer = walkthrough.query("failure(Task,?f)", TASK, GOAL,
-                               {"?OBJ": parse_designator(obj("mug", "Cupboard"))})
+    answer = walkthrough.query("failure(Task,?f)", TASK, GOAL, {"?OBJ": parse_designator(obj("mug", "Cupboard"))})
     assert answer.experience and answer.distribution().best == " "
     with pytest.raises(QueryError, match="predicates"):
         walkthrough.query("flies(Task)", TASK, GOAL)
@@ -193,33 +218,100 @@ def test_cli_json(walkthrough, capsys):
     from robot_memory_cli.main import main
 
     mem = str(walkthrough.memory.directory)
-    assert main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
-                 "--parameter", '?OBJ=(:type :mug) (:at ((:on "Cupboard")))']) == 0
+    assert (
+        main(
+            [
+                "success",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--parameter",
+                '?OBJ=(:type :mug) (:at ((:on "Cupboard")))',
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["success"] == pytest.approx(1.0, abs=TOL) and out["experience"] is True
     assert all(f["probability"] < TOL for f in out["failures"])
-    assert main(["expect", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
-                 "--location", '(:on "Cupboard") (:name "pancake_table")']) == 0
+    assert (
+        main(
+            [
+                "expect",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--location",
+                '(:on "Cupboard") (:name "pancake_table")',
+            ]
+        )
+        == 0
+    )
     ranking = json.loads(capsys.readouterr().out)["ranking"]
     assert {r["value"] for r in ranking} == {"MUG", "PLATE"}
     assert sum(r["probability"] for r in ranking) == pytest.approx(1.0, abs=TOL)
-    assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
-                 "--max", "2", "--parameter", "?OBJ=(:type :mug)"]) == 0
+    assert (
+        main(
+            [
+                "complete",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--max",
+                "2",
+                "--parameter",
+                "?OBJ=(:type :mug)",
+            ]
+        )
+        == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["experience"] is True
     assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
-        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))']
+        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))',
+    ]
     # section 6.3's walk-through: ON Cupboard 2/3 * 3/4, then NAME 1 * 3/5 (resp. 2/5)
     first, second = out["candidates"]
     assert [(s["key"], s["value"]) for s in first["steps"]] == [
-        ("object.AT::location.ON", "Cupboard"), ("object.AT::location.NAME", "kitchen_sink_block")]
+        ("object.AT::location.ON", "Cupboard"),
+        ("object.AT::location.NAME", "kitchen_sink_block"),
+    ]
     assert [s["key_probability"] for s in first["steps"]] == pytest.approx([2 / 3, 1.0], abs=TOL)
     assert [s["value_probability"] for s in first["steps"]] == pytest.approx([3 / 4, 3 / 5], abs=TOL)
     assert first["probability"] == pytest.approx(2 / 3 * 3 / 4 * 3 / 5, abs=TOL)
     assert second["probability"] == pytest.approx(2 / 3 * 3 / 4 * 2 / 5, abs=TOL)
-    assert main(["complete", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json",
-                 "--max", "0", "--parameter", "?OBJ=(:type :mug)"]) == 0
+    assert (
+        main(
+            [
+                "complete",
+                "--memory",
+                mem,
+                "--task",
+                TASK,
+                "--goal",
+                GOAL,
+                "--json",
+                "--max",
+                "0",
+                "--parameter",
+                "?OBJ=(:type :mug)",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out) == {"experience": True, "candidates": []}
     assert main(["complete", "--memory", mem, "--parameter", "?OBJ=(:type :mug"]) == 2
     assert "unclosed" in capsys.readouterr().err

@@ -1,10 +1,12 @@
 """Leaving unusable property objects out of the evidence changes no answer
 (queries.reduction): the same probabilities with and without, known and
 unknown properties mixed, for success, expected objects and completion."""
+
 from __future__ import annotations
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from query_episodes import Experience
 
 from memory_builder.designator import Designator
@@ -18,13 +20,16 @@ UNKNOWN = [("TYPE", "UNICORN"), ("COLOR", "PLAID"), ("SMELL", "FRESH"), ("ZZ", "
 
 @pytest.fixture(scope="module")
 def memories(tmp_path_factory):
-    from memory_builder import learn
     from query_episodes import write_episode
 
+    from memory_builder import learn
+
     root = tmp_path_factory.mktemp("reduction")
-    experiences = [Experience(OIH, {"?OBJ": '(an object (type mug) (color red) (size big))'}),
-                   Experience(OIH, {"?OBJ": '(an object (type mug) (color red))'}, failure="DROPPED"),
-                   Experience(OIH, {"?OBJ": '(an object (type cup) (size big))'})]
+    experiences = [
+        Experience(OIH, {"?OBJ": '(an object (type mug) (color red) (size big))'}),
+        Experience(OIH, {"?OBJ": '(an object (type mug) (color red))'}, failure="DROPPED"),
+        Experience(OIH, {"?OBJ": '(an object (type cup) (size big))'}),
+    ]
     learn([write_episode(root / "ep", experiences)], root / "memory")
     return RobotMemory(root / "memory"), RobotMemory(root / "memory", reduce=False)
 
@@ -48,12 +53,19 @@ def test_answers_equal_with_and_without_the_reduction(memories, properties):
 
 
 def test_only_fixed_property_objects_with_unknown_pairs_are_left_out():
-    literals = [(True, "designatorProperty", ["P", "D"]), (True, "propertyKey", ["P", '"k"']),
-                (True, "propertyValue", ["P", '"v"']),
-                (True, "designatorProperty", ["Q", "D"]), (True, "propertyKey", ["Q", '"k"']),
-                (True, "propertyValue", ["Q", '"known"']),
-                (True, "designatorProperty", ["O", "D"]), (True, "propertyKey", ["O", '"k"']),  # open value
-                (True, "designatorProperty", ["R", "D"]), (True, "propertyKey", ["R", '"x"']),
-                (True, "propertyValue", ["R", '"y"']), (False, "propertyKey", ["R", '"z"'])]  # more evidence
+    literals = [
+        (True, "designatorProperty", ["P", "D"]),
+        (True, "propertyKey", ["P", '"k"']),
+        (True, "propertyValue", ["P", '"v"']),
+        (True, "designatorProperty", ["Q", "D"]),
+        (True, "propertyKey", ["Q", '"k"']),
+        (True, "propertyValue", ["Q", '"known"']),
+        (True, "designatorProperty", ["O", "D"]),
+        (True, "propertyKey", ["O", '"k"']),  # open value
+        (True, "designatorProperty", ["R", "D"]),
+        (True, "propertyKey", ["R", '"x"']),
+        (True, "propertyValue", ["R", '"y"']),
+        (False, "propertyKey", ["R", '"z"']),
+    ]  # more evidence
     unused, domains = unused_properties(literals, frozenset({('"k"', '"known"')}))
     assert unused == {"P"} and domains == {"designatorPropertyKey": ['"k"'], "designatorPropertyValue": ['"v"']}

@@ -1,6 +1,7 @@
 """memory_builder on the public real robot logs (issue 12 item 5): every
 semrec run learns as one episode, what the OWL holds reaches the formulas,
 and look-alike formats are refused with a message, the memory untouched."""
+
 from __future__ import annotations
 
 import pytest
@@ -54,8 +55,12 @@ class _Owl:
 
     def annotations(self):
         """(task, key, text) of every annotated parameter on a task."""
-        return [(task, key, text) for task in self.context for key, text in self.literals.get(task, ())
-                if key in self.listed.get(task, ()) and not key.startswith("_")]
+        return [
+            (task, key, text)
+            for task in self.context
+            for key, text in self.literals.get(task, ())
+            if key in self.listed.get(task, ()) and not key.startswith("_")
+        ]
 
 
 def test_the_folder_holds_the_files_these_tests_name(reallogs):
@@ -74,10 +79,13 @@ def test_every_semrec_run_learns_as_one_episode(reallogs, tmp_path, run):
     assert summary.unresolved_designators == memory.stats()["unresolved_designators"] > 0
     assert summary.tasks == sum(read.kept(t) for t in read.context)
     # what the OWL knows: every annotated parameter is a property of a formula of its kept task
-    properties = {(f.name, key, value) for f in memory.task_counts if f.parameter == ANNOTATION_KEY
-                  for key, value in f.properties}
-    expected = {(read.name(read.kept_ancestor(task)), f"object.{key}", normalise_text(text))
-                for task, key, text in read.annotations()}
+    properties = {
+        (f.name, key, value) for f in memory.task_counts if f.parameter == ANNOTATION_KEY for key, value in f.properties
+    }
+    expected = {
+        (read.name(read.kept_ancestor(task)), f"object.{key}", normalise_text(text))
+        for task, key, text in read.annotations()
+    }
     assert expected <= properties
     assert bool(expected) == (run.startswith(("kd-robohow-pnp0", "kd-robohow-spoon", "kd-saphari")))
     # a kept task that says taskSuccess false contributes only failed databases

@@ -3,6 +3,7 @@ item 5, issue 13): a success question about a real task and parameter that
 the robots both did and failed answers with experience and a probability
 strictly between 0 and 1, equal to what the counts the test takes from the
 OWL files imply."""
+
 from __future__ import annotations
 
 import math
@@ -62,7 +63,7 @@ def goal_outcomes(path):
     for emitter, individual in emitted.items():
         path = list(path_up(emitter))
         catchers = [i for i, t in enumerate(path) if emitter in caught.get(t, ())]
-        for t in path[:max(catchers, default=0)]:
+        for t in path[: max(catchers, default=0)]:
             failure.setdefault(t, min(labels[individual]))
     dropped = {t for t, c in context.items() if c.upper() in DEFAULT_DROPPED_CONTEXTS}
     annotations = {}
@@ -90,14 +91,25 @@ def test_success_of_a_real_task_follows_the_owl_counts(reallogs, real_memory):
     values = {v for f in counts for _, v in f.properties}
     for (pattern, object_type), instances in sorted(mixed.items()):
         named = ("object.OBJECT-TYPE", normalise_text(object_type))
-        pairs = Counter((failure, (f"object.{k}", normalise_text(v)))
-                        for found, failure in instances for k, v in found if (k, v) != ("OBJECT-TYPE", object_type))
+        pairs = Counter(
+            (failure, (f"object.{k}", normalise_text(v)))
+            for found, failure in instances
+            for k, v in found
+            if (k, v) != ("OBJECT-TYPE", object_type)
+        )
         failures = {f.failure for f in counts}
-        totals = {failure: sum(math.exp(c) * pairs[(failure, (k, v))] if pairs[(failure, (k, v))] else 1.0
-                               for k in keys - {named[0]} for v in values) for failure in failures}
+        totals = {
+            failure: sum(
+                math.exp(c) * pairs[(failure, (k, v))] if pairs[(failure, (k, v))] else 1.0
+                for k in keys - {named[0]}
+                for v in values
+            )
+            for failure in failures
+        }
         expected = totals[NO_FAILURE] / sum(totals.values())
         estimate = real_memory.success_probability(
-            "ACHIEVE", pattern, {ANNOTATION_KEY: Designator("object", (("OBJECT-TYPE", object_type),))})
+            "ACHIEVE", pattern, {ANNOTATION_KEY: Designator("object", (("OBJECT-TYPE", object_type),))}
+        )
         assert estimate.experience and 0 < estimate.success < 1
         assert estimate.success == pytest.approx(expected, abs=1e-9), (pattern, object_type)
         successes = sum(f == NO_FAILURE for _, f in instances)

@@ -1,14 +1,15 @@
 """The tests that ask the memory, table 7.3 and 7.4, ``sim run`` / ``sim report`` (thesis 7.1)."""
+
 import pytest
 
 from memory_builder.designator import Designator
 from queries import Completion, Distribution, SuccessEstimate, parse_designator
 from robot_memory_cli.main import main
 from sim_eval.csv_files import read_csv
-from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.report import format_statistics
 from sim_eval.sampling import SampledObject, location_designator
 from sim_eval.statistics import THESIS_TABLE_7_3, table_7_3
+from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.tables import THESIS_TABLES
 from sim_eval.timing import measure
 
@@ -18,8 +19,7 @@ LOCATIONS = [loc.name for loc in THESIS_TABLES.locations]
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim")
-    assert main(["sim", "run", "--out", str(out), "--train", "1", "--test", "1",
-                 "--objects", "3", "--quiet"]) == 0
+    assert main(["sim", "run", "--out", str(out), "--train", "1", "--test", "1", "--objects", "3", "--quiet"]) == 0
     return out
 
 
@@ -37,7 +37,7 @@ def test_two_kitchen_run_writes_every_csv(cli_run, capsys):
         assert row["naive_success"] == "1"
         assert int(row["naive_tries"]) == LOCATIONS.index(row["location"]) + 1
         assert row["type_rank"] == "" or 1 <= int(row["type_rank"]) <= int(row["types_expected"])
-    assert not (out / "theory" / "test-00" / "log.owl").exists()   # no plans ran
+    assert not (out / "theory" / "test-00" / "log.owl").exists()  # no plans ran
     assert (out / "mln" / "test-00" / "log.owl").exists()
     assert (out / "statistics.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -49,15 +49,19 @@ def test_statistics_csv_has_table_7_3(cli_run):
     informed = read_csv(cli_run / "informed.csv")
     share = 100 * sum(int(r["success"]) for r in informed) / len(informed)
     assert float(rows[0]["ours"]) == pytest.approx(share, abs=1e-4)
-    assert rows[-1]["ours"] == "" and rows[-1]["thesis"] == ""   # naive in theory never fails
+    assert rows[-1]["ours"] == "" and rows[-1]["thesis"] == ""  # naive in theory never fails
 
 
 def test_table_7_4(cli_run):
     rows = read_csv(cli_run / "table74.csv")
     assert [(r["goal_perform"], r["method"]) for r in rows] == [
-        ("0", "FastExact"), ("0", "EnumerationAsk"), ("1", "FastExact"), ("1", "EnumerationAsk")]
+        ("0", "FastExact"),
+        ("0", "EnumerationAsk"),
+        ("1", "FastExact"),
+        ("1", "EnumerationAsk"),
+    ]
     without, with_perform = int(rows[0]["formulas"]), int(rows[2]["formulas"])
-    assert without < with_perform                 # the goal-perform nodes add formulas
+    assert without < with_perform  # the goal-perform nodes add formulas
     assert [r["thesis_formulas"] for r in rows] == ["547", "547", "5169", "5169"]
     assert (cli_run / "memory-perform" / "memory.mln").exists()
     done = [r for r in rows if r["status"] == "ok"]
@@ -88,10 +92,12 @@ def test_statistics_from_hand_made_rows():
         return {"kitchen": "test-00", "object": str(i), **{k: str(v) for k, v in values.items()}}
 
     informed = [row(i, success=s) for i, s in reversed(list(enumerate((1, 1, 0, 0))))]
-    theory = [row(i, estimated_success=e, type_rank=r, mln_success=ms, mln_tries=mt,
-                  naive_success=1, naive_tries=nt)
-              for i, (e, r, ms, mt, nt) in enumerate([(0.9, 1, 1, 1, 2), (0.5, 3, 1, 2, 4),
-                                                      (0.2, "", 0, 3, 6), (0.6, 2, 0, 1, 7)])]
+    theory = [
+        row(i, estimated_success=e, type_rank=r, mln_success=ms, mln_tries=mt, naive_success=1, naive_tries=nt)
+        for i, (e, r, ms, mt, nt) in enumerate(
+            [(0.9, 1, 1, 1, 2), (0.5, 3, 1, 2, 4), (0.2, "", 0, 3, 6), (0.6, 2, 0, 1, 7)]
+        )
+    ]
     mln = [row(i, success=s, tries=t) for i, (s, t) in enumerate([(1, 1), (0, 2), (0, 4), (0, 3)])]
     naive = [row(i, success=s, tries=t) for i, (s, t) in enumerate([(1, 7), (1, 1), (1, 1), (0, 7)])]
     stats = table_7_3(informed, naive, mln, theory)
@@ -106,9 +112,11 @@ def test_location_comparison_ignores_property_order():
     b = Designator("location", (("NAME", "kitchen_island_counter_top"), ("ON", "CounterTop")))
     other = Designator("location", (("ON", "CounterTop"),))
     assert same_location(a, b) and not same_location(a, other) and not same_location(a, None)
-    candidates = [Designator("object", (("TYPE", "MUG"),)),
-                  Designator("object", (("TYPE", "MUG"), ("AT", other))),
-                  Designator("object", (("TYPE", "MUG"), ("AT", b)))]
+    candidates = [
+        Designator("object", (("TYPE", "MUG"),)),
+        Designator("object", (("TYPE", "MUG"), ("AT", other))),
+        Designator("object", (("TYPE", "MUG"), ("AT", b))),
+    ]
     assert tries_until(candidates, a) == (True, 3)
     assert tries_until(candidates[:2], a) == (False, 2)
 
@@ -140,9 +148,11 @@ def test_theoretical_test_asks_the_memory_and_compares_with_the_training_object(
     assert row["estimated_success"] == 0.7 and row["type_rank"] == 2 and row["types_expected"] == 3
     assert (row["mln_success"], row["mln_tries"]) == (1, 2)
     assert (row["naive_success"], row["naive_tries"]) == (1, LOCATIONS.index("drawer_fridge_upper") + 1)
-    assert memory.asked == [("ACHIEVE", "LOC ?OBJ ?LOC", ["?LOC", "?OBJ"]),
-                            ("PERCEIVE-OBJECT", "A ?OBJ-DESIG", location_designator("drawer_fridge_upper")),
-                            ("ACHIEVE", "LOC ?OBJ ?LOC", "?OBJ")]
+    assert memory.asked == [
+        ("ACHIEVE", "LOC ?OBJ ?LOC", ["?LOC", "?OBJ"]),
+        ("PERCEIVE-OBJECT", "A ?OBJ-DESIG", location_designator("drawer_fridge_upper")),
+        ("ACHIEVE", "LOC ?OBJ ?LOC", "?OBJ"),
+    ]
 
 
 def test_sim_report_without_a_run_says_so(tmp_path, capsys):

@@ -1,10 +1,11 @@
 """Logs: byte-identical for the same seed, in the CRAM format the learner reads."""
+
 from memory_builder.log_writer import Episode
 from memory_builder.owl_reader import read_owl
 from memory_builder.task_tree import build_tree
 from sim_eval.protocol import run_kitchen
-from sim_eval.strategies import informed
 from sim_eval.sampling import sample_kitchens
+from sim_eval.strategies import informed
 
 
 def write_log(tmp_path, name, kitchen, seed=0):
@@ -35,10 +36,17 @@ def test_log_has_the_cram_plan_structure(tmp_path):
     rows = write_log(tmp_path, "k", kitchen)
     log = read_owl(tmp_path / "k" / "log.owl")
     contexts = {t.context for t in log.tasks.values()}
-    assert {"WITH-FAILURE-HANDLING", "GOAL-ACHIEVE", "GOAL-PERCEIVE-OBJECT", "UIMA-PERCEIVE",
-            "REPLACEABLE-FUNCTION-NAVIGATE", "GOAL-PERFORM", "PERFORM-ACTION-DESIGNATOR"} <= contexts
+    assert {
+        "WITH-FAILURE-HANDLING",
+        "GOAL-ACHIEVE",
+        "GOAL-PERCEIVE-OBJECT",
+        "UIMA-PERCEIVE",
+        "REPLACEABLE-FUNCTION-NAVIGATE",
+        "GOAL-PERFORM",
+        "PERFORM-ACTION-DESIGNATOR",
+    } <= contexts
     roots = build_tree(log)
-    assert len(roots) == len(rows)          # one evaluator handler per displacement
+    assert len(roots) == len(rows)  # one evaluator handler per displacement
     achieve = roots[0].children[0]
     assert achieve.name == "ACHIEVE"
     text = (tmp_path / "k" / "log.owl").read_text()

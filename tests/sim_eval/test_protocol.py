@@ -1,4 +1,5 @@
 """A small run of the protocol: every CSV, the learned memory, resuming (the CLI: test_evaluation)."""
+
 import pytest
 
 from queries import parse_designator
@@ -26,7 +27,9 @@ def test_two_kitchen_run_writes_every_csv_and_learns(small_run):
     naive = read_csv(out / "naive.csv")
     assert all(1 <= int(r["tries"]) <= 7 for r in naive)
     assert all(int(r["success"]) or int(r["tries"]) == 7 for r in naive)
-    assert any(k.startswith("DUMMY-KEY") for k in parse_designator(read_csv(out / "informed.csv")[0]["designator"]).keys())
+    assert any(
+        k.startswith("DUMMY-KEY") for k in parse_designator(read_csv(out / "informed.csv")[0]["designator"]).keys()
+    )
     assert (out / "memory" / "memory.mln").exists()
     assert "LOC ?OBJ ?LOC" in (out / "memory" / "memory.mln").read_text()
 
@@ -34,8 +37,7 @@ def test_two_kitchen_run_writes_every_csv_and_learns(small_run):
 def test_finished_kitchens_are_not_redone(small_run, monkeypatch):
     out, results = small_run
     monkeypatch.setattr(protocol, "run_kitchen", lambda *a, **k: pytest.fail("finished kitchen rerun"))
-    assert run(out, SMALL) == {p: [{k: str(v) for k, v in r.items()} for r in rows]
-                               for p, rows in results.items()}
+    assert run(out, SMALL) == {p: [{k: str(v) for k, v in r.items()} for r in rows] for p, rows in results.items()}
     with pytest.raises(ValueError, match="cannot be resumed"):
         run(out, Config(n_train=2, n_test=1, n_objects=3))
 
@@ -57,4 +59,3 @@ def test_interrupted_run_resumes(tmp_path, monkeypatch):
     run(tmp_path, config, learner=lambda folders, memory: None)
     assert calls == ["train-00", "train-01", "train-01"]
     assert len(read_csv(tmp_path / "training.csv")) == 4
-

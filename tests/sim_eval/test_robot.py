@@ -1,11 +1,12 @@
 """Grasps succeed or fail for physical reasons: reach, collision, visibility."""
+
 import pytest
 
 from memory_builder.log_writer import Episode
 from sim_eval.plans import OBJECT_NOT_FOUND, POSE_UNREACHABLE, Plans, SimClock
-from sim_eval.strategies import target_designator
 from sim_eval.robot import Robot
 from sim_eval.sampling import SampledObject
+from sim_eval.strategies import target_designator
 from sim_eval.world import EAST, KitchenWorld
 
 
@@ -41,15 +42,20 @@ def test_wrong_location_is_not_found(world):
     world.spawn([mug])
     plans = Plans(Robot(world), Episode(seed=0), SimClock())
     wrong = mug.test_designator().with_property(
-        "AT", SampledObject(0, "mug", "drawer_island_left_upper", (0, 0, 0)).training_designator().get("AT"))
+        "AT", SampledObject(0, "mug", "drawer_island_left_upper", (0, 0, 0)).training_designator().get("AT")
+    )
     outcome = plans.displace(wrong, target_designator())
     assert not outcome.success and outcome.failure == OBJECT_NOT_FOUND
 
 
 def test_occluded_object_is_not_seen(world):
     robot = Robot(world)
-    apple, cereal = world.spawn([SampledObject(0, "apple", "kitchen_sink_block_counter_top", (1.48, 0.30, 0.95)),
-                                 SampledObject(1, "cereal", "kitchen_sink_block_counter_top", (1.40, 0.30, 0.95))])
+    apple, cereal = world.spawn(
+        [
+            SampledObject(0, "apple", "kitchen_sink_block_counter_top", (1.48, 0.30, 0.95)),
+            SampledObject(1, "cereal", "kitchen_sink_block_counter_top", (1.40, 0.30, 0.95)),
+        ]
+    )
     robot.move_base(robot.standing_pose(EAST, (1.45, 0.30, 0.95), 0.9))
     assert robot.visible(cereal, cereal.centre)
     assert not robot.visible(apple, apple.centre)

@@ -1,4 +1,5 @@
 """The kitchen sampler follows the rules of thesis section 7.1.1."""
+
 from collections import Counter
 
 from memory_builder.designator import Designator
@@ -28,7 +29,7 @@ def test_objects_obey_tables_7_1_and_7_2():
 
 
 def test_distributions_are_uniform_where_the_thesis_says_so():
-    objects = [o for k in sample_kitchens(n_train=400, n_test=0) for o in k.objects]   # 4000 objects
+    objects = [o for k in sample_kitchens(n_train=400, n_test=0) for o in k.objects]  # 4000 objects
     types = Counter(o.type for o in objects)
     assert set(types) == {o.name for o in T.objects}
     assert all(abs(n - 4000 / 13) < 70 for n in types.values())
@@ -37,13 +38,15 @@ def test_distributions_are_uniform_where_the_thesis_says_so():
     assert all(abs(n / sum(plates.values()) - 1 / 3) < 0.08 for n in plates.values())
     # location name uniform among locations of the type: the two drawers about equally often
     drawers = Counter(o.location for o in objects if T.location(o.location).type == "Drawer")
-    assert abs(drawers["drawer_island_left_upper"] - drawers["drawer_island_right_upper"]) < 0.15 * sum(drawers.values())
+    assert abs(drawers["drawer_island_left_upper"] - drawers["drawer_island_right_upper"]) < 0.15 * sum(
+        drawers.values()
+    )
 
 
 def test_seed_reproduces_and_differs():
     assert sample_kitchens(seed=0) == sample_kitchens(seed=0)
     assert sample_kitchens(seed=0) != sample_kitchens(seed=1)
-    assert sample_kitchens(3, 1)[:3] == sample_kitchens(3, 4)[:3]   # training kitchens do not depend on the tests
+    assert sample_kitchens(3, 1)[:3] == sample_kitchens(3, 4)[:3]  # training kitchens do not depend on the tests
 
 
 def test_designators_follow_listings_7_1_and_7_2():
@@ -55,6 +58,7 @@ def test_designators_follow_listings_7_1_and_7_2():
     assert training.get("AT") == location_designator(obj.location)
     # NAME only where a location type has several locations
     assert location_designator("drawer_island_left_upper") == Designator(
-        "location", (("IN", "Drawer"), ("NAME", "drawer_island_left_upper")))
+        "location", (("IN", "Drawer"), ("NAME", "drawer_island_left_upper"))
+    )
     assert location_designator("drawer_sinkblock_dishwasher") == Designator("location", (("IN", "Dishwasher"),))
     assert location_designator("kitchen_island_counter_top").get("ON") == "CounterTop"
