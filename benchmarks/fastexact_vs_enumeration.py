@@ -288,10 +288,10 @@ def worker(method, casefile):
 
     warnings.simplefilter('ignore')
     sys.path.insert(0, ROOT)
-    import numpy as np
-
     import pracmln_fastexact  # noqa: F401  (compat layer, registers FastExact)
     from pracmln_fastexact import speedups
+
+    import numpy as np
 
     if os.environ.get('FE_BENCH_SPEEDUPS') == 'off':
         speedups.uninstall()

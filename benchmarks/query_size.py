@@ -28,8 +28,9 @@ TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 def worker(memory_dir: str, mode: str, size: int) -> None:
     """Child process: one query, timed after the memory is loaded."""
     sys.path.insert(0, str(ROOT))
-    from memory_builder.designator import Designator
     from pracmln_fastexact import speedups
+
+    from memory_builder.designator import Designator
     from queries import RobotMemory
 
     if mode == "baseline":

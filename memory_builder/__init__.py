@@ -9,7 +9,8 @@ Public API::
     merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
     quote(text) / unquote(constant)        # the one escaping rule for pracmln constants
 
-Importing it does not import pracmln: only :meth:`Memory.load_mln` and
+"log format §N" and "Q1"-"Q19" in its docstrings are the sections and
+quirks of docs/log-format.md.  Importing it does not import pracmln: only :meth:`Memory.load_mln` and
 :meth:`Memory.load_databases` need it (and apply the compatibility layer).
 """
 

@@ -6,7 +6,7 @@ a text or another designator.  Keys are kept as CRAM writes them in logs
 (upper case, e.g. ``TYPE``, ``AT``, ``ON``).
 
 :meth:`Designator.flatten` implements the key flattening of thesis section
-4.6 (and section 5.10 of the log-format spec): nested designators are merged
+4.6 (and log format §5.10): nested designators are merged
 into one, the path to each property is encoded in its key (a key's own ``:``
 and ``%`` are percent-encoded, :func:`flat_key`), e.g.::
 
@@ -105,7 +105,7 @@ class Designator:
             raise ValueError(f"flattened keys disagree on the designator kind: {sorted(kinds)}")
         kind = kinds.pop()
         groups: dict[str, list[tuple[str, str]]] = {}
-        order: list[tuple[str, object]] = []
+        order: list[tuple[str, str | list[tuple[str, str]]]] = []
         for key, value in pairs:
             head, dot, rest = key.partition(".")
             if head != kind or not dot:

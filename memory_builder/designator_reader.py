@@ -1,6 +1,6 @@
 """Designator documents from a mongodump BSON file, mongoexport JSON lines or a
-live MongoDB collection (spec §2.7), as ordered, duplicate-preserving
-:class:`Pairs` documents, indexed by ``designator._id`` (spec §3).
+live MongoDB collection (log format §2.7), as ordered, duplicate-preserving
+:class:`Pairs` documents, indexed by ``designator._id`` (log format §3).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ class Pairs(MutableMapping):
     """A document as an ordered list of ``(key, value)`` pairs; keys may repeat.
 
     ``__setitem__`` appends (so pymongo's decoder, which calls it once per
-    element, keeps duplicates, spec §2.7); ``[key]`` gives the first value.
+    element, keeps duplicates, log format §2.7); ``[key]`` gives the first value.
     """
 
     __slots__ = ("pairs",)
@@ -77,7 +77,7 @@ def _json_hook(pairs: list[tuple[str, Any]]) -> Any:
 
 
 def read_bson(path: str | Path) -> list[Pairs]:
-    """All documents of a mongodump ``.bson`` file (spec §2.7)."""
+    """All documents of a mongodump ``.bson`` file (log format §2.7)."""
     try:
         with open(path, "rb") as f:
             return list(bson.decode_file_iter(f, codec_options=CODEC_OPTIONS))
@@ -87,7 +87,7 @@ def read_bson(path: str | Path) -> list[Pairs]:
 
 def read_json_lines(path: str | Path) -> tuple[list[Pairs], list[str]]:
     """Documents of a mongoexport file in any of the three dialects, plus
-    warnings for lines that do not parse (spec §2.7: report, do not crash)."""
+    warnings for lines that do not parse (log format §2.7: report, do not crash)."""
     docs, warnings = [], []
     with open(path, encoding="utf-8", errors="replace") as f:
         for number, line in enumerate(f, 1):
@@ -110,7 +110,7 @@ def read_json_lines(path: str | Path) -> tuple[list[Pairs], list[str]]:
 
 def read_collection(collection: Any, ids: Iterable[str] | None = None) -> list[Pairs]:
     """Documents of a live ``logged_designators`` collection, decoded from the
-    raw BSON exactly like a dump (spec §2.7 "Live MongoDB")."""
+    raw BSON exactly like a dump (log format §2.7 "Live MongoDB")."""
     raw = collection.with_options(codec_options=CodecOptions(document_class=RawBSONDocument))
     query = {} if ids is None else {"designator._id": {"$in": sorted(set(ids))}}
     return [bson.decode(doc.raw, codec_options=CODEC_OPTIONS) for doc in raw.find(query)]
@@ -123,12 +123,13 @@ def read_mongodb(uri: str, ids: Iterable[str] | None = None, collection: str = "
     from pymongo.uri_parser import parse_uri
 
     database = parse_uri(uri).get("database") or "roslog"
+    client: pymongo.MongoClient[dict[str, Any]]  # the default document class
     with pymongo.MongoClient(uri) as client:
         return read_collection(client[database][collection], ids)
 
 
 def designator_id(doc: Pairs) -> str | None:
-    """The join key ``designator._id`` of a document, or None (spec §3, Q19)."""
+    """The join key ``designator._id`` of a document, or None (log format §3, Q19)."""
     body = doc.get("designator")
     if not isinstance(body, Pairs):
         return None
@@ -138,7 +139,7 @@ def designator_id(doc: Pairs) -> str | None:
 
 def index_documents(docs: Iterable[Pairs]) -> dict[str, list[Pairs]]:
     """Documents by ``designator._id``; duplicates are kept for the caller to
-    judge (spec §3, Q2).  Documents that are not designators are left out."""
+    judge (log format §3, Q2).  Documents that are not designators are left out."""
     index: dict[str, list[Pairs]] = {}
     for doc in docs:
         ident = designator_id(doc)

@@ -1,4 +1,4 @@
-"""From a designator document to :class:`Designator` values (spec §2.4, §2.5,
+"""From a designator document to :class:`Designator` values (log format §2.4, §2.5,
 §5.2, §5.4 and §5.5): goal pattern strings, folding of empty-key
 ``PARAMETERS`` and designator extraction."""
 
@@ -34,7 +34,7 @@ def _is_pair_document(doc: Pairs) -> bool:
 
 
 def fold_parameters(doc: Pairs) -> Pairs:
-    """Spec §5.4: replace empty-key pair documents by keyed entries, bottom-up,
+    """Log format §5.4: replace empty-key pair documents by keyed entries, bottom-up,
     descending only through ``""`` fields; keyed input passes unchanged."""
     out: list[tuple[str, Any]] = []
     for key, value in doc.pairs:
@@ -70,10 +70,13 @@ def scalar_text(value: Any) -> str:
 def _numbers(doc: Any, names: str) -> list[float] | None:
     if not isinstance(doc, Pairs) or sorted(doc.keys()) != sorted(names):
         return None
-    values = [doc.get(n) for n in names]
-    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-        return [float(v) for v in values]
-    return None
+    numbers: list[float] = []
+    for n in names:
+        v = doc.get(n)
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            return None
+        numbers.append(float(v))
+    return numbers
 
 
 def pose_text(doc: Pairs) -> str | None:
@@ -93,7 +96,7 @@ def pose_text(doc: Pairs) -> str | None:
 
 
 def extract_designator(doc: Pairs, warnings: list[str], where: str, depth: int = 1) -> Designator:
-    """Spec §5.5: a designator from a (folded) document that is one; designators
+    """Log format §5.5: a designator from a (folded) document that is one; designators
     nested deeper than :data:`MAX_DEPTH` are dropped with a warning."""
     kind = designator_kind(doc) or "unknown"
     properties: list[tuple[str, Any]] = []

@@ -8,7 +8,7 @@ from pathlib import Path
 class LogError(ValueError):
     """A plan log (OWL file or designator documents) that cannot be learned.
 
-    The message names the file and the offending element (spec §6: the reader
+    The message names the file and the offending element (log format §6: the reader
     reports per episode; issue 4 item 9).
     """
 

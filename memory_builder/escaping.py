@@ -1,4 +1,4 @@
-"""The one escaping rule for texts in pracmln constants (pracmln notes, section 9).
+"""The one escaping rule for texts in pracmln constants (docs/pracmln-on-python311.md §9).
 
 Every value text that goes into an ``.mln`` formula, a ``.db`` line, a domain
 declaration or a query string passes through :func:`quote`; nothing else in

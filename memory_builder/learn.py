@@ -21,7 +21,7 @@ import multiprocessing
 import os
 import warnings
 from collections import Counter
-from collections.abc import Iterable, Iterator
+from collections.abc import Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -140,7 +140,7 @@ def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
 
 class DocumentCache:
     """Designator documents per source, read once per learn call (collections
-    are shared by the episodes of an experiment, spec §2.7)."""
+    are shared by the episodes of an experiment, log format §2.7)."""
 
     def __init__(self) -> None:
         self._files: dict[Path, tuple[dict[str, list[Pairs]], list[str]]] = {}
@@ -167,7 +167,8 @@ def _text(documents: list) -> str:
     try:
         return repr(documents)
     except RecursionError:
-        parts, stack = [], [documents]
+        parts: list[str] = []
+        stack: list[object] = [documents]
         while stack:
             item = stack.pop()
             if isinstance(item, (Pairs, list)):
@@ -249,7 +250,7 @@ def _read_episode(
             owl,
             "task tree",
             f"none of its {len(log.tasks)} tasks is left after dropping the "
-            f"contexts {', '.join(sorted(dropped))} (spec §5.7): nothing to learn",
+            f"contexts {', '.join(sorted(dropped))} (log format §5.7): nothing to learn",
         )
     links = [ident for task in iter_tasks(roots) for _, ident in task.designator_links]
     ids = set(links)
@@ -313,7 +314,7 @@ def default_jobs() -> int:
 
 def read_episodes(
     sources: list[EpisodeSource], options: dict, jobs: int | None = None
-) -> Iterator[EpisodeResult | LogError]:
+) -> Generator[EpisodeResult | LogError, None, None]:
     """Each source's result (or its :class:`LogError`), in the order given;
     read by ``jobs`` worker processes (default: one per core) when there are
     at least ``PARALLEL_THRESHOLD`` episodes."""

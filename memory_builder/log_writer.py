@@ -1,7 +1,7 @@
-"""Writing episodes in the CRAM log format (the inverse of the readers; spec §1, §2).
+"""Writing episodes in the CRAM log format (the inverse of the readers; log format §1, §2).
 
 For tests and the simulation: build an episode in memory, then write a folder
-with ``log.owl`` (semrec-style RDF/XML, spec §1.1/§1.9), ``logged_designators.bson``
+with ``log.owl`` (semrec-style RDF/XML, log format §1.1/§1.9), ``logged_designators.bson``
 (mongodump) and ``logged_designators.json`` (mongoexport relaxed JSON)::
 
     ep = Episode(seed=0)
@@ -47,6 +47,7 @@ import random
 import re
 import string
 import struct
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -159,7 +160,7 @@ class Episode:
         start: float,
         parent: str | None = None,
         goal_pattern: list | None = None,
-        parameters: dict[str, ParameterValue] | None = None,
+        parameters: Mapping[str, ParameterValue] | None = None,
         keyed_parameters: bool = False,
         poses: dict[str, dict[str, PoseStamped]] | None = None,
     ) -> str:
@@ -394,7 +395,7 @@ class Goal:
 
 def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
     """An episode of consecutive goals, each under a ``WITH-FAILURE-HANDLING``
-    that catches its failure (so that spec §5.6 attributes it to the goal)."""
+    that catches its failure (so that log format §5.6 attributes it to the goal)."""
     ep = Episode(seed=seed)
     t = 0.0
     for goal in goals:

@@ -93,7 +93,7 @@ class Memory:
         #: SHA-256 of each derived file as memory.json records it (empty before issue 18)
         self.digests: dict[str, str] = {}
         self.user_constant: float | None = None
-        #: task contexts dropped by normalisation (spec §5.7); fixed per memory
+        #: task contexts dropped by normalisation (log format §5.7); fixed per memory
         self.dropped_contexts: tuple[str, ...] | None = None
         self.episodes: dict[str, EpisodeRecord] = {}
         self.task_counts: Counter = Counter()
@@ -296,9 +296,9 @@ class Memory:
 
     def load_mln(self, taskless: bool = False):
         """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
-        from pracmln import MLN
-
         import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
+
+        from pracmln import MLN
 
         return MLN.load(
             str(self.taskless_mln_path if taskless else self.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar"
@@ -306,9 +306,9 @@ class Memory:
 
     def load_databases(self, taskless: bool = False) -> list:
         """The distinct training databases as pracmln ``Database`` objects."""
-        from pracmln import Database
-
         import pracmln_fastexact  # noqa: F401
+
+        from pracmln import Database
 
         return Database.load(self.load_mln(taskless), str(self.taskless_db_path if taskless else self.db_path))
 

@@ -9,12 +9,12 @@ by :func:`memory_builder.escaping.quote`.
 Marker constants:
 
 * ``NO_FAILURE = " "`` -- the failure of a successful task (the thesis's
-  value; pracmln cannot parse an empty quoted constant, pracmln notes §9);
-* ``NO_GOAL_PATTERN = " "`` -- a task without goal pattern (spec §5.2);
+  value; pracmln cannot parse an empty quoted constant, docs/pracmln-on-python311.md §9);
+* ``NO_GOAL_PATTERN = " "`` -- a task without goal pattern (log format §5.2);
 * ``HARD_CODED_POSE = "<hard coded pose>"`` -- replaces poses in the map
-  frame (spec §5.9 item 2).  The thesis text spells it ``<hard-coded-pose>``,
+  frame (log format §5.9 item 2).  The thesis text spells it ``<hard-coded-pose>``,
   its code (Python preprocessor and Lisp completion) ``<hard coded pose>``;
-  we follow the code, as the spec does (§7 q1), so the Lisp side still
+  we follow the code, as the log format does (docs/log-format.md §7), so the Lisp side still
   recognises it.
 
 Shapes beyond the thesis (its section 8), chosen so that every training

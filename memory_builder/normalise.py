@@ -1,14 +1,14 @@
-"""Normalisation of the task tree (thesis section 6.2; spec §5.7-5.9)."""
+"""Normalisation of the task tree (thesis section 6.2; log format §5.7-5.9)."""
 
 from __future__ import annotations
 
 import re
 
-from .designator import Designator
+from .designator import Designator, Value
 from .mln_design import HARD_CODED_POSE
 from .task_tree import Task, iter_tasks
 
-#: Spec §5.7 / thesis 6.2: contexts removed from the tree (compared case-insensitively).
+#: Log format §5.7 / thesis 6.2: contexts removed from the tree (compared case-insensitively).
 DEFAULT_DROPPED_CONTEXTS: tuple[str, ...] = (
     "WITH-FAILURE-HANDLING",
     "WITH-DESIGNATORS",
@@ -20,7 +20,7 @@ DEFAULT_DROPPED_CONTEXTS: tuple[str, ...] = (
     "GOAL-MONITOR-ACTION",
     "GOAL-PERFORM",
 )
-#: "one digit, a dot, and a digit"; the spec leaves ``12.5``, ``-0.3``, ``1`` and ``2.0e-3`` alone
+#: "one digit, a dot, and a digit"; the log format leaves ``12.5``, ``-0.3``, ``1`` and ``2.0e-3`` alone
 _ROUNDED = re.compile(r"[0-9]\.[0-9]+")
 
 
@@ -35,7 +35,7 @@ def dropped_contexts(
 
 
 def filter_tasks(roots: list[Task], dropped: frozenset[str], warnings: list[str] | None = None) -> list[Task]:
-    """Spec §5.7: remove dropped tasks; their children take their place, in order.
+    """Log format §5.7: remove dropped tasks; their children take their place, in order.
     A removed task's designators and failure go with it; its annotated
     parameters move to its nearest kept ancestor (semrec logs them on the
     innermost context, often a ``WITH-FAILURE-HANDLING`` inside the plan they
@@ -64,7 +64,7 @@ def _filter(tasks: list[Task], dropped: frozenset[str]) -> tuple[list[Task], lis
 
 
 def normalise_text(text: str) -> str:
-    """Spec §5.9: three-decimal rounding of ``d.d…`` texts, then the hard-coded
+    """Log format §5.9: three-decimal rounding of ``d.d…`` texts, then the hard-coded
     pose marker for poses in the map frame."""
     if _ROUNDED.fullmatch(text):
         text = f"{float(text):.3f}"
@@ -72,8 +72,8 @@ def normalise_text(text: str) -> str:
 
 
 def normalise_designator(designator: Designator) -> Designator:
-    """Spec §5.8 and §5.9, recursively."""
-    properties = []
+    """Log format §5.8 and §5.9, recursively."""
+    properties: list[tuple[str, Value]] = []
     for key, value in designator.properties:
         if isinstance(value, Designator):
             properties.append((key, normalise_designator(value)))

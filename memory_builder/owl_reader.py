@@ -1,4 +1,4 @@
-"""The semrec OWL task tree, read with rdflib into raw individuals (spec §1).
+"""The semrec OWL task tree, read with rdflib into raw individuals (log format §1).
 
 Individuals are identified by their local name (the part after ``#``) in any
 namespace (§1.2, Q10); tasks are the subjects with a ``taskContext`` literal
@@ -27,6 +27,7 @@ from defusedxml.expatreader import DefusedExpatParser
 from rdflib import RDF, RDFS, Graph, Literal, URIRef
 from rdflib.parser import InputSource, create_input_source
 from rdflib.plugins.parsers.rdfxml import ErrorHandler, RDFXMLHandler
+from rdflib.term import Node
 
 from .errors import LogError
 from .xml_guard import check_entities, check_size
@@ -55,7 +56,7 @@ DESIGNATOR_CLASSES = frozenset(
     {"CRAMDesignator", "CRAMActionDesignator", "CRAMObjectDesignator", "CRAMLocationDesignator", "CRAMHumanDesignator"}
 )
 IGNORED_CLASSES = frozenset({"NamedIndividual", "namedIndividual"})
-#: semrec's property for the designators of annotated parameters (spec §1.7); a
+#: semrec's property for the designators of annotated parameters (log format §1.7); a
 #: task whose annotations are literals has them twice, so these links are not looked up
 ANNOTATION_LINK = "parameterAnnotation"
 DESIGNATOR_ID = re.compile(r"^(action|object|location|human|designator)_[0-9A-Za-z]+$")
@@ -195,7 +196,9 @@ def _rdf_xml(source: InputSource) -> _Triples:
     reader.start_namespace_decl("xml", "http://www.w3.org/XML/1998/namespace")
     reader.setFeature(sax_handler.feature_namespaces, 1)
     content = RDFXMLHandler(graph)
-    content.setDocumentLocator(source)
+    # the handler only keeps it and asks it for getPublicId/getSystemId, which an InputSource
+    # has; rdflib's own create_parser passes one too (with the same ignore)
+    content.setDocumentLocator(source)  # type: ignore[arg-type]
     reader.setContentHandler(content)
     reader.setErrorHandler(ErrorHandler())
     try:
@@ -229,7 +232,7 @@ def _parse(path: Path) -> tuple[Graph, bool]:
             raise LogError(path, element, f"not a readable OWL file ({type(first).__name__}: {first})") from first
 
 
-def _knowrob(predicate: URIRef) -> str | None:
+def _knowrob(predicate: Node) -> str | None:
     text = str(predicate)
     for ns in KNOWROB_NAMESPACES:
         if text.startswith(ns):
@@ -268,11 +271,11 @@ def _check_single_values(path: Path, name: str, triples) -> None:
 
 
 def read_owl(path: str | Path) -> OwlLog:
-    """Read one semrec OWL file (spec §1); raises :class:`LogError` if unreadable."""
+    """Read one semrec OWL file (log format §1); raises :class:`LogError` if unreadable."""
     path = Path(path)
     graph, repaired = _parse(path)
     tasks: dict[str, RawTask] = {}
-    by_subject: dict[str, list[tuple[str | None, URIRef, object]]] = {}
+    by_subject: dict[str, list[tuple[str | None, Node, Node]]] = {}
     classes: dict[str, set[str]] = {}
     class_counts: dict[str, int] = {}
     namespaces: set[str] = set()

@@ -1,4 +1,4 @@
-"""The memory's pracmln project ``memory.pracmln`` (pracmln notes, section 6).
+"""The memory's pracmln project ``memory.pracmln`` (docs/pracmln-on-python311.md §6).
 
 A ZIP with ``mlns/`` (task and task-less MLN), ``dbs/`` (the training
 databases and ``success-query.db``), ``learn.conf`` and ``query.conf``.  The

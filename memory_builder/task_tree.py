@@ -1,10 +1,10 @@
-"""The task tree of one episode (spec §4, §5.1-5.3, §5.6): parent/child via
+"""The task tree of one episode (log format §4, §5.1-5.3, §5.6): parent/child via
 ``subAction``, order via ``nextAction``, failures, goal patterns and goal
 parameters joined from the designator documents by ID (§3).
 
 Real logs come without (or with partial) designator dumps, so a designator
 link whose document is missing, or has conflicting duplicates, is
-*unresolved*: it contributes nothing and costs nothing else (spec Q1; issue
+*unresolved*: it contributes nothing and costs nothing else (log format Q1; issue
 12).  What the OWL itself holds stands in where it can: the ``goalContext``
 literal when no document gives a goal pattern (§5.2's optional deviation),
 and the task's annotated parameters (:mod:`owl_reader`).  A task whose
@@ -57,7 +57,7 @@ class Task:
 
     @property
     def name(self) -> str:
-        """Spec §5.1: the context with a leading ``GOAL-`` removed."""
+        """Log format §5.1: the context with a leading ``GOAL-`` removed."""
         return self.context[5:] if self.context.startswith("GOAL-") else self.context
 
 
@@ -71,7 +71,9 @@ def iter_tasks(roots: list[Task]) -> Iterator[Task]:
 
 
 def _contains(parent: RawTask, child: RawTask) -> bool:
-    return None not in (parent.start, parent.end, child.start) and parent.start <= child.start <= parent.end
+    if parent.start is None or parent.end is None or child.start is None:
+        return False
+    return parent.start <= child.start <= parent.end
 
 
 def _parents(log: OwlLog) -> dict[str, str]:
@@ -107,11 +109,12 @@ def _parents(log: OwlLog) -> dict[str, str]:
 
 
 def _ordered(names: list[str], log: OwlLog, where: str) -> list[str]:
-    """Spec §4.2: walk the nextAction chain, else order by start time and name."""
+    """Log format §4.2: walk the nextAction chain, else order by start time and name."""
     members = set(names)
     heads = [n for n in names if not members.intersection(log.tasks[n].previous_actions)]
     if len(heads) == 1:
-        chain, node = [], heads[0]
+        chain: list[str] = []
+        node: str | None = heads[0]
         while node is not None and node not in chain:
             chain.append(node)
             node = next((n for n in sorted(log.tasks[node].next_actions) if n in members), None)
@@ -145,7 +148,7 @@ def _emitter(failure: str) -> str:
 
 
 def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog, parents: dict[str, str]) -> None:
-    """Spec §5.6 (thesis mode): a failure goes to every task on the path from
+    """Log format §5.6 (thesis mode): a failure goes to every task on the path from
     its emitter up to, excluding, the topmost catcher; uncaught failures to none."""
     post_order = list(reversed(list(iter_tasks(roots))))  # children before parents
     for task in post_order:
@@ -154,7 +157,8 @@ def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog
             continue
         failure = raw.event_failures[0]
         label = _failure_name(log, failure)
-        path, node = [], task.local_name
+        path: list[str] = []
+        node: str | None = task.local_name
         while node is not None:
             path.append(node)
             node = parents.get(node)
@@ -212,7 +216,7 @@ NO_DOCUMENT = "no designator document"
 @dataclass(frozen=True)
 class Unresolved:
     """A designator link that contributes nothing: no document, or several
-    different ones (spec Q1, Q2)."""
+    different ones (log format Q1, Q2)."""
 
     task: str
     ident: str
@@ -220,7 +224,7 @@ class Unresolved:
 
 
 def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, str]:
-    """The one ``designator`` sub-document with this ID, or None and why (spec §3, Q1, Q2)."""
+    """The one ``designator`` sub-document with this ID, or None and why (log format §3, Q1, Q2)."""
     docs = index.get(ident, [])
     if not docs:
         return None, NO_DOCUMENT
@@ -233,7 +237,7 @@ def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, 
 def attach_designators(
     roots: list[Task], index: dict[str, list[Pairs]], path: str, warnings: list[str]
 ) -> list[Unresolved]:
-    """Spec §5.2/5.3: goal pattern and goal parameters of every task from its
+    """Log format §5.2/5.3: goal pattern and goal parameters of every task from its
     linked designator documents (the ``goalContext`` pattern where none gives
     one), then its annotated parameters under :data:`ANNOTATION_KEY`.
     Returns the links that could not be resolved."""

@@ -23,6 +23,7 @@ is left out of it.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from itertools import combinations
 
 from .designator import Designator
@@ -55,7 +56,7 @@ def count_formulas(roots: list[Task]) -> tuple[Counter, Counter]:
     for task in iter_tasks(roots):
         failure = task.failure or NO_FAILURE
         pattern = task.goal_pattern or NO_GOAL_PATTERN
-        parameters = task.parameters or [(NO_PARAMETER, None)]
+        parameters: Sequence[tuple[str, Designator | None]] = task.parameters or [(NO_PARAMETER, None)]
         for key, designator in parameters:
             for pair in property_pairs(designator):
                 task_counts[TaskFormula(task.name, failure, pattern, key, pair)] += 1

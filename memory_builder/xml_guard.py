@@ -1,7 +1,7 @@
 """Bounded, hardened reading of OWL files (issue 18 item 1; docs/hardening.md).
 
 semrec files declare one XML entity per namespace prefix in their internal
-DTD (``<!ENTITY log "http://...#">``, spec §1.1) and use them in every IRI,
+DTD (``<!ENTITY log "http://...#">``, log format §1.1) and use them in every IRI,
 so entities cannot simply be forbidden.  Before rdflib sees a file:
 
 * its size must be at most :data:`MAX_OWL_BYTES`;

@@ -30,7 +30,7 @@ def register() -> None:
     """Add FastExact to pracmln's inference methods (idempotent).
 
     pracmln's modules share one ``InferenceMethods`` object, so its three
-    dicts are extended in place (see the pracmln notes, section 8).
+    dicts are extended in place (see the docs/pracmln-on-python311.md §8).
     """
     from pracmln.mln.methods import InferenceMethods
 

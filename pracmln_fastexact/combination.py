@@ -96,8 +96,8 @@ def consistent_combinations(
     """
     graph = compatibility_graph(space, formulas) if graph is None else graph
     later = {i: sorted(j for j in graph[i] if j > i) for i in graph}
-    table = {(): ({}, space.total_worlds(variables))}
-    stack = [((), {}, table[()][1], sorted(graph.nodes))]
+    table: dict[tuple[int, ...], tuple[Term, int]] = {(): ({}, space.total_worlds(variables))}
+    stack: list[tuple[tuple[int, ...], Term, int, list[int]]] = [((), {}, table[()][1], sorted(graph.nodes))]
     while stack:
         combo, term, count, candidates = stack.pop()
         for pos, j in enumerate(candidates):

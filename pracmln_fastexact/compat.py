@@ -2,11 +2,10 @@
 
 pracmln's last release (May 2019) predates Python 3.9; this module repairs it
 from the outside, at import time, without touching site-packages.  It is
-applied by importing any of this project's packages (each imports
-:mod:`pracmln_fastexact`, whose first act is ``from . import compat``).
+applied by importing :mod:`pracmln_fastexact` (whose first act is ``from .
+import compat``), which this project's packages do wherever they need pracmln.
 
-The items follow the table C1..C11 of the project's audit notes
-(``shared/docs/pracmln-on-python311.md``, section 0):
+The items follow the table C1..C11 of ``docs/pracmln-on-python311.md`` §3:
 
 =====  ===============================================================
 C1     ``tkinter.filedialog.StringVar`` (removed in 3.9) -- set before
@@ -67,7 +66,8 @@ def _patch_tkinter_stringvar() -> None:
             "tkinter (install your distribution's python3-tk / Tk 8.6)"
         ) from exc
     if not hasattr(tkinter.filedialog, "StringVar"):
-        tkinter.filedialog.StringVar = tkinter.StringVar
+        # C1 puts back the name Python 3.9 removed; the stubs know the module without it
+        tkinter.filedialog.StringVar = tkinter.StringVar  # type: ignore[attr-defined]
     APPLIED.append("C1")
 
 
@@ -139,7 +139,7 @@ def _patch_parse_db() -> None:
                 raise
             raise MLNParsingError(f"cannot parse database: {cause}") from cause
 
-    parse_db._robot_memory_patched = True
+    parse_db._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     # parse_db prints the swallowed traceback before failing; keep stderr clean.
     database.traceback = types.SimpleNamespace(print_exc=lambda *a, **k: None)
     _replace_everywhere(original, parse_db)
@@ -160,7 +160,7 @@ def _patch_config_dump() -> None:
             os.makedirs(self.config_file.resolve_path(), exist_ok=True)
         return original(self)
 
-    dump._robot_memory_patched = True
+    dump._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     PRACMLNConfig.dump = dump
     APPLIED.append("C6")
 
@@ -193,7 +193,7 @@ def _patch_mcsat() -> None:
         self.gf2clauseidx = {new: self.gf2clauseidx[old] for new, old in enumerate(keep)}
         self.gndformulas = [self.gndformulas[i] for i in keep]
 
-    _initkb._robot_memory_patched = True
+    _initkb._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     MCSAT._initkb = _initkb
     APPLIED.append("C7")
 
@@ -232,7 +232,7 @@ def _patch_maxwalksat() -> None:
         finally:
             maxwalk.FastConjunctionGrounding = grounder_cls
 
-    __init__._robot_memory_patched = True
+    __init__._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     maxwalk.SAMaxWalkSAT.__init__ = __init__
     APPLIED.append("C8")
 
@@ -288,7 +288,7 @@ def _patch_gibbs() -> None:
             var.setval(values[idx], self.state)
         self.update(self.state)
 
-    step._robot_memory_patched = True
+    step._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     chain._valueprobs = _valueprobs
     chain.step = step
     APPLIED.append("C9")
@@ -319,7 +319,7 @@ def _patch_colorize() -> None:
             return message
         return "".join(codes) + message + colored.attr("reset")
 
-    colorize._robot_memory_patched = True
+    colorize._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     _replace_everywhere(original, colorize)
     APPLIED.append("C11")
 
@@ -358,7 +358,7 @@ def _patch_wcsp() -> None:
             )
         original(self, *args, **kwargs)
 
-    __init__._robot_memory_patched = True
+    __init__._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
     WCSPInference.__init__ = __init__
     APPLIED.append("wcsp")
 

@@ -105,7 +105,8 @@ def solve(
     for query in queries:
         plan = []
         for term in query:
-            untouched, parts = 0.0, {}
+            untouched = 0.0
+            parts: dict[int, Term] = {}
             for v, c in term.items():
                 ci = component_of.get(v)
                 if ci is None:
@@ -121,8 +122,8 @@ def solve(
         plans.append(plan)
     shares = []  # per component: (ln Z_c, [ln numerator of each sub-term])
     for ci, (vs, fis) in enumerate(comps):
-        parts = [[part] for _, part in sub_terms[ci].values()]
-        comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs), parts, route, tally)
+        comp_queries = [[part] for _, part in sub_terms[ci].values()]
+        comp_z, comp_nums = _solve_component(space, [formulas[i] for i in fis], sorted(vs), comp_queries, route, tally)
         log_z += comp_z
         shares.append((comp_z, comp_nums))
     if log_z == -math.inf:

@@ -31,7 +31,7 @@ MAX_STATES = 4_000_000
 
 
 def _mentioned(space: WorldSpace, terms, v: int) -> set:
-    codes = set()
+    codes: set[int] = set()
     for term in terms:
         c = term.get(v)
         if c is not None:
@@ -164,7 +164,8 @@ def log_enumeration_ask(inference) -> tuple[dict, float, int]:
     )
     gfs = list(grounder.itergroundings())
     queries = inference.queries
-    log_world, log_query = [], [[] for _ in queries]
+    log_world: list[float] = []
+    log_query: list[list[float]] = [[] for _ in queries]
     worlds = 0
     for world in mrf.worlds():
         worlds += 1

@@ -91,7 +91,8 @@ class ConjunctionGrounder:
         self._atoms: dict[str, list[tuple[int, tuple]]] = defaultdict(list)
         for atom in mrf.gndatoms:
             self._atoms[atom.predname].append((atom.idx, tuple(atom.args)))
-        self._by_position: dict[tuple, list] = {}
+        #: (predicate, argument position) -> argument value -> the atoms with it there
+        self._by_position: dict[tuple[str, int], dict[object, list[tuple[int, tuple]]]] = {}
         self._candidates: dict[tuple, list] = {}
 
     # -- candidate atoms (table 5.2) -----------------------------------------------

@@ -6,7 +6,7 @@ this module.  What it adds to ``pracmln.mlnquery.main()`` /
 
 * the compat layer (:mod:`pracmln_fastexact.compat`) is applied and FastExact
   is registered before the GUI classes are constructed, so the method list
-  (filled once, in ``MLNQueryGUI.__init__``; pracmln notes section 8) offers
+  (filled once, in ``MLNQueryGUI.__init__``; docs/pracmln-on-python311.md §8) offers
   ``FastExact (exact, conjunctive MLNs)``;
 * the GUI settings file stays where pracmln keeps it,
   ``appdirs.user_data_dir('pracmln', 'danielnyga')/.pracmln.conf``, resolved
@@ -14,7 +14,7 @@ this module.  What it adds to ``pracmln.mlnquery.main()`` /
   that pracmln cannot use -- invalid JSON, values of the wrong type, a
   remembered project that no longer exists or cannot be opened, or one whose
   query/learn method is not registered (pracmln raises ``KeyError`` at every
-  start, notes section 7 item 7) -- is ignored with a :class:`SettingsWarning`;
+  start, docs/pracmln-on-python311.md §7) -- is ignored with a :class:`SettingsWarning`;
   the GUI starts with fresh settings and overwrites the file when it next
   saves them;
 * a ``.pracmln`` project given by path is opened at start (a robot memory's
@@ -243,7 +243,7 @@ def _prepare(kind: str, project, master):
     if project is not None:
         _, project_key, _ = _KEYS[kind]
         # the GUI opens the project remembered for its start folder while it is constructed
-        settings[project_key : os.path.abspath(directory)] = project.name
+        settings[project_key : os.path.abspath(project.parent)] = project.name
     return _tk_root(master), settings, directory
 
 

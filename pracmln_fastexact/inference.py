@@ -255,7 +255,7 @@ class GroundProblem:
             return dnf
         out = []
         for literals in dnf:
-            expanded = [[]]
+            expanded: list[list[tuple[int, bool]]] = [[]]
             for atom, positive in literals:
                 if atom in defined:
                     phi = defined[atom]
@@ -343,7 +343,7 @@ def _dnf(gf) -> list[list[tuple[int, bool]]]:
             raise NotConjunctiveError(gf, "fuzzy truth constant")
         return [[]] if truth == 1 else []
     if isinstance(gf, Logic.Conjunction):
-        out = [[]]
+        out: list[list[tuple[int, bool]]] = [[]]
         for child in gf.children:
             out = [a + b for a in out for b in _dnf(child)]
         return out

@@ -54,7 +54,7 @@ Example::
     >>> mln << '1.5 p(A) ^ !p(B)'
     >>> m = mln.materialize()
     >>> m is mln, [str(f) for f in m.formulas], m.weights, m._materialized
-    (False, ['p(A) ^ !p(B)'], [1.5], True)
+    (False, ['p(A) ^ !p(B)'], ['1.5'], True)
 """
 
 from __future__ import annotations

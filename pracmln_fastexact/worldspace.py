@@ -167,9 +167,10 @@ class WorldSpace:
         for atom, positive in literals:
             v, c = self.literal(atom, positive)
             if v in term:
-                c = self.merge(term[v], c)
-                if c is None:
+                merged = self.merge(term[v], c)
+                if merged is None:
                     return None
+                c = merged
             term[v] = c
         return self.simplify(term)
 
@@ -261,7 +262,8 @@ class WorldSpace:
                 piece = self.conjoin(acc, {v: neg})
                 if piece is not None:
                     pieces.append(piece)
-            acc = self.conjoin(acc, {v: c})
-            if acc is None:
+            narrowed = self.conjoin(acc, {v: c})
+            if narrowed is None:
                 break
+            acc = narrowed
         return pieces

@@ -74,7 +74,7 @@ def complete(
     goal pattern's only variable.
     """
     produced: list[frozenset] = []
-    experience = []  # of the first key query: does the memory know the start?
+    experience: list[bool] = []  # of the first key query: does the memory know the start?
 
     def finish(properties: tuple, steps: tuple) -> Iterator[Completion]:
         current = frozenset(properties)

@@ -62,7 +62,7 @@ def learn_demo_memory(out: str | Path | None = None, verbose: bool = False) -> P
     memory's directory (``out/memory``)."""
     out = _fresh(None if out is None else Path(out))
     (out / MARKER).write_text("made by queries.demo_memory; replaced by the next demo run\n", encoding="utf-8")
-    goals = []
+    goals: list[Goal] = []
     for pattern, designator, failure in EXPERIENCE:
         context = "GOAL-ACHIEVE" if pattern is PICK else "GOAL-PERCEIVE-OBJECT"
         key = "?OBJ" if pattern is PICK else "?OBJ-DESIG"

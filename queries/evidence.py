@@ -63,6 +63,8 @@ def parameter_atoms(key: str | None, designator: Designator | list, index: int, 
     obj = designator_object(index)
     atoms = []
     if with_task:
+        if key is None:  # None is for the task-less MLN, which has no goal parameter key
+            raise TypeError("a task's goal parameter needs its key")
         atoms += [f"goalParameter({obj},{TASK})", f"goalParameterKey({obj},{quote(key)})"]
     pairs = designator.flatten() if isinstance(designator, Designator) else designator
     return atoms + property_atoms(pairs, obj, f"Property{index}")

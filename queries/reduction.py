@@ -36,7 +36,8 @@ def unused_properties(
     for literal in literals:
         for argument in literal[2]:
             uses[argument].append(literal)
-    unused, domains = set(), {KEY_DOMAIN: [], VALUE_DOMAIN: []}
+    unused: set[str] = set()
+    domains: dict[str, list[str]] = {KEY_DOMAIN: [], VALUE_DOMAIN: []}
     for true, predname, args in literals:
         if not (true and predname == "propertyKey"):
             continue

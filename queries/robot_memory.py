@@ -82,9 +82,9 @@ class RobotMemory:
         """Open the memory at ``path`` for queries answered by pracmln's
         ``method``; ``reduce=False`` keeps property objects no formula can use
         in the evidence (same answers, slower; :mod:`queries.reduction`)."""
-        from pracmln.mln.methods import InferenceMethods
-
         import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
+
+        from pracmln.mln.methods import InferenceMethods
 
         self.memory = Memory.open(path)
         self.reduce = reduce
@@ -147,10 +147,10 @@ class RobotMemory:
 
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str, taskless: bool = False) -> Answer:
         """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
-        from pracmln.mln.errors import NoSuchPredicateError
-
         from pracmln_fastexact import NotConjunctiveError
         from pracmln_fastexact.inference import GroundProblem
+
+        from pracmln.mln.errors import NoSuchPredicateError
 
         mln = self._mln(taskless)
         queries = [queries] if isinstance(queries, str) else list(queries)
@@ -227,7 +227,7 @@ class RobotMemory:
         of, and with no experience at all the ranking is empty."""
         obj = Designator("object", (("AT", location),))
         taskless = task is None
-        evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=True)
+        evidence = _task_atoms(task, goal_pattern, success=True)
         key = None if taskless else (parameter or only_variable(goal_pattern))
         evidence += ev.parameter_atoms(key, obj, 0, with_task=not taskless)
         evidence += ev.open_property_atoms(0, property_key)  # its one open property: the one asked about
@@ -241,14 +241,14 @@ class RobotMemory:
         queries: Sequence[str] | str,
         task: str | None = None,
         goal_pattern: str | None = None,
-        parameters: Mapping[str, Designator] = None,
+        parameters: Mapping[str, Designator] | None = None,
         success: bool | None = None,
         extra_evidence: Sequence[str] = (),
     ) -> Answer:
         """A general query; evidence built from task and designators (listing 6.1),
         partly known designators as in :meth:`success_probability`."""
         taskless = task is None
-        evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=success)
+        evidence = _task_atoms(task, goal_pattern, success=success)
         return self._ask(evidence + list(extra_evidence), dict(parameters or {}), queries, taskless=taskless)
 
     def complete(
@@ -267,7 +267,7 @@ class RobotMemory:
 
     def _completion_evidence(self, properties, task, goal_pattern, parameter) -> tuple[list, bool]:
         taskless = task is None
-        evidence = [] if taskless else ev.task_atoms(task, goal_pattern, success=True)
+        evidence = _task_atoms(task, goal_pattern, success=True)
         key = None if taskless else (parameter or only_variable(goal_pattern))
         evidence += ev.parameter_atoms(key, list(properties), 0, with_task=not taskless)
         return evidence, taskless
@@ -285,6 +285,15 @@ class RobotMemory:
         evidence += ev.open_property_atoms(0, key)
         answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
         return answer.distribution(min_probability)
+
+
+def _task_atoms(task: str | None, goal_pattern: str | None, success: bool | None) -> list[str]:
+    """The evidence naming the task, none without a task (the task-less MLN answers)."""
+    if task is None:
+        return []
+    if goal_pattern is None:
+        raise QueryError(f"task {task!r} needs its goal pattern")
+    return ev.task_atoms(task, goal_pattern, success=success)
 
 
 def only_variable(goal_pattern: str | None) -> str:

@@ -21,9 +21,9 @@ EXACT_METHODS = ("EnumerationAsk", "FastExact")
 
 
 def pizza_query(method: str) -> dict[str, float]:
-    from pracmln import MLN, Database, MLNQuery
-
     import pracmln_fastexact
+
+    from pracmln import MLN, Database, MLNQuery
 
     mln = MLN.load(pracmln_fastexact.example_path("pizza.mln"), grammar="StandardGrammar")
     db = Database.load(mln, pracmln_fastexact.example_path("pizza.db"))[0]

@@ -29,8 +29,9 @@ def memory_project(memory_dir) -> Path | None:
 
 
 def _gui(args: argparse.Namespace) -> int:
-    from memory_builder import MemoryFormatError, NotAMemoryError
     from pracmln_fastexact import gui
+
+    from memory_builder import MemoryFormatError, NotAMemoryError
 
     with warnings.catch_warnings():
         # settings problems are reported on stderr as one line, then the GUI starts

@@ -32,7 +32,7 @@ pose, ``MANIPULATION-FAILED`` when the arm would collide,
 ``MANIPULATION-POSE-OCCUPIED`` when the table is full, and
 ``LOCATION-NOT-REACHED`` when no collision-free standing pose exists.  A
 handler that gives up rethrows; the failure is recorded as caught by the
-handler that finally handles it (log-format spec section 1.6), which is how
+handler that finally handles it (log format (docs/log-format.md) section 1.6), which is how
 the learner attributes it to ``ACHIEVE (LOC ?OBJ ?LOC)`` and its sub-goals.
 
 Time is simulated: a :class:`SimClock` advances by fixed durations per
@@ -270,7 +270,7 @@ class Plans:
         """The perception result: the request's properties plus ``POSE`` in the map frame.
 
         A :class:`Designator` holds only texts, so the pose is the text the
-        log readers make of a pose stamped value (log-format spec 5.5); the
+        log readers make of a pose stamped value (log format (docs/log-format.md) 5.5); the
         perception result itself is logged with a real pose stamped document.
         """
         x, y, z = sim.position

@@ -84,6 +84,7 @@ def run_kitchen(
     try:
         plans = None
         if world is not None:
+            assert episode is not None  # a world is made only for an episode (above)
             world.spawn(kitchen.objects)
             plans = Plans(Robot(world), episode, SimClock(), tables)
         return [{**_object_columns(kitchen, obj), **strategy(plans, obj, tables)} for obj in kitchen.objects]
@@ -94,7 +95,7 @@ def run_kitchen(
 
 def episode_seed(config: Config, phase: str, index: int) -> int:
     """The seed of a kitchen's episode writer: distinct per phase and kitchen, so that
-    designator IDs never repeat across the episodes of one experiment (spec Q2)."""
+    designator IDs never repeat across the episodes of one experiment (log format Q2)."""
     return config.seed * 100_000 + PHASES.index(phase) * 1_000 + index
 
 

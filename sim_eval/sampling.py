@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -70,14 +70,15 @@ class SampledObject:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> SampledObject:
+        # the lengths are those to_json wrote (3, 2 and 4 items); they are not checked here
         return cls(
             index=int(data["index"]),
             type=data["type"],
             location=data["location"],
-            position=tuple(float(v) for v in data["position"]),  # type: ignore[arg-type]
-            dummy=tuple(data["dummy"]) if data.get("dummy") else None,  # type: ignore[arg-type]
-            orientation=tuple(float(v) for v in data["orientation"]),
-        )  # type: ignore[arg-type]
+            position=cast(tuple[float, float, float], tuple(float(v) for v in data["position"])),
+            dummy=cast(tuple[str, str], tuple(data["dummy"])) if data.get("dummy") else None,
+            orientation=cast(tuple[float, float, float, float], tuple(float(v) for v in data["orientation"])),
+        )
 
 
 @dataclass(frozen=True)

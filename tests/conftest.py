@@ -2,9 +2,9 @@
 
 import random
 
-import pytest
-
 import pracmln_fastexact  # noqa: F401
+
+import pytest
 
 
 @pytest.fixture(autouse=True)

@@ -10,13 +10,14 @@ from __future__ import annotations
 import itertools
 import math
 import random
+import sys
+
+from pracmln_fastexact import compat, example_path
 
 import pytest
 from pracmln import MLN, Database, MLNQuery
 from pracmln.mln.database import parse_db
 from pracmln.mln.errors import MLNParsingError
-
-from pracmln_fastexact import compat, example_path
 
 W_CS_LIKES, W_CS_NOT, W_NOT_LIKES, W_NOT_NOT = 6.197, 4.0, 9.794, 9.794
 
@@ -65,8 +66,18 @@ def test_hand_value_matches_thesis():
     assert hand_probability() == pytest.approx(0.89998, abs=1e-5)
 
 
-def test_every_item_of_the_audit_table_is_applied():
-    assert set(compat.APPLIED) >= {f"C{i}" for i in range(1, 12)}
+def test_the_import_repairs_hold():
+    """C1, C4 and C10, which the other tests do not reach: pracmln's GUI module
+    imports (StringVar), mlnlearn has ``sys``, and pracmln's math helpers exist."""
+    import tkinter
+    import tkinter.filedialog
+
+    from pracmln import mlnlearn, mlnquery
+    from pracmln.mln import util
+
+    assert tkinter.filedialog.StringVar is tkinter.StringVar and mlnquery.MLNQueryGUI
+    assert mlnlearn.sys is sys
+    assert float(util.fsum([0.1] * 10)) == pytest.approx(1.0) and float(util.exp(util.log(2.0))) == pytest.approx(2.0)
 
 
 def test_enumeration_ask_is_exact(pizza):

@@ -1,4 +1,5 @@
-"""The README's Python examples run as written (docs that match the code)."""
+"""The README's Python examples run as written and their ``assert`` lines hold
+(docs that match the code)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,8 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
 
 
-def test_readme_has_examples():
-    assert len(BLOCKS) >= 2
+def test_readme_has_examples_that_check_their_results():
+    assert len(BLOCKS) >= 3 and all("assert " in block for block in BLOCKS)
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))

@@ -38,9 +38,9 @@ def main(argv=None) -> int:
         os.environ["XDG_DATA_HOME"] = str(tmp / "xdg-data")  # pracmln's GUI settings
         os.environ["XDG_CACHE_HOME"] = str(tmp / "xdg-cache")  # the GUI's project copy
 
-        from gui_support import XvfbError, choose, find_button, learn_memory, pump, screenshot, xvfb
-
         from pracmln_fastexact import METHOD_NAME, gui
+
+        from gui_support import XvfbError, choose, find_button, learn_memory, pump, screenshot, xvfb
 
         memory_dir = learn_memory(tmp)
         try:

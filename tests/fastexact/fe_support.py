@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 import warnings
 
+import pracmln_fastexact  # noqa: F401  (compat layer first)
+
 import numpy as np
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
-
-import pracmln_fastexact  # noqa: F401  (compat layer first)
 
 TOL = 1e-9
 

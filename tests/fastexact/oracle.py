@@ -30,12 +30,12 @@ import math
 from dataclasses import dataclass, field
 from itertools import islice
 
+import pracmln_fastexact  # noqa: F401  (compat layer first)
+
 import numpy as np
 from pracmln.mln.constants import HARD
 from pracmln.mln.inference.infer import Inference
 from pracmln.mln.util import parse_queries
-
-import pracmln_fastexact  # noqa: F401  (compat layer first)
 
 CHUNK = 1 << 15
 MAX_WORLDS = 1 << 22

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import math
 
+from pracmln_fastexact import combination
+from pracmln_fastexact.inference import GroundProblem
+
 import pytest
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
-
-from pracmln_fastexact import combination
-from pracmln_fastexact.inference import GroundProblem
 
 
 @pytest.fixture(scope="module")

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
+from pracmln_fastexact import definitions
+
 import pytest
 from fe_support import TOL, assert_same, make_db, make_mln, query
 from oracle import oracle
 from pracmln.logic.common import Logic
-
-import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
-from pracmln_fastexact import definitions
 
 # meals in small: usesAny(p,u) aggregates usesFor(p,u,g) over the foods g
 MEALS = """

@@ -3,13 +3,13 @@ grounder for negated existential quantifiers (section 4.5)."""
 
 from __future__ import annotations
 
+from pracmln_fastexact import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
+from pracmln_fastexact.grounding import _Pattern
+
 import pytest
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
 from pracmln.mln.grounding.default import DefaultGroundingFactory
-
-from pracmln_fastexact import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
-from pracmln_fastexact.grounding import _Pattern
 
 LISTING_5_1 = [
     "name(task, name!)",

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
+from pracmln_fastexact import logspace
+
 import numpy as np
 import pytest
-
-from pracmln_fastexact import logspace
 
 
 @pytest.mark.parametrize('size', [0, 1, 3, logspace.VECTORISED_FROM - 1, logspace.VECTORISED_FROM, 10_000])

@@ -20,6 +20,8 @@ import math
 import re
 from dataclasses import dataclass
 
+import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
+
 import pytest
 from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
 from hypothesis import HealthCheck, given, settings
@@ -27,7 +29,7 @@ from hypothesis import strategies as st
 from oracle import OracleUnsatisfiable, oracle
 from pracmln.mln.errors import SatisfiabilityException
 
-import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
+pytestmark = pytest.mark.slow  # hundreds of generated MLNs per route
 
 MAX_WORLDS = 1 << 13  # keeps the oracle and EnumerationAsk fast
 MAX_ENUM_WORK = 150_000  # worlds x ground formulas for an EnumerationAsk run

@@ -7,6 +7,9 @@ from __future__ import annotations
 import os
 import zipfile
 
+import pracmln_fastexact  # noqa: F401  (installs the patch)
+from pracmln_fastexact import speedups as fast
+
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -15,9 +18,6 @@ from pracmln.logic.common import Logic
 from pracmln.mln.database import parse_db
 from pracmln.utils import locs
 from test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
-
-import pracmln_fastexact  # noqa: F401  (installs the patch)
-from pracmln_fastexact import speedups as fast
 
 
 def describe(mln: MLN) -> dict:
@@ -68,7 +68,8 @@ def example_projects():
                 conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
                 dbs = sorted(m[4:] for m in z.namelist() if m.startswith('dbs/'))
             db = conf['db'] if conf['db'] in dbs else dbs[0]
-            yield pytest.param(path, conf, db, id=name)
+            slow = [pytest.mark.slow] if name in ("meals", "object-recognition", "vegetarians") else []
+            yield pytest.param(path, conf, db, id=name, marks=slow)
 
 
 def test_the_patch_is_installed():
@@ -157,6 +158,7 @@ def weighted_formulas(draw):
     )
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, derandomize=True, database=None)
 @given(weighted_formulas(), st.lists(st.sampled_from(['p(A)', '!q(A,B)', 'r(C)', 'q(B,D)']), max_size=3))
 def test_generated_mlns(weighted, evidence):
@@ -184,6 +186,7 @@ def outcome(fn):
         return 'error', type(e).__name__
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, derandomize=True, database=None)
 @given(
     st.one_of(
@@ -240,6 +243,7 @@ def test_weights_as_pracmln_evaluates_them(weight):
 SET_EVIDENCE_MLN = 'p(dom)\nf(dom,val!)\ns(dom,val?)\n1.0 p(?x) ^ f(?x,?v) ^ s(?x,?v)\n'
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, derandomize=True, database=None)
 @given(
     st.lists(

@@ -10,6 +10,8 @@ import json
 import math
 import zipfile
 
+import pracmln_fastexact
+
 import numpy as np
 import pytest
 from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
@@ -17,7 +19,6 @@ from oracle import oracle
 from pracmln import MLN, Database
 from pracmln.utils import locs
 
-import pracmln_fastexact
 from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
 
 STATS_KEYS = {'route', 'components', 'ground_formulas', 'combinations', 'log_partition'}
@@ -315,6 +316,7 @@ def _meals_expected(mln_text: str, names: dict) -> dict:
     return expected
 
 
+@pytest.mark.slow
 def test_meals_definitions_make_it_countable():
     """pracmln's meals example with its query.conf (query1.db; consumesAnyIn
     and usesAnyIn for three persons at one meal): 19,591 formulas over ~450

@@ -35,7 +35,7 @@ RUNS = (
 def episode(seed: int, obj: str, place: str, failure: str | None) -> Episode:
     """An ``(achieve (object-in-hand ?obj))`` goal with a perception sub-goal,
     inside a failure handler; with ``failure`` the goal fails with that label
-    and the handler catches it (so the failure is the goal's, spec 5.6)."""
+    and the handler catches it (so the failure is the goal's, log format §5.6)."""
     ep = Episode(seed=seed)
     location = Designator("location", (("ON", place), ("NAME", "kitchen_sink_block")))
     target = Designator("object", (("TYPE", obj), ("AT", location)))

@@ -9,6 +9,8 @@ import tkinter
 import warnings
 from pathlib import Path
 
+from pracmln_fastexact import METHOD_ID, METHOD_NAME, gui
+
 import pytest
 from gui_support import ARTIFACTS, choose, find_button, menu_labels, pump, screenshot
 from pracmln import MLN, Database, MLNQuery
@@ -17,7 +19,6 @@ from pracmln.utils.project import MLNProject, PRACMLNConfig
 
 from memory_builder import Memory
 from memory_builder.project import QUERY_PRESET, SUCCESS_DB, success_evidence
-from pracmln_fastexact import METHOD_ID, METHOD_NAME, gui
 
 START = ">> Start Inference <<"
 
@@ -204,7 +205,7 @@ def test_broken_settings_are_ignored_with_a_warning(root, tmp_path, problem):
 
 
 def test_unregistered_method_breaks_plain_pracmln(root, tmp_path):
-    """The failure the warning above avoids (pracmln notes section 7 item 7)."""
+    """The failure the warning above avoids (docs/pracmln-on-python311.md §7)."""
     from pracmln.mlnquery import MLNQueryGUI
 
     folder = tmp_path / "projects"

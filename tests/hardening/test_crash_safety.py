@@ -21,6 +21,8 @@ from memory_builder.log_writer import Goal, write_goals
 from memory_builder.storage import GENERATIONS, PARTIAL, StorageError
 from queries import RobotMemory
 
+pytestmark = pytest.mark.slow  # twenty kills, each a learning run
+
 KILLS = 20
 EPISODES = 6
 MUG = {"?OBJ": Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")))}

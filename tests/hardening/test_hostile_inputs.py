@@ -355,6 +355,7 @@ def test_an_unusable_lock_or_directory_is_a_clear_error(goods, tmp_path, capsys,
         learn(episodes[:1], tmp_path / "readonly")
 
 
+@pytest.mark.slow
 def test_a_lock_held_by_a_stopped_learner_times_out_clearly(goods, tmp_path, caplog):
     episodes, _ = goods
     memory_dir = tmp_path / "memory"

@@ -1,4 +1,4 @@
-"""Helpers (not tests): episodes written by hand in the spec's format (log-format.md §1.9, §2.6),
+"""Helpers (not tests): episodes written by hand in the log format (docs/log-format.md §1.9, §2.6),
 and a small log_writer episode, for the memory_builder tests."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ HEADER = """<?xml version="1.0" encoding="utf-8"?>
     <owl:ObjectProperty rdf:about="&knowrob;taskContext"/>
 """
 
-#: The spec's §1.9 example (an OBJECT-IN-HAND goal whose first grasp fails and is caught).
+#: The log format's §1.9 example (an OBJECT-IN-HAND goal whose first grasp fails and is caught).
 BODY_1_9 = """
     <{ni} rdf:about="&log;CRAMPerform_a1B2c3D4e5F6g7H8">
         <rdf:type rdf:resource="&knowrob;CRAMPerform"/>

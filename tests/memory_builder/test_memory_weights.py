@@ -46,6 +46,7 @@ def _databases(mln, counts) -> list[Database]:
     return dbs
 
 
+@pytest.mark.slow
 def test_log_likelihood_learner_agrees_with_c_plus_ln_count():
     mln = _mln(COUNTS)
     learned = MLNLearn(mln=mln, db=_databases(mln, COUNTS), method="LL", multicore=False, verbose=False).run()
@@ -64,6 +65,7 @@ def test_world_count_matches_pracmln_grounding():
     assert math.log(worlds) == pytest.approx(log_world_count(COUNTS))
 
 
+@pytest.mark.slow
 def test_every_formula_is_true_in_the_same_number_of_worlds_and_exclusive():
     mln = _mln(COUNTS)
     (db,) = _databases(mln, Counter({next(iter(COUNTS)): 1}))

@@ -15,6 +15,8 @@ from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from robot_memory_cli.main import main
 
+pytestmark = pytest.mark.slow  # 16 real robot runs, seconds each
+
 
 def _snapshot(directory):
     return {p.name: p.read_bytes() for p in sorted(directory.iterdir()) if p.is_file() and p.name != ".lock"}

@@ -20,6 +20,8 @@ from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from queries import Designator, RobotMemory
 
+pytestmark = pytest.mark.slow  # learns all real runs
+
 
 @pytest.fixture(scope="module")
 def real_memory(reallogs, tmp_path_factory):
@@ -31,7 +33,7 @@ def real_memory(reallogs, tmp_path_factory):
 
 def goal_outcomes(path):
     """(goal pattern, annotated parameters, failure) of every GOAL-ACHIEVE,
-    read with rdflib: failures per spec §5.6 (emitter up to the topmost
+    read with rdflib: failures per log format §5.6 (emitter up to the topmost
     catcher), annotations from the dropped contexts below the goal."""
     graph = Graph().parse(str(path), format="xml")
     context, parent, goal, emitted, caught, labels, literals, listed = {}, {}, {}, {}, {}, {}, {}, {}

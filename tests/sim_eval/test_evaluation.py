@@ -13,6 +13,8 @@ from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.tables import THESIS_TABLES
 from sim_eval.timing import measure
 
+pytestmark = pytest.mark.slow  # runs the pybullet kitchen
+
 LOCATIONS = [loc.name for loc in THESIS_TABLES.locations]
 
 
@@ -65,6 +67,8 @@ def test_table_7_4(cli_run):
     assert [r["thesis_formulas"] for r in rows] == ["547", "547", "5169", "5169"]
     assert (cli_run / "memory-perform" / "memory.mln").exists()
     done = [r for r in rows if r["status"] == "ok"]
+    # FastExact finishes on this small memory; a test that every timeout passed would check nothing
+    assert {r["method"] for r in done} >= {"FastExact"} and len(done) >= 2
     for r in done:
         assert float(r["seconds"]) >= 0 and "dummy-key" in r["completion"]
     # the exact methods agree on the completion

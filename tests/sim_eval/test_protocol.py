@@ -7,6 +7,8 @@ from sim_eval import protocol
 from sim_eval.csv_files import read_csv
 from sim_eval.protocol import Config, run
 
+pytestmark = pytest.mark.slow  # runs the pybullet kitchen
+
 SMALL = Config(n_train=1, n_test=1, n_objects=3, seed=0)
 
 
