@@ -34,7 +34,7 @@ def worker(memory_dir: str, method: str, repeat: int) -> None:
 
     memory = RobotMemory(memory_dir, method=method)
     designator = parse_designator(DESIGNATOR)
-    memory._mln(False)  # parse and materialise the MLN before timing
+    memory.prepare()  # before timing: what every question needs
     times, result = [], None
     for _ in range(repeat):
         start = time.perf_counter()

@@ -81,42 +81,70 @@ class TaskFormula(NamedTuple):
     properties: TasklessFormula
 
 
-def property_atoms(properties, objects, designator: str) -> list[str]:
+#: A literal of the final design as data: predicate name and arguments (constants quoted).
+Atom = tuple[str, tuple[str, ...]]
+#: The variables of a formula (listing 4.26).
+VARIABLES = ("?t", "?d", ("?p0", "?p1"))
+
+
+def atom_text(atom: Atom) -> str:
+    """``propertyKey(?p0,"object.TYPE")``."""
+    return f"{atom[0]}({','.join(atom[1])})"
+
+
+def property_literals(properties, objects, designator: str) -> list[Atom]:
     """Three atoms per (key, value) property, the i-th on property object
     ``objects[i]`` of ``designator`` (listing 4.28)."""
-    atoms = []
+    atoms: list[Atom] = []
     for obj, (key, value) in zip(objects, properties):
         atoms += [
-            f"designatorProperty({obj},{designator})",
-            f"propertyKey({obj},{quote(key)})",
-            f"propertyValue({obj},{quote(value)})",
+            ("designatorProperty", (obj, designator)),
+            ("propertyKey", (obj, quote(key))),
+            ("propertyValue", (obj, quote(value))),
         ]
     return atoms
 
 
-def _task_atoms(f: TaskFormula, task: str, designator: str) -> list[str]:
+def property_atoms(properties, objects, designator: str) -> list[str]:
+    """:func:`property_literals` as text."""
+    return [atom_text(a) for a in property_literals(properties, objects, designator)]
+
+
+def _task_literals(f: TaskFormula, task: str, designator: str) -> list[Atom]:
     return [
-        f"name({task},{quote(f.name)})",
-        f"failure({task},{quote(f.failure)})",
-        f"goalPattern({task},{quote(f.goal_pattern)})",
-        f"goalParameter({designator},{task})",
-        f"goalParameterKey({designator},{quote(f.parameter)})",
+        ("name", (task, quote(f.name))),
+        ("failure", (task, quote(f.failure))),
+        ("goalPattern", (task, quote(f.goal_pattern))),
+        ("goalParameter", (designator, task)),
+        ("goalParameterKey", (designator, quote(f.parameter))),
     ]
+
+
+def formula_literals(f: TaskFormula | TasklessFormula) -> list[Atom]:
+    """The conjunction of a formula of the task MLN (listing 4.26) or of the
+    task-less MLN (thesis 6.2, footnote 4), literal by literal."""
+    task, designator, objects = VARIABLES
+    if isinstance(f, TaskFormula):
+        return _task_literals(f, task, designator) + property_literals(f.properties, objects, designator)
+    return property_literals(f, objects, designator)
 
 
 def task_formula(f: TaskFormula) -> str:
     """The formula text (without weight) of listing 4.26."""
-    return " ^ ".join(_task_atoms(f, "?t", "?d") + property_atoms(f.properties, ("?p0", "?p1"), "?d"))
+    return " ^ ".join(atom_text(a) for a in formula_literals(f))
 
 
 def task_database(f: TaskFormula) -> list[str]:
     """The training database of listing 4.28, one ground atom per line."""
-    return _task_atoms(f, TASK, DESIGNATOR) + property_atoms(f.properties, PROPERTIES, DESIGNATOR)
+    return [
+        atom_text(a)
+        for a in _task_literals(f, TASK, DESIGNATOR) + property_literals(f.properties, PROPERTIES, DESIGNATOR)
+    ]
 
 
 def taskless_formula(f: TasklessFormula) -> str:
     """The task-less formula (thesis 6.2, footnote 4)."""
-    return " ^ ".join(property_atoms(f, ("?p0", "?p1"), "?d"))
+    return " ^ ".join(atom_text(a) for a in formula_literals(f))
 
 
 def taskless_database(f: TasklessFormula) -> list[str]:

@@ -9,7 +9,7 @@ The items follow the table C1..C11 of ``docs/pracmln-on-python311.md`` §3:
 
 =====  ===============================================================
 C1     ``tkinter.filedialog.StringVar`` (removed in 3.9) -- set before
-       pracmln is imported.
+       ``pracmln.mlnquery`` or ``pracmln.mlnlearn`` is imported.
 C2     ``collections.Mapping``/``Iterable`` in ``utils.project``.
 C3     unhashable logic classes -- identity hashing (a string hash would
        merge distinct ground formulas that print alike, losing weights).
@@ -28,6 +28,17 @@ Also: WCSPInference fails with a clear message when toulbar2 is absent, and
 (materialising the MLN and its weights, re-asserting evidence) by exact,
 faster versions.
 
+**Imported lazily.**  pracmln's ``__init__`` imports its learning and query
+front ends, and with them tkinter, even to ground one formula.  The package
+is therefore put in ``sys.modules`` without running its ``__init__``: the
+core (``pracmln.mln``: MLNs, databases, grounding, inference) is imported
+and patched, ``MLN``, ``Database`` and the constants are set on the package,
+and the first use of any other name the package exports (``MLNQuery``,
+``MLNLearn``, ...) runs the real ``__init__``.  ``pracmln.mlnquery`` and
+``pracmln.mlnlearn`` get C1 before and C4 after they run, however they are
+imported (:class:`_FrontEndFinder`).  A query or learning from the command
+line so imports neither tkinter nor pracmln's GUI modules.
+
 Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
 """
 
@@ -35,6 +46,8 @@ from __future__ import annotations
 
 import collections.abc
 import functools
+import importlib.abc
+import importlib.machinery
 import importlib.util
 import os
 import sys
@@ -68,7 +81,8 @@ def _patch_tkinter_stringvar() -> None:
     if not hasattr(tkinter.filedialog, "StringVar"):
         # C1 puts back the name Python 3.9 removed; the stubs know the module without it
         tkinter.filedialog.StringVar = tkinter.StringVar  # type: ignore[attr-defined]
-    APPLIED.append("C1")
+    if "C1" not in APPLIED:
+        APPLIED.append("C1")
 
 
 def _check_mpmath() -> None:
@@ -110,14 +124,86 @@ def _patch_hashing() -> None:
     APPLIED.append("C3")
 
 
-def _patch_mlnlearn_sys() -> None:
-    """C4: mlnlearn uses sys, which `from tkinter import *` no longer provides."""
-    from pracmln import mlnlearn, mlnquery
+def _patch_front_end_sys(module: types.ModuleType) -> None:
+    """C4: mlnlearn and mlnquery use sys, which `from tkinter import *` no longer provides."""
+    if not hasattr(module, "sys"):
+        module.sys = sys  # type: ignore[attr-defined]
+    if "C4" not in APPLIED:
+        APPLIED.append("C4")
 
-    for module in (mlnlearn, mlnquery):
-        if not hasattr(module, "sys"):
-            module.sys = sys
-    APPLIED.append("C4")
+
+#: pracmln's modules that import tkinter: C1 before them, C4 after.
+FRONT_ENDS = ("pracmln.mlnlearn", "pracmln.mlnquery")
+
+
+class _FrontEndLoader(importlib.abc.Loader):
+    """Runs a front-end module between C1 and C4 (delegates the rest)."""
+
+    def __init__(self, loader) -> None:
+        self.loader = loader
+
+    def create_module(self, spec):
+        return self.loader.create_module(spec)
+
+    def exec_module(self, module) -> None:
+        import warnings
+
+        _patch_tkinter_stringvar()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            self.loader.exec_module(module)
+        _patch_front_end_sys(module)
+
+    def __getattr__(self, name):  # get_source, get_filename, ... for tracebacks and inspect
+        return getattr(self.loader, name)
+
+
+class _FrontEndFinder(importlib.abc.MetaPathFinder):
+    """Finds ``pracmln.mlnlearn`` and ``pracmln.mlnquery`` as usual, loading
+    them with :class:`_FrontEndLoader`."""
+
+    def find_spec(self, fullname, path, target=None):
+        if fullname not in FRONT_ENDS:
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(fullname, path)
+        if spec is not None and spec.loader is not None:
+            spec.loader = _FrontEndLoader(spec.loader)
+        return spec
+
+
+def _lazy_package() -> None:
+    """``pracmln`` in ``sys.modules`` without its ``__init__`` run (module docstring)."""
+    if not any(isinstance(finder, _FrontEndFinder) for finder in sys.meta_path):
+        sys.meta_path.insert(0, _FrontEndFinder())
+    if "pracmln" in sys.modules:
+        return  # imported already (by us, or whole by someone before us)
+    spec = importlib.util.find_spec("pracmln")
+    if spec is None or spec.loader is None:
+        raise PracmlnUnavailable(INSTALL_HINT, name="pracmln")
+    package = importlib.util.module_from_spec(spec)
+    loader = spec.loader
+    loaded: list[str] = []
+
+    def __getattr__(name: str):
+        if name.startswith("__") or loaded:
+            raise AttributeError(f"module 'pracmln' has no attribute {name!r}")
+        loaded.append(name)
+        loader.exec_module(package)  # the real __init__: the front ends, through _FrontEndFinder
+        return getattr(package, name)
+
+    package.__getattr__ = __getattr__  # type: ignore[method-assign]  # PEP 562: a module-level __getattr__
+    sys.modules["pracmln"] = package
+    try:
+        from pracmln.mln import constants
+        from pracmln.mln.base import MLN
+        from pracmln.mln.database import Database
+    except BaseException:
+        del sys.modules["pracmln"]
+        raise
+    package.MLN, package.Database = MLN, Database  # type: ignore[attr-defined]
+    for name in dir(constants):
+        if not name.startswith("_"):
+            setattr(package, name, getattr(constants, name))
 
 
 def _patch_parse_db() -> None:
@@ -387,27 +473,22 @@ def _quiet_pracmln_import():
 
 
 def apply() -> None:
-    """Apply every patch (idempotent); import pracmln on the way."""
-    if "pracmln" in sys.modules and "C1" in APPLIED and len(APPLIED) > 5:
+    """Apply every patch (idempotent); import pracmln's core on the way."""
+    if "speedups" in APPLIED:
         return
     APPLIED.clear()
-    _patch_tkinter_stringvar()
     _check_mpmath()
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         _quiet_pracmln_import()
-        try:
-            import pracmln  # noqa: F401  (imports every module we patch)
-        except ModuleNotFoundError as exc:
-            if exc.name != "pracmln":
-                raise
-            raise PracmlnUnavailable(INSTALL_HINT, name="pracmln") from None
-        import pracmln.mlnlearn  # noqa: F401
+        _lazy_package()
+    for name in FRONT_ENDS:  # imported before us: patch them now
+        if name in sys.modules:
+            _patch_front_end_sys(sys.modules[name])
     _patch_collections()
     _patch_hashing()
-    _patch_mlnlearn_sys()
     _patch_parse_db()
     _patch_config_dump()
     _patch_mcsat()

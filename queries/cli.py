@@ -1,54 +1,30 @@
-"""``robot-memory success|expect|complete``: the plan queries from the shell.
+"""``robot-memory success|expect|complete|query|serve``: the plan queries from
+the shell, and the service that answers them over HTTP.
 
-Designators are written in CRAM notation; a bare property list such as
-``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless a
-word of the parameter's name says otherwise (``?LOC``, ``?GOAL-LOCATION`` →
-location, ``?ACTION-DESIGNATOR`` → action; ``?BLOCK`` stays an object).  With ``--json``
-each command prints one JSON object on stdout, for scripts and for plans in
-other languages.
+Designators are written in CRAM notation (:mod:`queries.json_api`).  With
+``--json`` each command prints one JSON object on stdout, the one the service
+answers with, for scripts and for plans in other languages.
 """
 
 from __future__ import annotations
 
 import json
 import sys
-from itertools import islice
 
 from memory_builder import MemoryFormatError, NotAMemoryError
 
-from .notation import DesignatorSyntaxError, parse_designator, to_cram
+from . import json_api
+from .notation import DesignatorSyntaxError
 from .robot_memory import QueryError, RobotMemory
 
-#: The kind of a goal parameter's designator by the words of its variable, as
-#: CRAM names them (``?LOC``, ``?PUTDOWN-LOCATION``, ``?ACTION-DESIGNATOR``, ...).
-KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human", "PERSON": "human"}
 
-
-def _kind_for(parameter: str) -> str:
-    """``?OBJ``, ``?BLOCK`` -> object; ``?LOC``, ``?GOAL-LOC`` -> location; ..."""
-    words = parameter.lstrip("?").upper().split("-")
-    return next((KIND_BY_WORD[w] for w in words if w in KIND_BY_WORD), "object")
-
-
-#: The most flattened properties a designator given on the command line may have
-#: (docs/hardening.md); queries grow with the properties the memory knows.
-MAX_PROPERTIES = 1000
-
-
-def _designator(text: str, kind: str, what: str):
-    designator = parse_designator(text, default_kind=kind)
-    if len(designator.flatten()) > MAX_PROPERTIES:
-        raise QueryError(f"{what} has {len(designator.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
-    return designator
-
-
-def _parameters(specs: list[str]) -> dict:
+def _parameters(specs: list[str] | None) -> dict[str, str]:
     out = {}
     for spec in specs or []:
         key, sep, text = spec.partition("=")
         if not sep or not key:
             raise QueryError(f"--parameter expects KEY=DESIGNATOR, got {spec!r}")
-        out[key] = _designator(text, _kind_for(key), f"--parameter {key}")
+        out[key] = text
     return out
 
 
@@ -57,38 +33,41 @@ def _emit(args, data: dict, text: str) -> None:
 
 
 def _success(args, memory: RobotMemory) -> None:
-    estimate = memory.success_probability(args.task, args.goal, _parameters(args.parameter))
-    lines = [f"P(success) = {estimate.success:.4f}"]
-    lines += [f"P({name}) = {p:.4f}" for name, p in estimate.failures.ranking]
-    if not estimate.experience:
+    answer = json_api.success(memory, args.task, args.goal, _parameters(args.parameter))
+    lines = [f"P(success) = {answer['success']:.4f}"]
+    lines += [f"P({f['value']}) = {f['probability']:.4f}" for f in answer["failures"]]
+    if not answer["experience"]:
         lines.append("(no experience with this task and these parameters)")
-    _emit(args, estimate.to_json(), "\n".join(lines))
+    _emit(args, answer, "\n".join(lines))
 
 
 def _expect(args, memory: RobotMemory) -> None:
-    location = _designator(args.location, "location", "--location")
-    ranking = memory.expected_objects(location, args.task, args.goal, property_key=args.property)
-    text = "\n".join(f"{p:.4f}  {v}" for v, p in ranking.ranking) or "(no experience)"
-    _emit(args, ranking.to_json(), text)
+    answer = json_api.expect(memory, args.location, args.task, args.goal, args.property)
+    text = "\n".join(f"{r['probability']:.4f}  {r['value']}" for r in answer["ranking"]) or "(no experience)"
+    _emit(args, answer, text)
 
 
 def _complete(args, memory: RobotMemory) -> None:
     params = _parameters(args.parameter)
     if len(params) != 1:
         raise QueryError("complete needs exactly one --parameter KEY=DESIGNATOR")
-    if args.max < 0:
-        raise QueryError(f"--max must be 0 or more, not {args.max}")
-    ((key, designator),) = params.items()
-    candidates = list(islice(memory.complete(designator, args.task, args.goal, key), args.max))
-    experience = (
-        candidates[0].experience
-        if candidates
-        else memory.other_key(designator.flatten(), args.task, args.goal, key, 0.0).experience
-    )
-    lines = [f"{c.probability:.4f}  {to_cram(c.designator)}" for c in candidates]
-    if not experience:
+    ((key, text),) = params.items()
+    answer = json_api.complete(memory, key, text, args.task, args.goal, args.max)
+    lines = [f"{c['probability']:.4f}  {c['designator']}" for c in answer["candidates"]]
+    if not answer["experience"]:
         lines.append("(no experience with this designator)")
-    _emit(args, {"experience": experience, "candidates": [c.to_json() for c in candidates]}, "\n".join(lines))
+    _emit(args, answer, "\n".join(lines))
+
+
+def _query(args, memory: RobotMemory) -> None:
+    success = {"yes": True, "no": False, None: None}[args.success]
+    answer = json_api.query(
+        memory, args.query, args.task, args.goal, _parameters(args.parameter), success, args.evidence or ()
+    )
+    lines = [f"{r['probability']:.4f}  {r['atom']}" for r in answer["results"]]
+    if not answer["experience"]:
+        lines.append("(no experience with this evidence)")
+    _emit(args, answer, "\n".join(lines))
 
 
 def _handler(command):
@@ -102,6 +81,21 @@ def _handler(command):
         return 0
 
     return handle
+
+
+def _serve(args) -> int:
+    try:
+        from .service import serve  # FastAPI and uvicorn: only this command needs them
+    except ImportError as exc:
+        if (exc.name or "").split(".")[0] not in ("fastapi", "uvicorn", "starlette", "pydantic"):
+            raise
+        print(f"robot-memory serve: {exc}; install the service: pip install 'robot-memory[service]'", file=sys.stderr)
+        return 2
+    try:
+        return serve(args.memory, args.host, args.port, method=args.method, poll=args.poll)
+    except (NotAMemoryError, MemoryFormatError, QueryError) as exc:
+        print(f"robot-memory serve: {exc}", file=sys.stderr)
+        return 2
 
 
 def register(subparsers) -> None:
@@ -143,3 +137,25 @@ def register(subparsers) -> None:
     )
     p.add_argument("--max", type=int, default=5, metavar="N", help="candidates to print")
     p.set_defaults(handler=_handler(_complete))
+
+    p = subparsers.add_parser("query", help="a general query (listing 6.1)")
+    common(p, False)
+    p.add_argument(
+        "--query",
+        action="append",
+        required=True,
+        metavar="QUERY",
+        help="a predicate, atom or formula to infer, e.g. 'failure(Task,?f)' (repeatable)",
+    )
+    p.add_argument("--parameter", action="append", metavar="KEY=DESIGNATOR", help="goal parameter (repeatable)")
+    p.add_argument("--success", choices=("yes", "no"), help="the task succeeded (yes) or failed (no)")
+    p.add_argument("--evidence", action="append", metavar="ATOM", help="one more evidence atom (repeatable)")
+    p.set_defaults(handler=_handler(_query))
+
+    p = subparsers.add_parser("serve", help="answer queries over HTTP, picking up what learn adds")
+    p.add_argument("--memory", required=True, metavar="DIR", help="memory directory")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default: loopback only)")
+    p.add_argument("--port", type=int, default=8765, help="port (default 8765; 0: any free port)")
+    p.add_argument("--method", default="FastExact", help="pracmln inference method")
+    p.add_argument("--poll", type=float, default=0.5, metavar="SECONDS", help="how often to look for a new memory")
+    p.set_defaults(handler=_serve)

@@ -81,7 +81,8 @@ def complete(
         if any(current <= earlier for earlier in produced):
             return  # backtrack: the same or a superset was tried already
         produced.append(current)
-        yield Completion(Designator.from_flat(properties), steps, experience[0])
+        completed = Designator.from_flat(properties) if properties else Designator(designator.kind, ())
+        yield Completion(completed, steps, experience[0])
 
     def walk(properties: tuple, steps: tuple) -> Iterator[Completion]:
         if len(properties) >= max_properties:

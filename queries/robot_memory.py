@@ -30,25 +30,41 @@ designator it was learned with (:mod:`memory_builder.training`).
 from __future__ import annotations
 
 import re
+import threading
+from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from memory_builder import Memory, MemoryFormatError
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote, unquote
 from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
-from memory_builder.mln_design import NO_FAILURE, NO_OTHER_PROPERTY, NO_PARAMETER, NO_PROPERTY
+from memory_builder.mln_design import (
+    NO_FAILURE,
+    NO_OTHER_PROPERTY,
+    NO_PARAMETER,
+    NO_PROPERTY,
+    PREDICATES,
+    TASKLESS_PREDICATES,
+    formula_literals,
+)
+from memory_builder.weights import weight
 
 from . import evidence as ev
 from .answers import Completion, Distribution, SuccessEstimate
 from .completion import complete
+from .formula_index import FormulaIndex
 from .reduction import unused_properties
 
 if TYPE_CHECKING:  # pracmln is imported when a memory is opened
     from pracmln import Database
 
+#: How many MLNs of selected formulas a memory keeps (a completion reuses a few).
+SUB_MLN_CACHE = 64
+#: How many parsed evidence atoms a memory keeps (then it starts again).
+PARSED_ATOMS = 100_000
 _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
 
@@ -78,22 +94,22 @@ class Answer:
 class RobotMemory:
     """A memory written by :mod:`memory_builder`, opened for queries."""
 
-    def __init__(self, path: str | Path, method: str = "FastExact", reduce: bool = True, **params):
+    def __init__(
+        self, path: str | Path, method: str = "FastExact", reduce: bool = True, indexed: bool = True, **params
+    ):
         """Open the memory at ``path`` for queries answered by pracmln's
-        ``method``; ``reduce=False`` keeps property objects no formula can use
-        in the evidence (same answers, slower; :mod:`queries.reduction`)."""
+        ``method``.  ``indexed=False`` answers on the whole MLN instead of the
+        formulas the evidence can make true (same answers, cost growing with the
+        memory; :mod:`queries.formula_index`); ``reduce=False`` keeps property
+        objects no formula can use in the evidence (same answers, slower;
+        :mod:`queries.reduction`)."""
         import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
 
         from pracmln.mln.methods import InferenceMethods
 
+        self.path = path
         self.memory = Memory.open(path)
-        self.reduce = reduce
-        damaged = self.memory.damaged((MLN_FILE, TASKLESS_MLN_FILE))
-        if damaged:
-            raise MemoryFormatError(
-                f"{path}: {', '.join(damaged)} does not match memory.json (damaged or edited); "
-                f"run 'robot-memory learn --memory {path}' to regenerate it from memory.json"
-            )
+        self.reduce, self.indexed = reduce, indexed
         try:
             self._method = InferenceMethods.clazz(method)
         except KeyError:
@@ -101,21 +117,75 @@ class RobotMemory:
             raise QueryError(f"unknown inference method {method!r}; pracmln knows {known}") from None
         self.method = method
         self.params = {"multicore": False, "verbose": False, **params}
-        self._mlns: dict[bool, object] = {}
+        self.index = FormulaIndex(self.memory.task_counts, self.memory.taskless_counts)
+        self.constant = self.memory.constant
+        self._mlns: dict[bool, Any] = {}
+        self._templates: dict[bool, Any] = {}
+        self._subs: OrderedDict[tuple, Any] = OrderedDict()
         self._literals: dict[str, tuple] = {}
         self._known: dict[bool, frozenset] = {}
+        self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
 
     # -- inference --------------------------------------------------------------------
 
     def _mln(self, taskless: bool):
-        """The memory's MLN, materialised once (it has no template formulas, so
-        every query's domains come from its evidence alone)."""
+        """The memory's whole MLN, read from its file and materialised once: the
+        path of ``indexed=False``, checked against memory.json's digests."""
         if taskless not in self._mlns:
             from pracmln import Database
 
+            name = TASKLESS_MLN_FILE if taskless else MLN_FILE
+            if self.memory.damaged((name,)):
+                raise MemoryFormatError(
+                    f"{self.path}: {name} does not match memory.json (damaged or edited); "
+                    f"run 'robot-memory learn --memory {self.path}' to regenerate it from memory.json"
+                )
             mln = self.memory.load_mln(taskless=taskless)
             self._mlns[taskless] = mln.materialize(Database(mln))
         return self._mlns[taskless]
+
+    def _template(self, taskless: bool):
+        """An MLN with the final design's predicates and no formula (parses evidence)."""
+        if taskless not in self._templates:
+            from pracmln import MLN
+
+            mln = MLN(logic="FirstOrderLogic", grammar="PRACGrammar")
+            for declaration in TASKLESS_PREDICATES if taskless else PREDICATES:
+                mln << declaration
+            self._templates[taskless] = mln
+        return self._templates[taskless]
+
+    def _sub_mln(self, formulas: list | None, taskless: bool):
+        """A materialised MLN of ``formulas`` (None: all of them), built from their
+        atoms, not parsed, with the whole memory's domains
+        (:mod:`queries.formula_index`); the last few are kept, for a completion
+        asks similar questions in turn."""
+        key = (taskless, None if formulas is None else frozenset(formulas))
+        if key in self._subs:
+            self._subs.move_to_end(key)
+            return self._subs[key]
+        from pracmln import Database
+
+        mln = self._template(taskless).copy()
+        logic = mln.logic
+        counts = self.memory.taskless_counts if taskless else self.memory.task_counts
+        for formula in sorted(counts if formulas is None else formulas):
+            literals = [logic.lit(False, predname, list(args), mln=mln) for predname, args in formula_literals(formula)]
+            mln.formula(logic.conjunction(literals, mln=mln), weight=weight(counts[formula], self.constant))
+        for name, values in self.index.domains(taskless).items():
+            mln.domains[name] = list(values)
+        self._subs[key] = materialized = mln.materialize(Database(mln))
+        if len(self._subs) > SUB_MLN_CACHE:
+            self._subs.popitem(last=False)
+        return materialized
+
+    def prepare(self) -> RobotMemory:
+        """Build what every question needs (evidence parsers, the index's
+        domains), so that the first question costs what the others do."""
+        for taskless in (False, True):
+            self._template(taskless)
+            self.index.domains(taskless)
+        return self
 
     def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
         """The (key, value) constants of every property some formula has."""
@@ -124,20 +194,45 @@ class RobotMemory:
             self._known[taskless] = frozenset((quote(k), quote(v)) for pair in pairs for k, v in pair)
         return self._known[taskless]
 
-    def _evidence_db(self, mln, evidence: Sequence[str], taskless: bool) -> Database:
-        """A pracmln database of evidence atoms, without the property objects no
-        formula can use (:mod:`queries.reduction`); each distinct atom text is
-        parsed once per memory (a completion asks many queries with the same atoms)."""
-        from pracmln import Database
-
-        db = Database(mln)
-        logic = mln.logic
+    def _parse(self, evidence: Sequence[str], taskless: bool) -> list[tuple]:
+        """Each evidence atom parsed, each distinct text once per memory (a
+        completion asks many queries with the same atoms)."""
+        logic = self._template(taskless).logic
         literals = []
         for atom in evidence:
             literal = self._literals.get(atom)
             if literal is None:
-                literal = self._literals[atom] = logic.parse_literal(atom)
+                try:
+                    literal = logic.parse_literal(atom)
+                except Exception as exc:  # pracmln raises Exception('unable to parse string', atom)
+                    raise QueryError(f"cannot read the evidence atom {atom!r}: not a literal like p(A,B)") from exc
+                if len(self._literals) >= PARSED_ATOMS:
+                    self._literals.clear()
+                self._literals[atom] = literal
             literals.append(literal)
+        return literals
+
+    def _check_queries(self, queries: list, taskless: bool) -> None:
+        """A clear error for a query pracmln cannot read (it raises bare exceptions)."""
+        from pracmln.mln.errors import NoSuchPredicateError
+
+        template = self._template(taskless)
+        for query in queries:
+            if isinstance(query, str) and "(" in query:
+                try:
+                    template.logic.parse_formula(query)
+                except NoSuchPredicateError as exc:
+                    raise _unknown_predicate(exc, template) from exc
+                except Exception as exc:
+                    raise QueryError(f"cannot read the query {query!r}: {exc}") from exc
+
+    def _evidence_db(self, mln, literals: list[tuple], taskless: bool) -> Database:
+        """A pracmln database of the evidence literals, without the property
+        objects no formula can use (:mod:`queries.reduction`)."""
+        from pracmln import Database
+
+        db = Database(mln)
+        logic = mln.logic
         unused, domains = unused_properties(literals, self._known_properties(taskless)) if self.reduce else (set(), {})
         for true, predname, args in literals:
             if not unused.intersection(args):
@@ -147,15 +242,24 @@ class RobotMemory:
 
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str, taskless: bool = False) -> Answer:
         """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
+        queries = [queries] if isinstance(queries, str) else list(queries)
+        with self.lock:
+            return self._infer(evidence, queries, taskless)
+
+    def _infer(self, evidence: Sequence[str], queries: list, taskless: bool) -> Answer:
         from pracmln_fastexact import NotConjunctiveError
         from pracmln_fastexact.inference import GroundProblem
 
         from pracmln.mln.errors import NoSuchPredicateError
 
-        mln = self._mln(taskless)
-        queries = [queries] if isinstance(queries, str) else list(queries)
+        literals = self._parse(evidence, taskless)
+        self._check_queries(queries, taskless)
+        if self.indexed:  # never reads a file: the generation opened may be gone after two saves
+            mln = self._sub_mln(self.index.select(literals, taskless), taskless)
+        else:
+            mln = self._mln(taskless)
         try:
-            db = self._evidence_db(mln, evidence, taskless)
+            db = self._evidence_db(mln, literals, taskless)
             mrf = mln.ground(db)
             inference = self._method(mrf, queries, **self.params).run()
             stats = getattr(inference, "stats", None) or {}
@@ -166,8 +270,11 @@ class RobotMemory:
                 except NotConjunctiveError:  # not countable: assume the memory knows something
                     compatible = 1
         except NoSuchPredicateError as exc:
-            known = ", ".join(p.name for p in mln.predicates)
-            raise QueryError(f"{exc}; the memory's predicates are {known}") from exc
+            raise _unknown_predicate(exc, mln) from exc
+        except Exception as exc:  # pracmln's bare Exception for a query with constants of no domain
+            if not str(exc).startswith(("String query", "Could not ground")):
+                raise
+            raise QueryError(f"{exc} (are the query's constants in the evidence?)") from exc
         return Answer(dict(inference.results), compatible > 0)
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
@@ -285,6 +392,11 @@ class RobotMemory:
         evidence += ev.open_property_atoms(0, key)
         answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
         return answer.distribution(min_probability)
+
+
+def _unknown_predicate(exc: Exception, mln) -> QueryError:
+    known = ", ".join(p.name for p in mln.predicates)
+    return QueryError(f"{exc}; the memory's predicates are {known}")
 
 
 def _task_atoms(task: str | None, goal_pattern: str | None, success: bool | None) -> list[str]:

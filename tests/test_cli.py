@@ -24,7 +24,7 @@ def test_version():
 def test_help_lists_every_subcommand():
     done = run("--help")
     assert done.returncode == 0
-    for command in ("learn", "info", "success", "expect", "complete", "gui", "sim", "demo"):
+    for command in ("learn", "info", "success", "expect", "complete", "query", "serve", "gui", "sim", "demo"):
         assert command in done.stdout, command
 
 

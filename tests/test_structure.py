@@ -5,6 +5,7 @@ Tk until they are needed."""
 from __future__ import annotations
 
 import ast
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -69,3 +70,38 @@ def test_the_libraries_import_without_pracmln_pybullet_or_tk():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
+
+
+#: The subcommands a plan or a learning job runs, and what they must not import (issue 16).
+HEAVY = ("tkinter", "pybullet", "matplotlib", "fastapi", "pracmln.mlnquery", "pracmln.mlnlearn")
+
+
+def test_the_query_and_learning_commands_import_only_what_they_use(tmp_path):
+    from memory_builder import learn
+    from memory_builder.log_writer import Goal, write_goals
+    from queries.notation import parse_designator
+
+    goal = Goal([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": parse_designator("(an object (type mug))")}, None)
+    write_goals(tmp_path / "episode", [goal], 0)
+    learn([tmp_path / "episode"], tmp_path / "memory")
+    memory, episode = str(tmp_path / "memory"), str(tmp_path / "episode")
+    commands = {
+        "learn": ["learn", episode, "--memory", str(tmp_path / "other")],
+        "info": ["info", "--memory", memory],
+        "success": ["success", "--memory", memory, "--task", "ACHIEVE", "--goal", "OBJECT-IN-HAND ?OBJ"],
+        "expect": ["expect", "--memory", memory, "--location", "(a location (on counter))"],
+        "complete": ["complete", "--memory", memory, "--parameter", "?OBJ=(an object (type mug))"],
+        "query": ["query", "--memory", memory, "--task", "ACHIEVE", "--goal", "OBJECT-IN-HAND ?OBJ"]
+        + ["--parameter", "?OBJ=(an object (type mug))", "--query", "failure(Task,?f)"],
+    }
+    code = (
+        "import sys, json\nfrom robot_memory_cli.main import main\n"
+        "rc = main(json.loads(sys.argv[1]))\n"
+        f"print(json.dumps([rc, [m for m in {HEAVY!r} if m in sys.modules]]), file=sys.stderr)"
+    )
+    for name, argv in commands.items():
+        done = subprocess.run(
+            [sys.executable, "-c", code, json.dumps(argv)], capture_output=True, text=True, cwd=ROOT, timeout=300
+        )
+        rc, loaded = json.loads(done.stderr.strip().splitlines()[-1])
+        assert (name, rc, loaded) == (name, 0, []), done.stderr

@@ -262,11 +262,11 @@ def test_blank_failure_labels_are_not_successes(tmp_path, label):
 
 
 MEMORY_DAMAGE = {
-    "missing episode field": (lambda d: d["episodes"][0].pop("tasks"), "$.episodes[0]: 'tasks' is a required"),
+    "missing episode field": (lambda d: d["episodes"][0].pop("tasks"), "$.episodes[0]: must contain ['tasks']"),
     "task_formulas not a list": (lambda d: d.update(task_formulas={"a": 1}), "$.task_formulas"),
     "count as a string": (lambda d: d["task_formulas"][0].__setitem__(8, "3"), "$.task_formulas[0][8]"),
     "count as a float": (lambda d: d["task_formulas"][0].__setitem__(8, 1.0), "$.task_formulas[0][8]"),
-    "negative count": (lambda d: d["task_formulas"][0].__setitem__(8, -2), "less than the minimum of 1"),
+    "negative count": (lambda d: d["task_formulas"][0].__setitem__(8, -2), "bigger than or equal to 1"),
     "dropped_contexts null": (lambda d: d.update(dropped_contexts=None), "$.dropped_contexts"),
     "constant not a number": (lambda d: d.update(constant="big"), "$.constant"),
     "negative constant": (lambda d: d.update(constant=-3.0), "$.constant"),
@@ -318,9 +318,16 @@ def test_damaged_derived_files_are_detected_and_regenerated(goods, tmp_path, cap
     good = (memory.generation / name).read_bytes()
     (memory.generation / name).write_bytes(good[: len(good) // 2] + b"garbage")
     assert Memory.open(tmp_path / "memory").damaged() == [name]
-    if name.endswith(".mln"):
+    if name.endswith(".mln"):  # queries on the whole MLN refuse it; the indexed ones answer from memory.json
+        mug = Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")))
+        question = ("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": mug})
+        taskless = name == "memory-taskless.mln"
         with pytest.raises(MemoryFormatError, match="robot-memory learn --memory"):
-            RobotMemory(tmp_path / "memory")
+            whole = RobotMemory(tmp_path / "memory", indexed=False)
+            whole.query(
+                "propertyValue(Property0_0,?v)", parameters={"?OBJ": mug}
+            ) if taskless else whole.success_probability(*question)
+        assert RobotMemory(tmp_path / "memory").success_probability(*question).experience
     assert main(["learn", "--memory", str(tmp_path / "memory")]) == 0
     assert "regenerated" in capsys.readouterr().err
     repaired = Memory.open(tmp_path / "memory")

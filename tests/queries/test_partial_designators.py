@@ -207,7 +207,7 @@ def test_python_answers_and_cli_json_agree(posed, capsys):
 
 def test_cram_forms_of_designators_are_read():
     """Issue 17 item 6: list values, comments, CRAM's print form; kinds by the variable's words."""
-    from queries.cli import _kind_for
+    from queries.json_api import kind_for
     from queries.notation import DesignatorSyntaxError
 
     printed = parse_designator(
@@ -217,7 +217,7 @@ def test_cram_forms_of_designators_are_read():
     posed = parse_designator('(an object (type mug) ; perceived\n (pose ((1.0 2.0 0.0) (0 0 0 1))))')
     assert posed.get("POSE") == "((1.0 2.0 0.0) (0 0 0 1))" and posed.get("TYPE") == "MUG"
     assert parse_designator(to_cram(posed)) == posed
-    assert [_kind_for(v) for v in ("?OBJ", "?BLOCK", "?LOC", "?PUTDOWN-LOCATION", "?ACTION-DESIGNATOR")] == [
+    assert [kind_for(v) for v in ("?OBJ", "?BLOCK", "?LOC", "?PUTDOWN-LOCATION", "?ACTION-DESIGNATOR")] == [
         "object",
         "object",
         "location",

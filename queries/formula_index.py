@@ -1,0 +1,266 @@
+"""Which formulas a question can make true (issue 16; docs/queries.md, "Cost").
+
+pracmln grounds, and FastExact sums, every formula of an MLN; a lifelong
+memory has tens of thousands.  The evidence of a question, however, fixes the
+task's name and goal pattern, each designator's goal-parameter key and most
+of its properties, so a formula of another task, pattern or key, or naming a
+property that no property object of the designator can take, is false in
+every world the evidence allows.  Such a formula changes no probability and
+no count of compatible groundings -- provided its constants stay in the
+domains, since pracmln's domains are the constants of all formulas and of the
+evidence, and an open property may take any of them.  :class:`FormulaIndex`
+finds the formulas that can be true (a superset is harmless, a missing one
+would not be) and the full domains; the answer on those is the answer on the
+whole MLN (``tests/queries/test_formula_index.py`` checks it to 1e-9).
+
+The evidence it understands is what :mod:`queries.evidence` writes: one task
+with a name and a goal pattern (and perhaps a failure), designators each with
+a goal-parameter key, property objects each of one designator with a fixed,
+open or excluded key and a fixed or open value.  Anything else -- a general
+query's extra evidence, say -- gets ``None``: use the whole MLN.
+
+    >>> from memory_builder.mln_design import TaskFormula, TasklessFormula
+    >>> f = TaskFormula("ACHIEVE", " ", "X", "?OBJ", TasklessFormula(("object.COLOR", "RED"), ("object.TYPE", "MUG")))
+    >>> index = FormulaIndex({f: 2}, {})
+    >>> literals = [(True, "name", ["Task", '"ACHIEVE"']), (True, "goalPattern", ["Task", '"X"']),
+    ...             (True, "goalParameter", ["D", "Task"]), (True, "goalParameterKey", ["D", '"?OBJ"']),
+    ...             (True, "designatorProperty", ["P", "D"]), (True, "propertyKey", ["P", '"object.TYPE"']),
+    ...             (True, "propertyValue", ["P", '"MUG"']), (True, "designatorProperty", ["O", "D"])]
+    >>> index.select(literals, taskless=False) == [f]
+    True
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Generic, TypeVar
+
+from memory_builder.escaping import quote, unquote
+from memory_builder.mln_design import Property, TaskFormula, TasklessFormula
+
+Literal = tuple[bool, str, list[str]]
+Formula = TaskFormula | TasklessFormula
+
+#: The domains of the final design's constants, by predicate argument (listing 4.25).
+TASK_DOMAINS = (
+    "taskName",
+    "failureName",
+    "goalPattern",
+    "goalParameter",
+    "designatorPropertyKey",
+    "designatorPropertyValue",
+)
+PROPERTY_DOMAINS = ("designatorPropertyKey", "designatorPropertyValue")
+
+
+F = TypeVar("F", TaskFormula, TasklessFormula)
+
+
+class _Group(Generic[F]):
+    """The formulas of one task, goal pattern and parameter key (or the task-less ones)."""
+
+    __slots__ = ("formulas", "by_property")
+
+    def __init__(self) -> None:
+        self.formulas: list[F] = []
+        self.by_property: dict[Property, list[F]] = defaultdict(list)
+
+    def add(self, formula: F) -> None:
+        self.formulas.append(formula)
+        for prop in set(_pair(formula)):
+            self.by_property[prop].append(formula)
+
+
+def _pair(formula: Formula) -> TasklessFormula:
+    """The two properties a formula names."""
+    return formula.properties if isinstance(formula, TaskFormula) else formula
+
+
+@dataclass
+class _PropertyObject:
+    """What the evidence says of one property object (raw texts, None: open)."""
+
+    designator: str
+    key: str | None = None
+    value: str | None = None
+    excluded: set[str] = field(default_factory=set)
+
+    def matches(self, prop: Property) -> bool:
+        key, value = prop
+        return self.key in (None, key) and key not in self.excluded and self.value in (None, value)
+
+
+class _Unknown(Exception):
+    """Evidence of a shape the index does not reason about."""
+
+
+def _text(constant: str) -> str:
+    try:
+        return unquote(constant)
+    except ValueError:
+        raise _Unknown from None
+
+
+def _set_once(record: dict, field_name: str, value: str) -> None:
+    if record.setdefault(field_name, value) != value:
+        raise _Unknown
+
+
+def _analyse(literals: Iterable[Literal], taskless: bool):
+    """(task fields, designator keys, property objects by designator) or _Unknown."""
+    task: dict[str, str] = {}
+    task_objects: set[str] = set()
+    keys: dict[str, str] = {}
+    attached: dict[str, str] = {}
+    objects: dict[str, _PropertyObject] = {}
+    facts: list[tuple[str, str, str, bool]] = []
+    for true, predname, args in literals:
+        if len(args) != 2:
+            raise _Unknown
+        a, b = args
+        if predname == "designatorProperty" and true:
+            if attached.setdefault(a, b) != b:
+                raise _Unknown
+        elif predname in ("propertyKey", "propertyValue"):
+            facts.append((predname, a, _text(b), true))
+        elif taskless:
+            raise _Unknown
+        elif predname in ("name", "goalPattern", "failure") and true:
+            task_objects.add(a)
+            _set_once(task, predname, _text(b))
+        elif predname == "goalParameter" and true:
+            task_objects.add(b)
+            keys.setdefault(a, "")
+        elif predname == "goalParameterKey" and true:
+            if keys.get(a) not in (None, "", _text(b)):
+                raise _Unknown
+            keys[a] = _text(b)
+        else:
+            raise _Unknown
+    if not taskless and (
+        len(task_objects) != 1
+        or "name" not in task
+        or "goalPattern" not in task
+        or any(key == "" for key in keys.values())
+    ):
+        raise _Unknown
+    for obj, designator in attached.items():
+        objects[obj] = _PropertyObject(designator)
+    for predname, obj, text, true in facts:
+        if obj not in objects:
+            raise _Unknown  # a property object of no designator
+        record = objects[obj]
+        if predname == "propertyKey" and not true:
+            record.excluded.add(text)
+        elif not true:
+            raise _Unknown
+        elif predname == "propertyKey":
+            if record.key not in (None, text):
+                raise _Unknown
+            record.key = text
+        else:
+            if record.value not in (None, text):
+                raise _Unknown
+            record.value = text
+    by_designator: dict[str, list[_PropertyObject]] = defaultdict(list)
+    for record in objects.values():
+        by_designator[record.designator].append(record)
+    if not taskless and not set(by_designator) <= set(keys):
+        raise _Unknown
+    return task, keys, by_designator
+
+
+def _pair_fits(formula: Formula, objects: list[_PropertyObject]) -> bool:
+    """Two distinct property objects can take the formula's two properties."""
+    first, second = _pair(formula)
+    return any(a is not b and a.matches(first) and b.matches(second) for a in objects for b in objects)
+
+
+def _candidates(group: _Group[F], objects: list[_PropertyObject]) -> list[F]:
+    """A superset of the group's formulas the objects can make true, without repeats."""
+    named = [(o.key, o.value) for o in objects if o.key is not None and o.value is not None]
+    if len(objects) - len(named) >= 2:
+        return group.formulas
+    found = {id(f): f for prop in named for f in group.by_property.get(prop, ())}
+    return list(found.values())
+
+
+class FormulaIndex:
+    """The formulas of a memory by task, goal pattern and parameter key, and
+    by property; the domains of their constants (module docstring)."""
+
+    def __init__(self, task_counts: Mapping[TaskFormula, int], taskless_counts: Mapping[TasklessFormula, int]):
+        self.groups: dict[tuple[str, str], dict[str, _Group[TaskFormula]]] = defaultdict(
+            lambda: defaultdict(_Group[TaskFormula])
+        )
+        constants: dict[str, set[str]] = {name: set() for name in TASK_DOMAINS}
+        for f in task_counts:
+            self.groups[(f.name, f.goal_pattern)][f.parameter].add(f)
+            for name, value in zip(TASK_DOMAINS[:4], (f.name, f.failure, f.goal_pattern, f.parameter)):
+                constants[name].add(value)
+            for key, value in f.properties:
+                constants["designatorPropertyKey"].add(key)
+                constants["designatorPropertyValue"].add(value)
+        self.taskless: _Group[TasklessFormula] = _Group()
+        taskless_constants: dict[str, set[str]] = {name: set() for name in PROPERTY_DOMAINS}
+        for pair in taskless_counts:
+            self.taskless.add(pair)
+            for key, value in pair:
+                taskless_constants["designatorPropertyKey"].add(key)
+                taskless_constants["designatorPropertyValue"].add(value)
+        self._constants = {False: constants, True: taskless_constants}
+        self._domains: dict[bool, dict[str, list[str]]] = {}
+
+    def domains(self, taskless: bool) -> dict[str, list[str]]:
+        """Every constant of the MLN's formulas, quoted, by domain: what pracmln's
+        domains hold before the evidence adds its own."""
+        if taskless not in self._domains:
+            self._domains[taskless] = {
+                name: sorted(quote(v) for v in values) for name, values in self._constants[taskless].items()
+            }
+        return self._domains[taskless]
+
+    def select(self, literals: Iterable[Literal], taskless: bool) -> list[Formula] | None:
+        """The formulas that can be true given the evidence ``literals`` (parsed
+        ``(true, predicate, args)``), or None if the evidence has a shape the
+        index does not reason about."""
+        try:
+            task, keys, by_designator = _analyse(literals, taskless)
+        except _Unknown:
+            return None
+        found: list[Formula]
+        if taskless:
+            found = [
+                f
+                for objects in by_designator.values()
+                for f in _candidates(self.taskless, objects)
+                if _pair_fits(f, objects)
+            ]
+        else:
+            groups = self.groups.get((task["name"], task["goalPattern"]), {})
+            failure = task.get("failure")
+            found = []
+            for designator, objects in by_designator.items():
+                group = groups.get(keys[designator])
+                if group is not None:
+                    found += [
+                        f
+                        for f in _candidates(group, objects)
+                        if (failure is None or f.failure == failure) and _pair_fits(f, objects)
+                    ]
+        if not found:  # pracmln drops the predicates of an MLN without formulas: keep one that cannot be true
+            witness = self._witness(task, by_designator, taskless)
+            return None if witness is None else [witness]
+        return list({id(f): f for f in found}.values())  # a formula once, even if two designators fit it
+
+    def _witness(self, task: dict[str, str], by_designator: dict, taskless: bool) -> Formula | None:
+        """A formula false in every world the evidence allows, if there is one."""
+        if not taskless:
+            for (name, pattern), groups in self.groups.items():
+                if (name, pattern) != (task["name"], task["goalPattern"]):
+                    return next(iter(groups.values())).formulas[0]
+            return None  # every formula is of this task and pattern: rare; the whole MLN answers
+        designators = list(by_designator.values())
+        return next((f for f in self.taskless.formulas if not any(_pair_fits(f, o) for o in designators)), None)

@@ -1,0 +1,149 @@
+"""Questions in CRAM notation in, JSON answers out: what the ``robot-memory``
+query commands and the query service (:mod:`queries.service`) share, so that
+both take the same texts and print the same shapes (docs/queries.md, "Answers").
+
+Designators are CRAM notation; a bare property list such as
+``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless a
+word of the parameter's name says otherwise (``?LOC``, ``?GOAL-LOCATION`` ->
+location, ``?ACTION-DESIGNATOR`` -> action; ``?BLOCK`` stays an object).
+
+    >>> kind_for("?PUTDOWN-LOCATION"), kind_for("?BLOCK")
+    ('location', 'object')
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from itertools import islice
+from typing import Any
+
+from memory_builder.designator import Designator
+
+from .answers import Completion
+from .notation import parse_designator
+from .robot_memory import QueryError, RobotMemory
+
+#: The kind of a goal parameter's designator by the words of its variable, as
+#: CRAM names them (``?LOC``, ``?PUTDOWN-LOCATION``, ``?ACTION-DESIGNATOR``, ...).
+KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human", "PERSON": "human"}
+
+#: The most flattened properties a designator in a question may have
+#: (docs/hardening.md); queries grow with the properties the memory knows.
+MAX_PROPERTIES = 1000
+
+
+def kind_for(parameter: str) -> str:
+    """``?OBJ``, ``?BLOCK`` -> object; ``?LOC``, ``?GOAL-LOC`` -> location; ..."""
+    words = parameter.lstrip("?").upper().split("-")
+    return next((KIND_BY_WORD[w] for w in words if w in KIND_BY_WORD), "object")
+
+
+def designator(text: str, kind: str, what: str) -> Designator:
+    """``text`` parsed (:class:`~queries.notation.DesignatorSyntaxError` if it
+    is not CRAM notation), at most :data:`MAX_PROPERTIES` properties."""
+    parsed = parse_designator(text, default_kind=kind)
+    if len(parsed.flatten()) > MAX_PROPERTIES:
+        raise QueryError(f"{what} has {len(parsed.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
+    return parsed
+
+
+def parameters(texts: Mapping[str, str] | None) -> dict[str, Designator]:
+    """Goal parameters by key (``?OBJ``), each a designator in CRAM notation."""
+    out = {}
+    for key, text in (texts or {}).items():
+        if not key:
+            raise QueryError("a goal parameter needs a key such as ?OBJ")
+        out[key] = designator(text, kind_for(key), f"parameter {key}")
+    return out
+
+
+def success(memory: RobotMemory, task: str, goal: str, params: Mapping[str, str] | None = None) -> dict:
+    """``{"experience", "success", "failures": [{"value", "probability"}]}`` (listing 4.30)."""
+    return memory.success_probability(task, goal, parameters(params)).to_json()
+
+
+def expect(
+    memory: RobotMemory,
+    location: str,
+    task: str | None = None,
+    goal: str | None = None,
+    property_key: str = "object.TYPE",
+) -> dict:
+    """``{"experience", "ranking": [{"value", "probability"}]}`` (listing 4.29)."""
+    where = designator(location, "location", "location")
+    return memory.expected_objects(where, task, goal, property_key=property_key).to_json()
+
+
+def query(
+    memory: RobotMemory,
+    queries: Sequence[str],
+    task: str | None = None,
+    goal: str | None = None,
+    params: Mapping[str, str] | None = None,
+    success: bool | None = None,
+    evidence: Sequence[str] = (),
+) -> dict:
+    """``{"experience", "results": [{"atom", "probability"}]}``: a general query
+    (listing 6.1), atoms sorted (pracmln's order changes from run to run)."""
+    if not queries:
+        raise QueryError("a general query needs at least one query (a predicate, an atom or a formula)")
+    answer = memory.query(list(queries), task, goal, parameters(params), success, list(evidence))
+    results = [{"atom": str(atom), "probability": float(p)} for atom, p in sorted(answer.results.items())]
+    return {"experience": answer.experience, "results": results}
+
+
+class CompletionWalk:
+    """The completions of one goal parameter's designator, best first, one at a
+    time (thesis section 6.3): what a plan asks for again after a failed attempt.
+
+    ``experience`` is that of the walk's start: False when the memory knows
+    nothing of the designator."""
+
+    def __init__(
+        self,
+        memory: RobotMemory,
+        parameter: str,
+        text: str,
+        task: str | None = None,
+        goal: str | None = None,
+    ) -> None:
+        if not parameter:
+            raise QueryError("a completion needs the goal parameter's key, such as ?OBJ")
+        self._memory, self._task, self._goal, self._parameter = memory, task, goal, parameter
+        self._designator = designator(text, kind_for(parameter), f"parameter {parameter}")
+        self._candidates: Iterator[Completion] = memory.complete(self._designator, task, goal, parameter)
+        self._experience: bool | None = None
+        self.produced = 0
+
+    def next(self) -> dict[str, Any] | None:
+        """The next candidate's JSON (``designator``, ``probability``, ``steps``,
+        ``experience``), None when the walk has none left."""
+        candidate = next(self._candidates, None)
+        if candidate is None:
+            return None
+        self.produced += 1
+        self._experience = candidate.experience
+        return candidate.to_json()
+
+    @property
+    def experience(self) -> bool:
+        if self._experience is None:  # no candidate yet: ask the walk's first question
+            flat = self._designator.flatten()
+            self._experience = self._memory.other_key(flat, self._task, self._goal, self._parameter, 0.0).experience
+        return self._experience
+
+
+def complete(
+    memory: RobotMemory,
+    parameter: str,
+    text: str,
+    task: str | None = None,
+    goal: str | None = None,
+    count: int = 5,
+) -> dict:
+    """``{"experience", "candidates": [...]}``: the ``count`` best completions."""
+    if count < 0:
+        raise QueryError(f"the number of candidates must be 0 or more, not {count}")
+    walk = CompletionWalk(memory, parameter, text, task, goal)
+    candidates = list(islice(iter(walk.next, None), count))
+    return {"experience": walk.experience, "candidates": candidates}

@@ -1,0 +1,407 @@
+"""The query service: ``robot-memory serve`` (issue 16; docs/service.md).
+
+A CRAM plan is Lisp; it asks its memory over HTTP, as the thesis's
+robot_memory answered plans from a long-running process.  The service keeps
+the memory open (:class:`~queries.live_memory.LiveMemory`, which picks up
+what ``robot-memory learn`` saves) and answers with the JSON the CLI prints
+with ``--json`` (:mod:`queries.json_api`):
+
+* ``POST /success``, ``/expect``, ``/query``, ``/complete``: one question each;
+* ``POST /completions`` starts a completion session and answers its best
+  candidate; ``POST /completions/{session}/next`` the next one, after a
+  failed attempt; ``DELETE /completions/{session}`` ends it;
+* ``GET /memory``: which memory answers; ``GET /openapi.json`` and ``/docs``:
+  the schema.
+
+A bad request gets a 4xx answer ``{"error": "..."}`` naming what is wrong;
+an unexpected failure a 500 of the same shape, and the service goes on.  It
+binds the loopback address unless told otherwise.  FastAPI (with uvicorn)
+gives the validation and the OpenAPI schema; it is imported only here.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import logging
+import secrets
+import socket
+import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel, ConfigDict, Field
+from starlette.exceptions import HTTPException
+
+from memory_builder import MemoryFormatError
+
+from . import json_api
+from .live_memory import LiveMemory
+from .notation import DesignatorSyntaxError
+from .robot_memory import QueryError
+
+_log = logging.getLogger("queries.service")
+
+#: The largest request body accepted, in bytes (docs/hardening.md).
+MAX_BODY = 1_000_000
+#: Completion sessions kept; the least recently used goes first.
+MAX_SESSIONS = 1000
+#: Seconds after which an unused completion session is forgotten.
+SESSION_IDLE = 600.0
+
+
+# -- requests and answers (the OpenAPI schema) ---------------------------------------------
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class SuccessRequest(_Request):
+    task: str = Field(examples=["ACHIEVE"])
+    goal: str = Field(examples=["OBJECT-IN-HAND ?OBJ"])
+    parameters: dict[str, str] = Field(default_factory=dict, examples=[{"?OBJ": "(an object (type mug))"}])
+
+
+class ExpectRequest(_Request):
+    location: str = Field(examples=["(a location (on counter))"])
+    task: str | None = None
+    goal: str | None = None
+    property: str = "object.TYPE"
+
+
+class QueryRequest(_Request):
+    queries: list[str] = Field(min_length=1, examples=[["failure(Task,?f)"]])
+    task: str | None = None
+    goal: str | None = None
+    parameters: dict[str, str] = Field(default_factory=dict)
+    success: bool | None = None
+    evidence: list[str] = Field(default_factory=list)
+
+
+class CompletionRequest(_Request):
+    parameter: str = Field(examples=["?OBJ"])
+    designator: str = Field(examples=["(an object (type mug))"])
+    task: str | None = None
+    goal: str | None = None
+
+
+class CompleteRequest(CompletionRequest):
+    count: int = Field(5, ge=0, le=1000)
+
+
+class Ranked(BaseModel):
+    value: str
+    probability: float
+
+
+class SuccessAnswer(BaseModel):
+    experience: bool
+    success: float
+    failures: list[Ranked]
+
+
+class DistributionAnswer(BaseModel):
+    experience: bool
+    ranking: list[Ranked]
+
+
+class AtomProbability(BaseModel):
+    atom: str
+    probability: float
+
+
+class QueryAnswer(BaseModel):
+    experience: bool
+    results: list[AtomProbability]
+
+
+class Step(BaseModel):
+    key: str
+    key_probability: float
+    value: str
+    value_probability: float
+
+
+class Candidate(BaseModel):
+    designator: str
+    probability: float
+    steps: list[Step]
+    experience: bool
+
+
+class CompleteAnswer(BaseModel):
+    experience: bool
+    candidates: list[Candidate]
+
+
+class SessionAnswer(BaseModel):
+    session: str
+    experience: bool
+    #: the next completion; null when the session has none left
+    candidate: Candidate | None
+    #: how many candidates the session has given
+    produced: int
+
+
+class MemoryAnswer(BaseModel):
+    directory: str
+    generation: str
+    formulas: int
+    taskless_formulas: int
+    episodes: int
+    loaded_at: float
+    reloads: int
+    method: str
+
+
+class ErrorAnswer(BaseModel):
+    error: str
+
+
+# -- completion sessions ------------------------------------------------------------------
+
+
+@dataclass
+class _Session:
+    walk: json_api.CompletionWalk
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    used: float = field(default_factory=time.monotonic)
+
+
+class _UnknownSession(LookupError):
+    pass
+
+
+class Sessions:
+    """Completion walks by id, the least recently used forgotten first."""
+
+    def __init__(self, limit: int = MAX_SESSIONS, idle: float = SESSION_IDLE) -> None:
+        self.limit, self.idle = limit, idle
+        self._sessions: OrderedDict[str, _Session] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def add(self, session: _Session) -> str:
+        key = secrets.token_urlsafe(12)
+        with self._lock:
+            self._expire()
+            self._sessions[key] = session
+            while len(self._sessions) > self.limit:
+                self._sessions.popitem(last=False)
+        return key
+
+    def get(self, key: str) -> _Session:
+        with self._lock:
+            self._expire()
+            session = self._sessions.get(key)
+            if session is None:
+                raise _UnknownSession(
+                    f"no completion session {key!r} (ended, idle for over {self.idle:g} s, or never started)"
+                )
+            session.used = time.monotonic()
+            self._sessions.move_to_end(key)
+            return session
+
+    def remove(self, key: str) -> None:
+        with self._lock:
+            if self._sessions.pop(key, None) is None:
+                raise _UnknownSession(f"no completion session {key!r}")
+
+    def _expire(self) -> None:
+        now = time.monotonic()
+        while self._sessions:
+            key, oldest = next(iter(self._sessions.items()))
+            if now - oldest.used <= self.idle:
+                break
+            del self._sessions[key]
+
+
+def _step(session: _Session) -> dict[str, Any]:
+    """The session's next candidate, as :class:`SessionAnswer` without the id."""
+    with session.lock:  # a walk is a generator: one step at a time
+        candidate = session.walk.next()
+        return {"experience": session.walk.experience, "candidate": candidate, "produced": session.walk.produced}
+
+
+# -- the application ----------------------------------------------------------------------
+
+
+def _error(status: int, message: str) -> JSONResponse:
+    return JSONResponse({"error": message}, status_code=status)
+
+
+def _validation_message(exc: RequestValidationError) -> str:
+    parts = []
+    for problem in exc.errors():
+        where = ".".join(str(p) for p in problem.get("loc", ()) if p != "body") or "body"
+        parts.append(f"{where}: {problem.get('msg', 'invalid')}")
+    return "bad request: " + "; ".join(parts)
+
+
+class _BodyLimit:
+    """Refuse request bodies over ``limit`` bytes, and bodies of unknown length,
+    before they are read (ASGI middleware)."""
+
+    def __init__(self, app, limit: int) -> None:
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] == "http":
+            headers = dict(scope["headers"])
+            length = headers.get(b"content-length")
+            problem = None
+            if length is None and b"chunked" in headers.get(b"transfer-encoding", b""):
+                problem = (411, "send the body with a Content-Length")
+            elif length is not None and (not length.isdigit() or int(length) > self.limit):
+                problem = (413, f"request body over the limit of {self.limit} bytes")
+            if problem:
+                await _error(*problem)(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
+    """The service's FastAPI application answering from ``live``."""
+    sessions = sessions or Sessions()
+    app = FastAPI(
+        title="robot-memory",
+        version=importlib.metadata.version("robot-memory"),
+        summary="The questions a CRAM plan asks its memory (thesis sections 4.6 and 6.3).",
+        responses={400: {"model": ErrorAnswer}, 404: {"model": ErrorAnswer}, 422: {"model": ErrorAnswer}},
+    )
+    app.add_middleware(_BodyLimit, limit=MAX_BODY)
+
+    @app.exception_handler(HTTPException)
+    async def http_error(request: Request, exc: HTTPException) -> JSONResponse:  # unknown path, wrong method
+        return _error(exc.status_code, f"{request.method} {request.url.path}: {exc.detail}")
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+        return _error(422, _validation_message(exc))
+
+    @app.exception_handler(QueryError)
+    @app.exception_handler(DesignatorSyntaxError)
+    async def bad_question(request: Request, exc: Exception) -> JSONResponse:
+        return _error(400, str(exc))
+
+    @app.exception_handler(_UnknownSession)
+    async def unknown_session(request: Request, exc: _UnknownSession) -> JSONResponse:
+        return _error(404, str(exc.args[0]))
+
+    @app.exception_handler(MemoryFormatError)
+    async def damaged(request: Request, exc: MemoryFormatError) -> JSONResponse:
+        return _error(503, str(exc))
+
+    @app.exception_handler(Exception)
+    async def unexpected(request: Request, exc: Exception) -> JSONResponse:
+        _log.exception("%s %s failed", request.method, request.url.path)
+        return _error(500, f"internal error ({type(exc).__name__}: {exc}); the service goes on")
+
+    @app.get("/memory", response_model=MemoryAnswer)
+    def memory_info() -> dict:
+        """The memory answering now: its generation, size and when it was opened."""
+        loaded = live.loaded
+        memory = loaded.memory.memory
+        return {
+            "directory": str(live.directory),
+            "generation": loaded.generation.name,
+            "formulas": memory.formula_count,
+            "taskless_formulas": memory.taskless_formula_count,
+            "episodes": len(memory.episodes),
+            "loaded_at": loaded.loaded_at,
+            "reloads": live.reloads,
+            "method": loaded.memory.method,
+        }
+
+    @app.post("/success", response_model=SuccessAnswer)
+    def success(question: SuccessRequest) -> dict:
+        """P(success) of a task with its goal parameters (listing 4.30)."""
+        return json_api.success(live.memory, question.task, question.goal, question.parameters)
+
+    @app.post("/expect", response_model=DistributionAnswer)
+    def expect(question: ExpectRequest) -> dict:
+        """The objects expected at a location (listing 4.29)."""
+        return json_api.expect(live.memory, question.location, question.task, question.goal, question.property)
+
+    @app.post("/query", response_model=QueryAnswer)
+    def query(question: QueryRequest) -> dict:
+        """A general query (listing 6.1)."""
+        return json_api.query(
+            live.memory,
+            question.queries,
+            question.task,
+            question.goal,
+            question.parameters,
+            question.success,
+            question.evidence,
+        )
+
+    @app.post("/complete", response_model=CompleteAnswer)
+    def complete(question: CompleteRequest) -> dict:
+        """The ``count`` best completions of a designator at once (thesis 6.3)."""
+        return json_api.complete(
+            live.memory, question.parameter, question.designator, question.task, question.goal, question.count
+        )
+
+    @app.post("/completions", response_model=SessionAnswer)
+    def start_completion(question: CompletionRequest) -> dict:
+        """Start a completion session: its best candidate, and the session's id."""
+        walk = json_api.CompletionWalk(
+            live.memory, question.parameter, question.designator, question.task, question.goal
+        )
+        session = _Session(walk)
+        first = _step(session)  # a bad question fails here, before a session is kept
+        return {"session": sessions.add(session), **first}
+
+    @app.post("/completions/{session}/next", response_model=SessionAnswer)
+    def next_completion(session: str) -> dict:
+        """The session's next candidate (the last attempt failed): null when none is left.
+        A session answers from the memory it started with."""
+        return {"session": session, **_step(sessions.get(session))}
+
+    @app.delete("/completions/{session}", status_code=204)
+    def end_completion(session: str) -> None:
+        """Forget a session (sessions idle for SESSION_IDLE seconds are forgotten anyway)."""
+        sessions.remove(session)
+
+    return app
+
+
+def _bind(host: str, port: int) -> socket.socket:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    try:
+        return socket.create_server((host, port), family=family)
+    except OSError as exc:
+        raise QueryError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from exc
+
+
+def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options) -> int:
+    """Serve the memory in ``directory`` until interrupted (``robot-memory serve``)."""
+    import uvicorn
+
+    logging.basicConfig(level=logging.WARNING, format="robot-memory serve: %(message)s")
+    _log.setLevel(logging.INFO)  # reloads are news; every inference's statistics are not
+    live = LiveMemory(directory, poll=poll, **options)
+    sock = _bind(host, port)
+    live.start()
+    bound_host, bound_port = sock.getsockname()[:2]
+    if not (host.startswith("127.") or host in ("::1", "localhost")):
+        _log.warning("listening on %s: anyone who can reach this machine can query the memory", host)
+    info = live.loaded
+    print(
+        f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
+        f"on http://{bound_host}:{bound_port} (schema: /openapi.json, /docs)",
+        flush=True,
+    )
+    server = uvicorn.Server(uvicorn.Config(create_app(live), log_level="warning", access_log=False))
+    try:
+        server.run(sockets=[sock])
+    finally:
+        live.stop()
+        sock.close()
+    return 0
