@@ -62,7 +62,7 @@ def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> 
             sharing[i].update(members)
     for i in range(len(formulas)):
         for j in range(i + 1, len(formulas)):
-            if j not in sharing[i] or space.conjoin(formulas[i][1], formulas[j][1]) is not None:
+            if j not in sharing[i] or space.compatible(formulas[i][1], formulas[j][1]):
                 graph.add_edge(i, j)
     return graph
 

@@ -236,30 +236,41 @@ class ConjunctionGrounder:
             return
         patterns, equalities, negexists, free = structure
         free = [(v, self.mrf.domains.get(dom, [])) for v, dom in free]
-        yield from self._join(patterns, equalities, negexists, free, {}, [])
+        pending = [(pattern, self.candidates(pattern, {})) for pattern in patterns]
+        if all(cands for _, cands in pending):
+            yield from self._join(pending, equalities, negexists, free, {}, [])
 
-    def _join(self, patterns, equalities, negexists, free, binding, chosen):
-        if not patterns:
+    def _join(self, pending, equalities, negexists, free, binding, chosen):
+        """Extend ``binding`` by the literal with the fewest candidate atoms first;
+        ``pending`` pairs each literal left with its candidates under
+        ``binding``, so only the literals sharing a newly bound variable are
+        looked up again."""
+        if not pending:
             yield from self._bind_free(equalities, negexists, free, binding, chosen)
             return
-        best, best_cands = None, None
-        for i, pattern in enumerate(patterns):
-            cands = self.candidates(pattern, binding)
-            if best_cands is None or len(cands) < len(best_cands):
-                best, best_cands = i, cands
-                if not cands:
-                    return
-        pattern = patterns[best]
-        rest = patterns[:best] + patterns[best + 1 :]
+        best, fewest = 0, len(pending[0][1])
+        for i in range(1, len(pending)):
+            if len(pending[i][1]) < fewest:
+                best, fewest = i, len(pending[i][1])
+        pattern, best_cands = pending[best]
+        rest = pending[:best] + pending[best + 1 :]
         isvar = self.logic.isvar
+        unbound = [(k, term) for k, term in enumerate(pattern.args) if isvar(term) and term not in binding]
         for atom, atom_args in best_cands:
             new = dict(binding)
-            for term, value in zip(pattern.args, atom_args):
-                if isvar(term):
-                    new[term] = value
-            if not _equalities_hold(equalities, new, isvar):
+            for k, term in unbound:
+                new[term] = atom_args[k]
+            if equalities and not _equalities_hold(equalities, new, isvar):
                 continue
-            yield from self._join(rest, equalities, negexists, free, new, chosen + [(atom, pattern.positive)])
+            updated = []
+            for other, cands in rest:
+                if any(term in other.args for _, term in unbound):
+                    cands = self.candidates(other, new)
+                    if not cands:
+                        break
+                updated.append((other, cands))
+            else:
+                yield from self._join(updated, equalities, negexists, free, new, chosen + [(atom, pattern.positive)])
 
     def _bind_free(self, equalities, negexists, free, binding, chosen):
         if free:

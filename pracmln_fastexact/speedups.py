@@ -45,6 +45,13 @@ instead, in constant time: every caller in pracmln only reads it (``[i]``,
 :func:`itervalues` reads an evidence list through that view where
 pracmln's copies it into a dict each time.
 
+For a large memory, whose every question has an MLN of its own few formulas
+(issue 16), :func:`conjunction_of_atoms` builds a final-design formula without
+pracmln's per-literal validation, :func:`with_formulas` makes the
+materialised MLN of chosen formulas in one copy (the formula objects are
+reused, not changed), and :func:`copy_formula` ties a query parsed once to
+each of these MLNs.
+
 Example::
 
     >>> import pracmln_fastexact              # installs this patch
@@ -62,7 +69,7 @@ from __future__ import annotations
 import copy
 import gc
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from pracmln.logic.common import Logic
@@ -150,6 +157,57 @@ def materialize(self: MLN, *dbs: Any) -> MLN:
         del mln_._predicates[name]
     mln_._materialized = True
     return mln_
+
+
+def conjunction_of_atoms(mln: MLN, atoms: Sequence[tuple[str, Sequence[str]]]) -> Any:
+    """What ``logic.conjunction([logic.lit(False, p, list(args), mln=mln) ...],
+    mln=mln)`` builds for the positive atoms ``(p, args)``, at a fraction of
+    the cost: each predicate and its arity are checked once against ``mln``
+    instead of through pracmln's literal constructor."""
+    if len(atoms) < 2:
+        raise ValueError("a conjunction needs at least two atoms (as pracmln's)")
+    logic = type(mln.logic)
+    literals = []
+    for predname, args in atoms:
+        predicate = mln._predicates.get(predname)
+        if predicate is None or len(predicate.argdoms) != len(args):
+            raise ValueError(f"{predname}({', '.join(args)}) does not fit the MLN's predicates")
+        literal = object.__new__(logic.Lit)
+        literal.__dict__ = {"_mln": mln, "_idx": None, "_negated": False, "_predname": predname, "_args": list(args)}
+        literals.append(literal)
+    conjunction = object.__new__(logic.Conjunction)
+    conjunction.__dict__ = {"_mln": mln, "_idx": None, "_children": literals}
+    return conjunction
+
+
+def copy_formula(formula: Any, mln: MLN) -> Any:
+    """``formula.copy(mln=mln)``, without re-validating each literal when the
+    formula is made of literals and connectives (a query parsed once and used
+    on many MLNs of the same predicates)."""
+    try:
+        return _clone(formula, mln, None, set())
+    except _Unsupported:
+        return formula.copy(mln=mln, idx=None)
+
+
+def with_formulas(
+    template: MLN, formulas: Sequence[Any], weights: Sequence[float], domains: Mapping[str, Sequence[str]]
+) -> MLN:
+    """``template`` (predicates, no formulas) with ``formulas`` at ``weights``
+    and the template's domains replaced by ``domains`` (a superset of the
+    formulas' constants), materialised: what adding each formula with ``MLN.formula``, replacing the
+    domains and ``materialize()`` give, with each formula cloned once and left
+    unchanged, so that one formula object can serve many MLNs (the queries of
+    a large memory, issue 16)."""
+    source = object.__new__(MLN)
+    source.__dict__ = dict(template.__dict__)  # predicates shared: the copy below copies them
+    source._formulas = list(formulas)
+    source._weights = list(weights)
+    source._fixweights = [False] * len(source._formulas)
+    source._unique_templvars = [[] for _ in source._formulas]
+    source.domains = {name: list(values) for name, values in template.domains.items()}
+    source.domains.update((name, list(values)) for name, values in domains.items())
+    return materialize(source)
 
 
 ORIGINAL_WEIGHTS = MRF._materialize_weights

@@ -200,6 +200,21 @@ class WorldSpace:
             out[v] = c
         return out
 
+    def compatible(self, a: Term, b: Term) -> bool:
+        """``conjoin(a, b) is not None``, without building the conjunction."""
+        if len(b) < len(a):
+            a, b = b, a
+        merge, count = self.merge, self.count
+        for v, c in a.items():
+            other = b.get(v)
+            if other is not None:
+                c = merge(other, c)
+                if c is None:
+                    return False
+            if count(v, c) == 0:
+                return False
+        return True
+
     def count_term(self, term: Term, variables: Iterable[int] | None = None) -> int:
         """Number of worlds over ``variables`` (default: all) satisfying ``term``."""
         variables = range(len(self.kinds)) if variables is None else variables

@@ -63,6 +63,8 @@ if TYPE_CHECKING:  # pracmln is imported when a memory is opened
 
 #: How many MLNs of selected formulas a memory keeps (a completion reuses a few).
 SUB_MLN_CACHE = 64
+#: How many formula objects a memory keeps for building those MLNs (about 3 kB each).
+PROTOTYPES = 20_000
 #: How many parsed evidence atoms a memory keeps (then it starts again).
 PARSED_ATOMS = 100_000
 _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
@@ -122,7 +124,9 @@ class RobotMemory:
         self._mlns: dict[bool, Any] = {}
         self._templates: dict[bool, Any] = {}
         self._subs: OrderedDict[tuple, Any] = OrderedDict()
+        self._prototypes: OrderedDict[Any, Any] = OrderedDict()
         self._literals: dict[str, tuple] = {}
+        self._queries: dict[tuple[bool, str], Any] = {}  # parsed queries
         self._known: dict[bool, frozenset] = {}
         self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
 
@@ -156,28 +160,42 @@ class RobotMemory:
         return self._templates[taskless]
 
     def _sub_mln(self, formulas: list | None, taskless: bool):
-        """A materialised MLN of ``formulas`` (None: all of them), built from their
-        atoms, not parsed, with the whole memory's domains
-        (:mod:`queries.formula_index`); the last few are kept, for a completion
-        asks similar questions in turn."""
+        """A materialised MLN of ``formulas`` (None: all of them) with the whole
+        memory's domains (:mod:`queries.formula_index`), made of formula objects
+        built once (:meth:`_prototype`) and cloned; the last few are kept, for a
+        completion asks similar questions in turn."""
         key = (taskless, None if formulas is None else frozenset(formulas))
         if key in self._subs:
             self._subs.move_to_end(key)
             return self._subs[key]
-        from pracmln import Database
+        from pracmln_fastexact.speedups import with_formulas
 
-        mln = self._template(taskless).copy()
-        logic = mln.logic
         counts = self.memory.taskless_counts if taskless else self.memory.task_counts
-        for formula in sorted(counts if formulas is None else formulas):
-            literals = [logic.lit(False, predname, list(args), mln=mln) for predname, args in formula_literals(formula)]
-            mln.formula(logic.conjunction(literals, mln=mln), weight=weight(counts[formula], self.constant))
-        for name, values in self.index.domains(taskless).items():
-            mln.domains[name] = list(values)
-        self._subs[key] = materialized = mln.materialize(Database(mln))
+        chosen = sorted(counts if formulas is None else formulas)
+        self._subs[key] = materialized = with_formulas(
+            self._template(taskless),
+            [self._prototype(f, taskless) for f in chosen],
+            [weight(counts[f], self.constant) for f in chosen],
+            self.index.domains(taskless),
+        )
         if len(self._subs) > SUB_MLN_CACHE:
             self._subs.popitem(last=False)
         return materialized
+
+    def _prototype(self, formula, taskless: bool):
+        """The pracmln formula of a memory formula, built from its atoms (not
+        parsed) once; the most recently used :data:`PROTOTYPES` are kept."""
+        prototype = self._prototypes.get(formula)
+        if prototype is not None:
+            self._prototypes.move_to_end(formula)
+            return prototype
+        from pracmln_fastexact.speedups import conjunction_of_atoms
+
+        prototype = conjunction_of_atoms(self._template(taskless), formula_literals(formula))
+        self._prototypes[formula] = prototype
+        if len(self._prototypes) > PROTOTYPES:
+            self._prototypes.popitem(last=False)
+        return prototype
 
     def prepare(self) -> RobotMemory:
         """Build what every question needs (evidence parsers, the index's
@@ -185,6 +203,7 @@ class RobotMemory:
         for taskless in (False, True):
             self._template(taskless)
             self.index.domains(taskless)
+            self._known_properties(taskless)
         return self
 
     def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
@@ -212,19 +231,47 @@ class RobotMemory:
             literals.append(literal)
         return literals
 
-    def _check_queries(self, queries: list, taskless: bool) -> None:
-        """A clear error for a query pracmln cannot read (it raises bare exceptions)."""
+    def _parse_queries(self, queries: list, taskless: bool) -> list:
+        """Each query with arguments parsed once per memory (pracmln parses it
+        for every inference, and raises bare exceptions); predicate names stay."""
         from pracmln.mln.errors import NoSuchPredicateError
 
         template = self._template(taskless)
+        parsed = []
         for query in queries:
-            if isinstance(query, str) and "(" in query:
+            if not (isinstance(query, str) and "(" in query):
+                parsed.append(query)
+                continue
+            formula = self._queries.get((taskless, query))
+            if formula is None:
                 try:
-                    template.logic.parse_formula(query)
+                    formula = template.logic.parse_formula(query)
                 except NoSuchPredicateError as exc:
                     raise _unknown_predicate(exc, template) from exc
                 except Exception as exc:
                     raise QueryError(f"cannot read the query {query!r}: {exc}") from exc
+                if len(self._queries) >= PARSED_ATOMS:
+                    self._queries.clear()
+                self._queries[(taskless, query)] = formula
+            parsed.append((query, formula))
+        return parsed
+
+    @staticmethod
+    def _ground_queries(parsed: list, mln, mrf) -> list:
+        """The parsed queries' ground formulas in ``mrf``, as pracmln expands a query."""
+        from pracmln_fastexact.speedups import copy_formula
+
+        grounded = []
+        for query in parsed:
+            if not isinstance(query, tuple):
+                grounded.append(query)
+                continue
+            text, formula = query
+            ground = list(copy_formula(formula, mln).itergroundings(mrf))
+            if not ground:
+                raise QueryError(f"the query {text!r} has no ground atom here (are its constants in the evidence?)")
+            grounded += ground
+        return grounded
 
     def _evidence_db(self, mln, literals: list[tuple], taskless: bool) -> Database:
         """A pracmln database of the evidence literals, without the property
@@ -253,7 +300,7 @@ class RobotMemory:
         from pracmln.mln.errors import NoSuchPredicateError
 
         literals = self._parse(evidence, taskless)
-        self._check_queries(queries, taskless)
+        parsed = self._parse_queries(queries, taskless)
         if self.indexed:  # never reads a file: the generation opened may be gone after two saves
             mln = self._sub_mln(self.index.select(literals, taskless), taskless)
         else:
@@ -261,7 +308,7 @@ class RobotMemory:
         try:
             db = self._evidence_db(mln, literals, taskless)
             mrf = mln.ground(db)
-            inference = self._method(mrf, queries, **self.params).run()
+            inference = self._method(mrf, self._ground_queries(parsed, mln, mrf), **self.params).run()
             stats = getattr(inference, "stats", None) or {}
             compatible = stats.get("compatible_groundings")
             if compatible is None:  # another method: ground the evidence's formulas once more

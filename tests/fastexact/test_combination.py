@@ -9,6 +9,8 @@ from pracmln_fastexact import combination
 from pracmln_fastexact.inference import GroundProblem
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pracmln import MLN, MLNQuery
 from pracmln.mln.database import parse_db
 
@@ -116,3 +118,25 @@ def test_pairwise_compatible_but_jointly_inconsistent():
     exact = combination.world_table(space, formulas, [0])
     # each world (value) makes exactly two of the three formulas true
     assert exact == {(): 0, (0,): 0, (1,): 0, (2,): 0, (0, 1): 1, (0, 2): 1, (1, 2): 1}
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.data())
+def test_compatible_is_conjoin_not_none(data):
+    """WorldSpace.compatible (the compatibility graph's test) agrees with conjoin."""
+    from pracmln_fastexact.worldspace import BINARY, MUTEX, WorldSpace
+
+    kinds = data.draw(st.lists(st.sampled_from([BINARY, MUTEX]), min_size=1, max_size=4))
+    allowed = [frozenset(data.draw(st.sets(st.integers(0, 1 if k == BINARY else 3), min_size=1))) for k in kinds]
+    space = WorldSpace(kinds, [2 if k == BINARY else 4 for k in kinds], allowed, [], [])
+
+    def constraint(v):
+        if kinds[v] == BINARY or data.draw(st.booleans()):
+            return (True, data.draw(st.integers(0, 1 if kinds[v] == BINARY else 3)))
+        return (False, frozenset(data.draw(st.sets(st.integers(0, 3), max_size=3))))
+
+    def term():
+        return {v: constraint(v) for v in data.draw(st.sets(st.integers(0, len(kinds) - 1)))}
+
+    a, b = term(), term()
+    assert space.compatible(a, b) == (space.conjoin(a, b) is not None)

@@ -302,3 +302,66 @@ def test_set_evidence_as_pracmln(evidence, data):
     mrf._evidence = list(start)
     copy = fast.evidence_dicti(mrf)
     assert copy == fast.ORIGINAL_EVIDENCE_DICTI(mrf) and copy is not fast.evidence_dicti(mrf)
+
+
+# --------------------------------------------------------------------------- MLNs of chosen formulas (issue 16)
+
+CONJUNCTIONS = st.lists(
+    st.tuples(
+        st.lists(
+            st.tuples(st.sampled_from(sorted(ARGS)), st.lists(st.sampled_from(['?x', '?y', 'A', 'B']), min_size=2)),
+            min_size=2,
+            max_size=4,
+        ),
+        st.floats(-5, 5, allow_nan=False),
+    ),
+    min_size=0,
+    max_size=5,
+)
+
+
+def _template() -> MLN:
+    mln = MLN(grammar='PRACGrammar')
+    mln << 'p(dom)'
+    mln << 'q(dom,dom)'
+    mln << 'r(dom)'
+    return mln
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@given(CONJUNCTIONS)
+def test_with_formulas_is_adding_them_and_materialising(chosen):
+    """``with_formulas`` of prototypes made by ``conjunction_of_atoms`` is the MLN
+    that pracmln's own literals, ``MLN.formula`` and ``materialize`` give, and
+    the prototypes are left as they were."""
+    chosen = [([(p, args[: ARGS[p]]) for p, args in atoms], w) for atoms, w in chosen]
+    template = _template()
+    slow = template.copy()
+    logic = slow.logic
+    for atoms, w in chosen:
+        slow.formula(logic.conjunction([logic.lit(False, p, list(a), mln=slow) for p, a in atoms], mln=slow), weight=w)
+    domains = {'dom': ['A', 'B', 'C']}
+    slow.domains.update((k, list(v)) for k, v in domains.items())
+    expected = fast.ORIGINAL(slow, Database(slow))
+    prototypes = [fast.conjunction_of_atoms(template, atoms) for atoms, _ in chosen]
+    before = [str(f) for f in prototypes]
+    got = fast.with_formulas(template, prototypes, [w for _, w in chosen], domains)
+    assert describe(got) == describe(expected)
+    assert [str(f) for f in prototypes] == before and all(f.mln is template for f in prototypes)
+
+
+def test_conjunction_of_atoms_refuses_what_the_mln_does_not_declare():
+    with pytest.raises(ValueError, match="does not fit"):
+        fast.conjunction_of_atoms(_template(), [('p', ['A', 'B']), ('r', ['A'])])
+    with pytest.raises(ValueError, match="does not fit"):
+        fast.conjunction_of_atoms(_template(), [('s', ['A']), ('r', ['A'])])
+    with pytest.raises(ValueError, match="at least two"):
+        fast.conjunction_of_atoms(_template(), [('r', ['A'])])
+
+
+def test_copy_formula_ties_a_parsed_query_to_another_mln():
+    template, other = _template(), _template()
+    query = template.logic.parse_formula('q(A,?y) ^ !p(?y)')
+    copied = fast.copy_formula(query, other)
+    assert str(copied) == str(query) and copied.mln is other and query.mln is template
+    assert all(child.mln is other for child in copied.children)
