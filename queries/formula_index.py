@@ -195,23 +195,29 @@ class FormulaIndex:
         self.groups: dict[tuple[str, str], dict[str, _Group[TaskFormula]]] = defaultdict(
             lambda: defaultdict(_Group[TaskFormula])
         )
-        constants: dict[str, set[str]] = {name: set() for name in TASK_DOMAINS}
+        constants: dict[str, set[str]] = {name: set() for name in TASK_DOMAINS[:4]}
+        properties: set[Property] = set()
         for f in task_counts:
             self.groups[(f.name, f.goal_pattern)][f.parameter].add(f)
             for name, value in zip(TASK_DOMAINS[:4], (f.name, f.failure, f.goal_pattern, f.parameter)):
                 constants[name].add(value)
-            for key, value in f.properties:
-                constants["designatorPropertyKey"].add(key)
-                constants["designatorPropertyValue"].add(value)
+            properties.update(f.properties)
         self.taskless: _Group[TasklessFormula] = _Group()
-        taskless_constants: dict[str, set[str]] = {name: set() for name in PROPERTY_DOMAINS}
+        taskless_properties: set[Property] = set()
         for pair in taskless_counts:
             self.taskless.add(pair)
-            for key, value in pair:
-                taskless_constants["designatorPropertyKey"].add(key)
-                taskless_constants["designatorPropertyValue"].add(value)
+            taskless_properties.update(pair)
+        self._properties = {False: frozenset(properties), True: frozenset(taskless_properties)}
+        taskless_constants: dict[str, set[str]] = {}
+        for found, pairs in ((constants, properties), (taskless_constants, taskless_properties)):
+            found["designatorPropertyKey"] = {key for key, _ in pairs}
+            found["designatorPropertyValue"] = {value for _, value in pairs}
         self._constants = {False: constants, True: taskless_constants}
         self._domains: dict[bool, dict[str, list[str]]] = {}
+
+    def properties(self, taskless: bool) -> frozenset[Property]:
+        """Every (key, value) some formula has (raw texts)."""
+        return self._properties[taskless]
 
     def domains(self, taskless: bool) -> dict[str, list[str]]:
         """Every constant of the MLN's formulas, quoted, by domain: what pracmln's

@@ -209,8 +209,7 @@ class RobotMemory:
     def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
         """The (key, value) constants of every property some formula has."""
         if taskless not in self._known:
-            pairs = self.memory.taskless_counts if taskless else (f.properties for f in self.memory.task_counts)
-            self._known[taskless] = frozenset((quote(k), quote(v)) for pair in pairs for k, v in pair)
+            self._known[taskless] = frozenset((quote(k), quote(v)) for k, v in self.index.properties(taskless))
         return self._known[taskless]
 
     def _parse(self, evidence: Sequence[str], taskless: bool) -> list[tuple]:
