@@ -20,6 +20,9 @@ from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 from urllib.parse import quote, urlsplit
 
+#: What sending on a kept-alive connection the server has closed raises.
+_STALE = (http.client.RemoteDisconnected, BrokenPipeError, ConnectionResetError)
+
 
 class ServiceError(RuntimeError):
     """The service refused a request (``status`` 4xx: the question; 5xx: the
@@ -44,26 +47,29 @@ class MemoryClient:
     def _connection(self) -> http.client.HTTPConnection:
         connection = getattr(self._local, "connection", None)
         if connection is None:
-            connection = self._local.connection = http.client.HTTPConnection(
-                self._host, self._port, timeout=self.timeout
-            )
+            connection = http.client.HTTPConnection(self._host, self._port, timeout=self.timeout)
+            self._local.connection = connection
         return connection
 
     def request(self, method: str, path: str, body: Mapping[str, Any] | None = None) -> Any:
         """One request; the decoded JSON answer (None for an empty one)."""
         data = None if body is None else json.dumps(body).encode("utf-8")
         headers = {"Content-Type": "application/json"} if data is not None else {}
-        for attempt in (1, 2):  # a kept-alive connection the server closed: once more on a new one
-            connection = self._connection()
+        for attempt in (1, 2):  # a kept-alive connection the server closed meanwhile: once more on a new one
+            connection = None
+            reused = getattr(self._local, "connection", None) is not None
             try:
+                connection = self._connection()
                 connection.request(method, path, body=data, headers=headers)
                 response = connection.getresponse()
                 payload = response.read()
                 break
             except (ConnectionError, http.client.HTTPException, OSError) as exc:
-                connection.close()
+                if connection is not None:
+                    connection.close()
                 self._local.connection = None
-                if attempt == 2 or isinstance(exc, TimeoutError):
+                stale = reused and isinstance(exc, _STALE)
+                if attempt == 2 or not stale:  # never send a question twice that may have been answered
                     raise ServiceError(None, f"{self.url}{path}: {exc}") from exc
         answer = json.loads(payload) if payload else None
         if response.status >= 400:

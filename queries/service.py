@@ -373,11 +373,20 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
 
 
 def _bind(host: str, port: int) -> socket.socket:
+    """A listening socket.  Its protocol is named (IPPROTO_TCP), for asyncio sets
+    TCP_NODELAY only on the connections of such sockets: without it the body of
+    every answer on a kept-alive connection waits 40 ms for the client's
+    delayed ACK (Nagle's algorithm; uvicorn writes headers and body apart)."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     try:
-        return socket.create_server((host, port), family=family)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+        sock.listen(128)
     except OSError as exc:
+        sock.close()
         raise QueryError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from exc
+    return sock
 
 
 def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options) -> int:

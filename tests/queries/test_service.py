@@ -317,3 +317,18 @@ def test_the_client_reports_a_service_that_is_not_there():
     assert error.value.status is None
     with pytest.raises(ValueError, match="http://127.0.0.1:8765"):
         MemoryClient("ftp://example")
+
+
+def test_the_listening_socket_names_tcp_so_answers_are_not_held_back():
+    """asyncio sets TCP_NODELAY only on connections of a socket whose protocol is
+    IPPROTO_TCP; without it every answer on a kept-alive connection waited 40 ms
+    (Nagle's algorithm against the client's delayed ACK)."""
+    import socket
+
+    from queries.service import _bind
+
+    sock = _bind("127.0.0.1", 0)
+    try:
+        assert sock.proto == socket.IPPROTO_TCP and sock.getsockname()[0] == "127.0.0.1"
+    finally:
+        sock.close()
