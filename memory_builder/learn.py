@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from . import storage
 from .designator_reader import Pairs, index_documents, read_bson, read_json_lines, read_mongodb
-from .errors import LogError
+from .errors import LogError, MemoryFormatError
 from .format_check import check_cram_log
 from .memory import MEMORY_FILE, EpisodeRecord, Memory
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
@@ -352,7 +352,11 @@ def learn_sources(
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
     if constant is not None:
         constant = check_constant(constant)
-    Memory.open_or_create(memory_dir)  # a damaged memory fails before any episode is read
+    try:  # a damaged memory fails before any episode is read
+        Memory.open_or_create(memory_dir)
+    except MemoryFormatError:
+        with Memory.lock(memory_dir, lock_timeout):  # or another learner was saving it: look again after it
+            Memory.open_or_create(memory_dir)
     summary = LearnSummary(str(memory_dir))
     results = []
     options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}

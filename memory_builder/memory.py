@@ -157,7 +157,9 @@ class Memory:
             raise NotAMemoryError(f"{directory}: not a directory")
         if (storage.generation(directory) / MEMORY_FILE).exists() or (directory / storage.CURRENT).is_symlink():
             return cls.open(directory)
-        traces = [name for name in DERIVED_FILES + (storage.GENERATIONS,) if (directory / name).exists()]
+        traces = [name for name in DERIVED_FILES if (directory / name).exists()]
+        if storage.has_generations(directory):
+            traces.append(storage.GENERATIONS)
         if traces:
             raise MemoryFormatError(
                 f"{directory}: holds {', '.join(traces)} but no {MEMORY_FILE}: a damaged memory; "

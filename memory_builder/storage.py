@@ -55,6 +55,13 @@ def generation(directory: Path) -> Path:
     return directory
 
 
+def has_generations(directory: Path) -> bool:
+    """Whether a save ever completed a generation here (a killed first save
+    leaves only a ``.partial-`` directory, which is no memory yet)."""
+    generations = directory / GENERATIONS
+    return generations.is_dir() and any(p.name.isdigit() for p in generations.iterdir())
+
+
 def _fsync_dir(path: Path) -> None:
     fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
     try:

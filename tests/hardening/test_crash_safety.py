@@ -182,3 +182,36 @@ def test_memories_of_the_layout_before_generations_are_read_and_moved(prepared, 
     learn(episodes[1:2], old)
     assert (old / "current").is_symlink() and (old / "memory.json").is_symlink()
     assert _state(old) == states[1]
+
+
+def test_a_killed_first_save_leaves_a_directory_the_next_learn_uses(prepared, tmp_path):
+    """A kill -9 during the very first save leaves only ``generations/.partial-...``:
+    no memory yet, so the next learn starts one (and removes the leftover)
+    instead of calling the directory damaged."""
+    _, episodes, states = prepared
+    directory = tmp_path / "memory"
+    (directory / GENERATIONS / f"{PARTIAL}000001").mkdir(parents=True)
+    (directory / GENERATIONS / f"{PARTIAL}000001" / "memory.mln").write_text("half")
+    learn(episodes[:1], directory)
+    assert _state(directory) == states[0] and _leftovers(directory) == []
+
+
+def test_a_learner_that_finds_another_ones_first_save_under_way_waits_for_it(prepared, tmp_path):
+    """Between the rename of a first generation and the switch of ``current`` the
+    directory holds a generation but no memory.json; a second learner that looks
+    then waits for the writer's lock and looks again, instead of failing."""
+    import subprocess
+    import sys
+
+    root, episodes, states = prepared
+    directory = tmp_path / "memory"
+    source = Memory.open(root / "base").generation
+    with Memory.lock(directory):  # the first learner, mid-save
+        shutil.copytree(source, directory / GENERATIONS / source.name)
+        script = "import sys; from memory_builder import learn; learn([sys.argv[2]], sys.argv[1])"
+        second = subprocess.Popen([sys.executable, "-c", script, str(directory), str(episodes[1])])
+        time.sleep(1.5)
+        assert second.poll() is None  # waiting for the lock, not failed
+        os.symlink(f"{GENERATIONS}/{source.name}", directory / "current")  # the first save ends
+    assert second.wait(timeout=300) == 0
+    assert _state(directory) == states[1]
