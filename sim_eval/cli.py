@@ -11,25 +11,22 @@ from pathlib import Path
 #: seconds one table 7.4 completion may take (:func:`sim_eval.timing.table_7_4`)
 TIMING_TIMEOUT = 120.0
 
-#: The column counted per phase where it is not ``success``, and what it counts.
-SUCCESS = {"theory": ("mln_success", "MLN completions in theory hit the training location")}
-
 
 def run_command(args: argparse.Namespace) -> int:
-    from sim_eval.protocol import PHASES, Config, run
+    from sim_eval.experiment import format_tallies, run_seeds, seed_folder
+    from sim_eval.protocol import Config
     from sim_eval.report import report
     from sim_eval.timing import table_7_4
 
     out = Path(args.out)
     config = Config(n_train=args.train, n_test=args.test, n_objects=args.objects, seed=args.seed)
-    results = run(out, config, progress=not args.quiet)
-    for phase in PHASES:
-        rows = results[phase]
-        column, what = SUCCESS.get(phase, ("success", "displacements succeeded"))
-        ok = sum(int(r[column]) for r in rows)
-        share = f"{100 * ok / len(rows):.0f}%" if rows else "-"
-        print(f"{phase:<9} {ok:>4}/{len(rows):<4} {what} ({share})  -> {out / (phase + '.csv')}")
-    table_7_4(out, args.timeout, progress=not args.quiet)
+    try:
+        tallies = run_seeds(out, config, args.seeds, args.workers, progress=not args.quiet)
+    except ValueError as exc:  # a folder holding a run with another configuration
+        print(f"robot-memory sim run: {exc}", file=sys.stderr)
+        return 1
+    print(format_tallies(tallies))
+    table_7_4(seed_folder(out, args.seed), args.timeout, progress=not args.quiet)
     print("\n" + report(out))
     return 0
 
@@ -45,6 +42,13 @@ def report_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
+    return value
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     sim = subparsers.add_parser("sim", help="the simulated kitchen evaluation (thesis 7.1)")
     commands = sim.add_subparsers(dest="sim_command", metavar="SUBCOMMAND")
@@ -53,12 +57,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--train", type=int, default=20, help="training kitchens (default 20)")
     parser.add_argument("--test", type=int, default=5, help="test kitchens (default 5)")
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the kitchen sampler (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="first seed of the kitchen sampler (default 0)")
+    parser.add_argument(
+        "--seeds", type=_positive, default=5, help="seeds run, from --seed on, each in OUT/seed-N (default 5)"
+    )
+    parser.add_argument("--workers", type=_positive, default=None, help="seeds run at once (default: one per core)")
     parser.add_argument(
         "--timeout",
         type=float,
         default=TIMING_TIMEOUT,
-        help=f"seconds one table 7.4 completion may take (default {TIMING_TIMEOUT:g})",
+        help=f"seconds one table 7.4 completion may take, measured on the first seed (default {TIMING_TIMEOUT:g})",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run_command)

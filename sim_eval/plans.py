@@ -14,16 +14,24 @@ down, each step a CRAM goal with its own sub-plans::
                 PERFORM-ACTION-DESIGNATOR     (an action (TYPE NAVIGATION) (GOAL ...))
           UIMA-PERCEIVE                       perceptionRequest / perceptionResult
         GOAL-ACHIEVE (OBJECT-IN-HAND ?OBJ)    ?OBJ = the perceived designator (with POSE)
-          GOAL-ACHIEVE (LOC ROBOT ?LOC)       ?LOC = (a location (TO REACH) (OBJ ...))
-            ...
-          WITH-FAILURE-HANDLING               retries with the next grasp
-            GOAL-PERFORM (?ACTION-DESIGNATOR)
-              PERFORM-ACTION-DESIGNATOR       (an action (TO GRASP) (OBJ ...) (GRASP TOP))
+          WITH-FAILURE-HANDLING               retries from the next standing pose
+            GOAL-ACHIEVE (LOC ROBOT ?LOC)     ?LOC = (a location (TO REACH) (OBJ ...))
+              ...
+            WITH-FAILURE-HANDLING             retries with the next grasp
+              GOAL-PERFORM (?ACTION-DESIGNATOR)
+                PERFORM-ACTION-DESIGNATOR     (an action (TO GRASP) (OBJ ...) (GRASP TOP))
         GOAL-ACHIEVE (OBJECT-PLACED-AT ?OBJ ?LOC)
           WITH-FAILURE-HANDLING               retries with the next free put-down spot
             GOAL-ACHIEVE (LOC ROBOT ?LOC)     ?LOC = (a location (TO REACH) (LOCATION ...))
             GOAL-PERFORM (?ACTION-DESIGNATOR)
               PERFORM-ACTION-DESIGNATOR       (an action (TO PUT-DOWN) (OBJ ...) (AT ...))
+
+Perception reports the nearest object of the wanted type that the camera
+sees, wherever it stands (an object found where it was not expected is
+taken, as the thesis's robot took the apple on the ``pancake_table``).  A
+grasp is tried from up to :data:`~sim_eval.robot.STANDING_POSES` standing
+poses, with each grasp, and each arm motion from several IK seeds
+(:data:`~sim_eval.robot.IK_SEEDS`), before the plan gives up.
 
 Failures are raised as in CRAM, by the innermost task, with CRAM's condition
 names: ``OBJECT-NOT-FOUND`` when perception sees no matching object,
@@ -49,9 +57,10 @@ from typing import Any, TypeVar
 
 from memory_builder.designator import Designator
 from memory_builder.log_writer import Episode, PoseStamped
-from sim_eval.robot import STANDOFF, Robot
+from sim_eval.geometry import PLACE_SLOTS, SITES, TABLE_HEIGHT
+from sim_eval.robot import STANDING_POSES, STANDOFF, BasePose, Robot
 from sim_eval.tables import THESIS_TABLES, Tables
-from sim_eval.world import PLACE_SLOTS, SITES, TABLE_HEIGHT, SimObject
+from sim_eval.world import SimObject
 
 OBJECT_NOT_FOUND = "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"
 POSE_UNREACHABLE = "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE"
@@ -80,8 +89,6 @@ ARM_PLANNING_TIME = 0.5  #: time to find out that a motion is impossible
 STEP_TIME = 0.1  #: bookkeeping between contexts
 
 VIEW_STANDOFF = 0.9  #: base distance from the centre of a location it looks at
-REGION_MARGIN = 0.05  #: perception accepts objects this far outside a location's range
-REGION_HEIGHT = 0.35  #: ... and up to this high above its surface
 SLOT_CLEARANCE = 0.2  #: a put-down spot is free if no object stands this close
 
 
@@ -115,6 +122,7 @@ class Outcome:
     success: bool
     failure: str | None = None  #: the CRAM label of the failure that ended it
     found_at: str | None = None  #: the location the object was perceived at
+    displaced: int | None = None  #: the sampled index of the object put down, if one was
 
 
 T = TypeVar("T")
@@ -196,20 +204,20 @@ class Plans:
         """Run ``achieve (loc ?obj ?loc)`` under a handler catching every failure."""
         with self.task("WITH-FAILURE-HANDLING") as handler:
             try:
-                found = self.achieve_loc(obj, target)
+                found_at, sim = self.achieve_loc(obj, target)
             except PlanFailure as failure:
                 self.log.catch(handler, failure.emitter)
                 return Outcome(False, failure.label)
-        return Outcome(True, None, found)
+        return Outcome(True, None, found_at, sim.sampled.index)
 
-    def achieve_loc(self, obj: Designator, target: Designator) -> str:
-        """``achieve (loc ?obj ?loc)``; returns where the object was found."""
+    def achieve_loc(self, obj: Designator, target: Designator) -> tuple[str, SimObject]:
+        """``achieve (loc ?obj ?loc)``; returns where the object was found, and the object."""
         with self.task("GOAL-ACHIEVE", [["LOC", "?OBJ", "?LOC"]], {"?OBJ": obj, "?LOC": target}):
             sim, perceived = self.perceive_object(obj)
             found_at = sim.location
             self.object_in_hand(sim, perceived)
             self.object_placed_at(sim, perceived, target)
-            return found_at
+            return found_at, sim
 
     # -- perception -------------------------------------------------------
     def candidate_locations(self, obj: Designator) -> list[str]:
@@ -230,7 +238,7 @@ class Plans:
                 self.go_to(Designator("location", (("TO", "SEE"), ("OBJ", obj))), name, centre, VIEW_STANDOFF)
                 with self.task("UIMA-PERCEIVE", perceptionRequest=obj) as perceive:
                     self.clock.advance(PERCEPTION_TIME)
-                    seen = self.find(obj, name, centre)
+                    seen = self.find(obj, centre)
                     if seen is not None:
                         result = self.perceived_designator(obj, seen)
                         self.log.attach(
@@ -244,23 +252,18 @@ class Plans:
                         raise self.fail(OBJECT_NOT_FOUND)
             raise self.fail(OBJECT_NOT_FOUND)  # the designator names no known location
 
-    def find(self, obj: Designator, location: str, look_at: Sequence[float]) -> SimObject | None:
-        """The nearest visible object of the designator's type within ``location``."""
-        loc = self.tables.location(location)
+    def find(self, obj: Designator, look_at: Sequence[float]) -> SimObject | None:
+        """The nearest object of the designator's type that the camera sees when
+        looking at ``look_at``, wherever it stands (not in the gripper)."""
         symbol = obj.get("TYPE")
         cam = self.robot.camera()
-        matches = []
-        for sim in self.world.objects:
-            x, y, z = sim.position
-            if (
-                self.tables.object_type(sim.sampled.type).symbol == symbol
-                and sim.location != "gripper"
-                and loc.x[0] - REGION_MARGIN <= x <= loc.x[1] + REGION_MARGIN
-                and loc.y[0] - REGION_MARGIN <= y <= loc.y[1] + REGION_MARGIN
-                and loc.z - REGION_MARGIN <= z <= loc.z + REGION_HEIGHT
-                and self.robot.visible(sim, look_at)
-            ):
-                matches.append((math.dist(cam, sim.centre), sim.sampled.index, sim))
+        matches = [
+            (math.dist(cam, sim.centre), sim.sampled.index, sim)
+            for sim in self.world.objects
+            if self.tables.object_type(sim.sampled.type).symbol == symbol
+            and sim.location != "gripper"
+            and self.robot.visible(sim, look_at)
+        ]
         return min(matches)[2] if matches else None
 
     def pose_of(self, sim: SimObject) -> PoseStamped:
@@ -280,29 +283,38 @@ class Plans:
         return Designator("object", props)
 
     # -- navigation -------------------------------------------------------
-    def go_to(self, where: Designator, site_name: str, target: Sequence[float], standoff: float) -> None:
-        """``achieve (loc robot ?loc)``: drive to a collision-free pose in front of ``target``."""
+    def go_to(
+        self, where: Designator, site_name: str, target: Sequence[float], standoff: float, pose: BasePose | None = None
+    ) -> None:
+        """``achieve (loc robot ?loc)``: drive to ``pose`` or to the cheapest
+        collision-free pose in front of ``target``."""
         with self.task("GOAL-ACHIEVE", [["LOC", "ROBOT", "?LOC"]], {"?LOC": where}):
             with self.task("REPLACEABLE-FUNCTION-NAVIGATE", goalLocation=where):
                 start = self.robot.pose
-                pose = self.robot.standing_pose(SITES[site_name], target, standoff)
+                if pose is None:
+                    pose = self.robot.standing_pose(SITES[site_name], target, standoff)
+                goal = pose
                 action = Designator("action", (("TYPE", "NAVIGATION"), ("GOAL", where)))
 
                 def drive() -> str | None:
-                    if pose is None:
+                    if goal is None:
                         self.robot.move_base(start)
                         return LOCATION_NOT_REACHED
-                    self.robot.move_base(pose)
+                    self.robot.move_base(goal)
                     return None
 
-                distance = 0.0 if pose is None else math.hypot(pose.x - start.x, pose.y - start.y)
+                distance = 0.0 if goal is None else math.hypot(goal.x - start.x, goal.y - start.y)
                 self.perform(action, drive, NAVIGATION_OVERHEAD + distance / BASE_SPEED)
 
     # -- manipulation -----------------------------------------------------
     def object_in_hand(self, sim: SimObject, obj: Designator) -> None:
-        """``achieve (object-in-hand ?obj)``: stand near the object, try each grasp."""
+        """``achieve (object-in-hand ?obj)``: from each standing pose near the
+        object in turn, try each grasp."""
         with self.task("GOAL-ACHIEVE", [["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": obj}):
-            self.go_to(Designator("location", (("TO", "REACH"), ("OBJ", obj))), sim.location, sim.position, STANDOFF)
+            where = Designator("location", (("TO", "REACH"), ("OBJ", obj)))
+            poses: list[BasePose | None] = list(
+                self.robot.standing_poses(SITES[sim.location], sim.position, STANDOFF, STANDING_POSES)
+            )
 
             def grasp(kind: str) -> None:
                 action = Designator("action", (("TO", "GRASP"), ("OBJ", obj), ("GRASP", kind)))
@@ -315,7 +327,11 @@ class Plans:
 
                 self.perform(action, execute, ARM_MOTION_TIME)
 
-            self.with_failure_handling(GRASPS.get(sim.sampled.type, DEFAULT_GRASPS), grasp)
+            def from_pose(pose: BasePose | None) -> None:
+                self.go_to(where, sim.location, sim.position, STANDOFF, pose)
+                self.with_failure_handling(GRASPS.get(sim.sampled.type, DEFAULT_GRASPS), grasp)
+
+            self.with_failure_handling(poses or [None], from_pose)
 
     def object_placed_at(self, sim: SimObject, obj: Designator, target: Designator) -> None:
         """``achieve (object-placed-at ?obj ?loc)``: put the object down on a free spot."""

@@ -1,7 +1,14 @@
-"""The evaluation's report: table 7.3 from the CSVs (CSV, PNG chart, text) and table 7.4.
+"""The evaluation's report: table 7.3 over the seeds (CSV, PNG, text), success prediction,
+the reliability diagram, and table 7.4.
 
-``robot-memory sim report OUT`` recomputes it from ``OUT/<phase>.csv`` and
-``OUT/table74.csv`` alone (thesis sections 7.1.2, 7.1.3).
+``robot-memory sim report OUT`` recomputes everything from the CSVs of
+``OUT/seed-*/`` alone (thesis sections 7.1.2, 7.1.3): each table 7.3 line as
+the mean over the seeds with its 95 % interval and the number of objects
+behind it, beside the thesis's value; then how well the memory's success
+estimates guess the informed test's outcomes, beside baselines trained on the
+same training kitchens and the best any predictor from the designator's
+properties can do (:mod:`sim_eval.baselines`); ``OUT/reliability.png`` shows
+estimated against observed success.  Table 7.4 is measured on the first seed.
 """
 
 from __future__ import annotations
@@ -10,84 +17,178 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sim_eval.csv_files import read_csv, write_csv
-from sim_eval.statistics import Statistic, table_7_3
+from sim_eval.experiment import seed_folders
+from sim_eval.statistics import Summary, ceilings, examples, is_share, outcomes, prediction, summarise, table_7_3
 from sim_eval.timing import TABLE
 
 STATISTICS_CSV = "statistics.csv"
 STATISTICS_PNG = "statistics.png"
+RELIABILITY_PNG = "reliability.png"
 TEST_PHASES = ("informed", "naive", "mln", "theory")
+RELIABILITY_BINS = 10
 
 
-def statistics_of(out: Path) -> list[Statistic]:
-    """Table 7.3 from the four test CSVs of a run."""
-    rows = {phase: read_csv(out / f"{phase}.csv") for phase in TEST_PHASES}
-    return table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"])
+def _rows(folder: Path) -> dict[str, list[dict[str, str]]]:
+    return {phase: read_csv(folder / f"{phase}.csv") for phase in ("training",) + TEST_PHASES}
+
+
+def summaries_of(folders: Sequence[Path]) -> tuple[list[Summary], list[tuple[float, bool]]]:
+    """Table 7.3 and the prediction lines over the seed folders, and every test object's
+    (estimate, outcome) pooled."""
+    runs, pairs, objects = [], [], []
+    for folder in folders:
+        rows = _rows(folder)
+        runs.append(
+            table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"])
+            + prediction(rows["training"], rows["informed"], rows["theory"])
+        )
+        pairs += outcomes(rows["informed"], rows["theory"])
+        objects += examples(rows["informed"])
+    return summarise(runs) + ceilings(objects, len(folders)), pairs
 
 
 def _number(value: float | None) -> str:
-    return "None" if value is None else f"{value:.2f}".rstrip("0").rstrip(".")
+    if value is None:
+        return "None"
+    return f"{value:.3f}" if 0 < abs(value) < 1 else f"{value:.2f}".rstrip("0").rstrip(".")
 
 
-def write_statistics(out: Path, statistics: Sequence[Statistic]) -> None:
-    """``OUT/statistics.csv`` (section, metric, ours, thesis) and ``OUT/statistics.png``."""
+def _cell(value: float | None) -> Any:
+    return "" if value is None else round(value, 4)
+
+
+def write_statistics(out: Path, summaries: Sequence[Summary]) -> None:
+    """``OUT/statistics.csv`` (section, metric, mean, interval, seeds, objects, thesis) and its chart."""
     write_csv(
         out / STATISTICS_CSV,
         [
             {
                 "section": s.section,
                 "metric": s.metric,
-                "ours": "" if s.ours is None else round(s.ours, 4),
-                "thesis": "" if s.thesis is None else s.thesis,
+                "mean": _cell(s.mean),
+                "ci_low": _cell(s.low),
+                "ci_high": _cell(s.high),
+                "seeds": s.seeds,
+                "objects": s.objects,
+                "thesis": _cell(s.thesis),
             }
-            for s in statistics
+            for s in summaries
         ],
     )
-    chart(statistics, out / STATISTICS_PNG)
+    chart(summaries, out / STATISTICS_PNG)
 
 
-def chart(statistics: Sequence[Statistic], path: Path) -> None:
-    """Bars of ours beside the thesis's: percentages left, tries and ranks right."""
+def _pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _error_bar(s: Summary) -> tuple[float, float]:
+    """Distances from the mean down and up to the interval's ends (none without an interval)."""
+    if s.mean is None or s.low is None or s.high is None:
+        return (0.0, 0.0)
+    return (s.mean - s.low, s.high - s.mean)
+
+
+def chart(summaries: Sequence[Summary], path: Path) -> None:
+    """Bars of our means with their 95 % intervals beside the thesis's: percentages
+    left, tries, ranks and Brier scores right."""
+    plt = _pyplot()
     groups = [
-        [s for s in statistics if s.metric.endswith("(%)")],
-        [s for s in statistics if not s.metric.endswith("(%)")],
+        [s for s in summaries if is_share(s.metric)],
+        [s for s in summaries if not is_share(s.metric)],
     ]
-    fig, axes = plt.subplots(1, 2, figsize=(15, 6.5), gridspec_kw={"width_ratios": [len(g) for g in groups]})
-    for ax, group, unit in zip(axes, groups, ("%", "tries / rank")):
-        xs = range(len(group))
-        for offset, label, values in (
-            (-0.2, "ours", [s.ours for s in group]),
-            (0.2, "thesis", [s.thesis for s in group]),
-        ):
-            ax.bar([x + offset for x in xs], [v if v is not None else 0 for v in values], 0.4, label=label)
-        ax.set_xticks(
-            list(xs),
-            [f"{s.section}\n{s.metric.replace(' (%)', '')}" for s in group],
-            rotation=60,
-            ha="right",
-            fontsize=7,
-        )
+    fig, axes = plt.subplots(1, 2, figsize=(17, 7), gridspec_kw={"width_ratios": [len(g) for g in groups]})
+    for ax, group, unit in zip(axes, groups, ("%", "tries / rank / Brier score")):
+        xs = np.arange(len(group))
+        means = [s.mean if s.mean is not None else 0 for s in group]
+        errors = np.array([_error_bar(s) for s in group]).T
+        ax.bar(xs - 0.2, means, 0.4, yerr=errors, capsize=3, label="ours (mean, 95 % interval)")
+        ax.bar(xs + 0.2, [s.thesis if s.thesis is not None else 0 for s in group], 0.4, label="thesis")
+        labels = [f"{s.section}\n{s.metric.replace(' (%)', '')}" for s in group]
+        ax.set_xticks(list(xs), labels, rotation=65, ha="right", fontsize=6)
         ax.set_ylabel(unit)
-        ax.legend()
-    fig.suptitle("Thesis table 7.3: simulated evaluation vs. thesis")
+        ax.legend(fontsize=8)
+    fig.suptitle("Thesis table 7.3: simulated evaluation (mean over seeds) vs. thesis")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def format_statistics(statistics: Sequence[Statistic]) -> str:
-    """Table 7.3, ours beside the thesis's, section by section."""
-    lines, section = [f"{'Table 7.3':<56}{'ours':>8}{'thesis':>8}"], None
-    for s in statistics:
+def reliability(pairs: Sequence[tuple[float, bool]], bins: int = RELIABILITY_BINS) -> list[dict[str, float]]:
+    """Estimated against observed success in ``bins`` equal bins of the estimate (empty bins left out).
+
+    >>> reliability([(0.05, False), (0.95, True), (0.97, False)], bins=2)
+    [{'low': 0.0, 'high': 0.5, 'estimated': 0.05, 'observed': 0.0, 'objects': 1}, \
+{'low': 0.5, 'high': 1.0, 'estimated': 0.96, 'observed': 0.5, 'objects': 2}]
+    """
+    estimates = np.array([e for e, _ in pairs], dtype=float)
+    actual = np.array([a for _, a in pairs], dtype=float)
+    index = np.minimum((estimates * bins).astype(int), bins - 1)
+    table = []
+    for b in range(bins):
+        chosen = index == b
+        if chosen.any():
+            table.append(
+                {
+                    "low": b / bins,
+                    "high": (b + 1) / bins,
+                    "estimated": round(float(estimates[chosen].mean()), 6),
+                    "observed": round(float(actual[chosen].mean()), 6),
+                    "objects": int(chosen.sum()),
+                }
+            )
+    return table
+
+
+def reliability_chart(pairs: Sequence[tuple[float, bool]], path: Path) -> None:
+    """The reliability diagram of the memory's success estimates, with the objects per bin."""
+    plt = _pyplot()
+    table = reliability(pairs)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    top.plot([0, 1], [0, 1], linestyle="--", color="grey", label="perfectly calibrated")
+    top.plot([r["estimated"] for r in table], [r["observed"] for r in table], marker="o", label="memory")
+    for r in table:
+        top.annotate(
+            str(r["objects"]), (r["estimated"], r["observed"]), fontsize=7, xytext=(4, -10), textcoords="offset points"
+        )
+    top.set_ylabel("observed success (informed test)")
+    top.set_xlim(0, 1)
+    top.set_ylim(0, 1)
+    top.legend(loc="upper left")
+    top.set_title(f"Reliability of the estimated success ({len(pairs)} test objects)")
+    bottom.bar(
+        [(r["low"] + r["high"]) / 2 for r in table], [r["objects"] for r in table], width=1 / RELIABILITY_BINS * 0.9
+    )
+    bottom.set_xlabel("estimated success (theoretical test)")
+    bottom.set_ylabel("objects")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _interval(s: Summary) -> str:
+    if s.low is None or s.high is None:
+        return ""
+    return f"[{_number(s.low)}, {_number(s.high)}]"
+
+
+def format_statistics(summaries: Sequence[Summary], seeds: int) -> str:
+    """Table 7.3 and the prediction lines: mean, 95 % interval, objects, thesis."""
+    lines = [f"{f'Table 7.3 over {seeds} seed(s)':<72}{'mean':>8}{'95 % interval':>18}{'objects':>9}{'thesis':>8}"]
+    section = None
+    for s in summaries:
         if s.section != section:
             section = s.section
             lines.append(section)
-        lines.append(f"  {s.metric:<54}{_number(s.ours):>8}{_number(s.thesis):>8}")
+        lines.append(f"  {s.metric:<70}{_number(s.mean):>8}{_interval(s):>18}{s.objects:>9}{_number(s.thesis):>8}")
     return "\n".join(lines)
 
 
@@ -112,10 +213,16 @@ def format_table_7_4(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def report(out: Path) -> str:
-    """Recompute table 7.3 from the CSVs (writing its CSV and PNG); add table 7.4 if measured."""
-    statistics = statistics_of(out)
-    write_statistics(out, statistics)
-    text = format_statistics(statistics)
-    if (out / TABLE).exists():
-        text += "\n\n" + format_table_7_4(read_csv(out / TABLE))
+    """Recompute the statistics of the run in ``out`` from its CSVs (writing
+    statistics.csv/png and reliability.png); add table 7.4 if measured."""
+    folders = seed_folders(out)
+    if not folders:
+        raise FileNotFoundError(2, "no run found", str(out / "seed-0" / "informed.csv"))
+    summaries, pairs = summaries_of(folders)
+    write_statistics(out, summaries)
+    reliability_chart(pairs, out / RELIABILITY_PNG)
+    text = format_statistics(summaries, len(folders))
+    timing = folders[0] / TABLE
+    if timing.exists():
+        text += "\n\n" + format_table_7_4(read_csv(timing))
     return text

@@ -6,8 +6,9 @@ pybullet_data's ``franka_panda/panda.urdf`` mounted on the front of the base
 with its shoulder at 1.05 m.  Whether a grasp works is decided by three
 physical checks, nothing else:
 
-* **reach** -- pybullet's inverse kinematics must bring the grasp frame
-  within :data:`REACH_TOLERANCE` (and the orientation within
+* **reach** -- pybullet's inverse kinematics, started from each of
+  :data:`IK_SEEDS` in turn, must bring the grasp frame within
+  :data:`REACH_TOLERANCE` (and the orientation within
   :data:`ORIENTATION_TOLERANCE`) of the pre-grasp and the grasp pose;
 * **collision** -- in both configurations no arm link may touch furniture or
   another object (``getClosestPoints``);
@@ -24,7 +25,8 @@ from dataclasses import dataclass
 
 import pybullet
 
-from sim_eval.world import KitchenWorld, SimObject, Site
+from sim_eval.geometry import Site
+from sim_eval.world import KitchenWorld, SimObject
 
 REACH_TOLERANCE = 0.01  #: metres between the IK solution's grasp frame and the target
 ORIENTATION_TOLERANCE = 0.15  #: radians
@@ -47,7 +49,13 @@ ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
 GRASP_LINK = 11  #: panda_grasptarget
 PARK = (-1.57, 1.0, 0.0, -2.8, 0.0, 3.5, 0.785)  #: folded to the side, out of the camera's view
-READY = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785)  #: seed and rest pose of inverse kinematics
+READY = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785)  #: rest pose of inverse kinematics, and its first seed
+#: Configurations inverse kinematics starts from, in turn, until one reaches the pose:
+#: the ready pose, the arm stretched forward and low, and with the elbow up.
+IK_SEEDS = (READY, (0.0, 0.4, 0.0, -1.6, 0.0, 2.0, 0.785), (0.0, -0.8, 0.0, -2.6, 0.0, 1.9, 0.785))
+#: Standing poses a plan tries for one manipulation, and how far apart they must be.
+STANDING_POSES = 3
+STANDING_POSE_SPACING = 0.15
 LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
 UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 
@@ -95,8 +103,11 @@ class Robot:
         self.move_base(pose)
         return self._touches((self.base, self.arm), self.world.obstacles(), BASE_CLEARANCE)
 
-    def standing_pose(self, site: Site, target: Sequence[float], standoff: float = STANDOFF) -> BasePose | None:
-        """The cheapest collision-free standing pose facing ``site`` for working at ``target``.
+    def standing_poses(
+        self, site: Site, target: Sequence[float], standoff: float = STANDOFF, count: int = 1
+    ) -> list[BasePose]:
+        """The ``count`` cheapest collision-free standing poses facing ``site`` for
+        working at ``target``, at least :data:`STANDING_POSE_SPACING` apart.
 
         Like CRAM's reachability costmap, it wants the base ``standoff`` in
         front of the target point and accepts poses shifted sideways or
@@ -113,14 +124,24 @@ class Robot:
                 for i, offset in enumerate(NAV_LATERAL)
             )
         )
+        poses: list[BasePose] = []
         for _, step, i in candidates:
             along = along0 - site.sign * step * NAV_BACKOFF_STEP
             across = across0 + NAV_LATERAL[i]
             x, y = (along, across) if site.axis == 0 else (across, along)
             pose = BasePose(round(x, 3), round(y, 3), site.yaw)
+            if any(math.hypot(pose.x - p.x, pose.y - p.y) < STANDING_POSE_SPACING for p in poses):
+                continue
             if not self.base_collides(pose):
-                return pose
-        return None
+                poses.append(pose)
+                if len(poses) == count:
+                    break
+        return poses
+
+    def standing_pose(self, site: Site, target: Sequence[float], standoff: float = STANDOFF) -> BasePose | None:
+        """The cheapest of :meth:`standing_poses`, or None if there is none."""
+        poses = self.standing_poses(site, target, standoff)
+        return poses[0] if poses else None
 
     # -- perception -------------------------------------------------------
     def camera(self) -> tuple[float, float, float]:
@@ -145,12 +166,14 @@ class Robot:
         for j in FINGER_JOINTS:
             self.client.resetJointState(self.arm, j, 0.04)
 
-    def solve_ik(self, position: Sequence[float], orientation: Sequence[float]) -> tuple[float, ...] | None:
-        """Joint angles putting the grasp frame at the pose, or None if out of reach."""
+    def solve_ik(
+        self, position: Sequence[float], orientation: Sequence[float], seed: Sequence[float] = READY
+    ) -> tuple[float, ...] | None:
+        """Joint angles putting the grasp frame at the pose, searched from ``seed``,
+        or None if out of reach from there."""
         c = self.client
-        self.set_arm(READY)
+        self.set_arm(seed)
         ranges = [hi - lo for lo, hi in zip(LOWER, UPPER)] + [0.04, 0.04]
-        joints: tuple[float, ...] = READY
         for _ in range(IK_ROUNDS):
             solution = c.calculateInverseKinematics(
                 self.arm,
@@ -200,14 +223,31 @@ class Robot:
     ) -> str | None:
         """Why the arm cannot go through ``poses``: ``"unreachable"``, ``"collision"`` or None.
 
-        The arm is left in the configuration of the last pose it reached.
+        Each of :data:`IK_SEEDS` is tried in turn, each pose searched from the
+        solution of the one before; the motion fails only if it fails from
+        every seed, as ``"collision"`` if some seed reached every pose.  The
+        arm is left in the configuration of the last pose it reached.
         """
         skip = tuple(ignore)
+        reasons = []
+        for seed in IK_SEEDS:
+            reason = self._check_motion_from(seed, poses, skip)
+            if reason is None:
+                return None
+            reasons.append(reason)
+        return "collision" if "collision" in reasons else "unreachable"
+
+    def _check_motion_from(
+        self, seed: Sequence[float], poses: Sequence[tuple[Sequence[float], Sequence[float]]], ignore: Sequence[int]
+    ) -> str | None:
+        joints: Sequence[float] = seed
         for position, orientation in poses:
-            if self.solve_ik(position, orientation) is None:
+            solution = self.solve_ik(position, orientation, joints)
+            if solution is None:
                 return "unreachable"
-            if self.arm_collides(skip):
+            if self.arm_collides(ignore):
                 return "collision"
+            joints = solution
         return None
 
     def arm_collides(self, ignore: Iterable[int] = ()) -> bool:

@@ -9,6 +9,16 @@ uniformly in that row's x and y range at its height z; the orientation is
 always (0, 0, 0, 1).  One generator seeded with the experiment's seed (0 in
 the thesis) draws all kitchens in turn, training kitchens first.
 
+Unlike the thesis's sampler, this one keeps objects apart: a position at
+which the object would touch an object drawn before it in the same kitchen,
+or a furniture part other than its support (:func:`sim_eval.geometry.free_of`),
+is drawn again, up to :data:`POSITION_TRIES` times; then the location (type
+and name) is drawn again, up to :data:`LOCATION_TRIES` times; only when no
+location of its types has room left (table 7.2's ranges are small: one pot
+fills the oven's, two the fridge's) is the object's type drawn again.  Types
+stay uniform but for pots, which make 5.9 % of 4,000 sampled objects instead
+of 7.7 %.  The dummy property is drawn first, once per object.
+
 A *training object designator* holds the type (and in test kitchens the dummy
 property) plus a location designator with the preposition's key (``ON`` or
 ``IN``) and, where the location type has several locations, a ``NAME``
@@ -19,6 +29,7 @@ location.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -26,6 +37,7 @@ from typing import Any, cast
 import numpy as np
 
 from memory_builder.designator import Designator
+from sim_eval.geometry import Point, free_of
 from sim_eval.tables import THESIS_TABLES, Tables
 
 #: Populations of the dummy property of test designators (listing 7.2).
@@ -34,6 +46,12 @@ DUMMY_VALUES: tuple[str, ...] = tuple(f"dummy-val-{i}" for i in range(5))
 ORIENTATION: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 #: Positions are rounded like the poses of listing 7.1 (four decimals).
 POSITION_DECIMALS = 4
+#: Positions drawn at one location before the location is drawn again.
+POSITION_TRIES = 50
+#: Locations drawn for one type before the type is drawn again.
+LOCATION_TRIES = 20
+#: Types drawn for one object before the kitchen is declared too full.
+TYPE_TRIES = 20
 
 
 @dataclass(frozen=True)
@@ -106,18 +124,31 @@ def location_designator(name: str, tables: Tables = THESIS_TABLES) -> Designator
     return Designator("location", tuple(props))
 
 
-def sample_object(rng: np.random.Generator, index: int, test: bool, tables: Tables = THESIS_TABLES) -> SampledObject:
-    """Draw one object by the rules of section 7.1.1 (see the module docstring)."""
-    obj = tables.objects[int(rng.integers(len(tables.objects)))]
+def sample_object(
+    rng: np.random.Generator,
+    index: int,
+    test: bool,
+    tables: Tables = THESIS_TABLES,
+    others: Sequence[SampledObject] = (),
+) -> SampledObject:
+    """Draw one object by the rules of section 7.1.1, apart from ``others`` (see the module docstring)."""
     dummy = None
     if test:
         dummy = (DUMMY_KEYS[int(rng.integers(len(DUMMY_KEYS)))], DUMMY_VALUES[int(rng.integers(len(DUMMY_VALUES)))])
-    location_type = obj.location_types[int(rng.integers(len(obj.location_types)))]
-    candidates = tables.locations_of_type(location_type)
-    loc = candidates[int(rng.integers(len(candidates)))]
-    x = round(float(rng.uniform(*loc.x)), POSITION_DECIMALS)
-    y = round(float(rng.uniform(*loc.y)), POSITION_DECIMALS)
-    return SampledObject(index, obj.name, loc.name, (x, y, loc.z), dummy)
+    placed = [(o.type, o.position) for o in others]
+    for _ in range(TYPE_TRIES):
+        obj = tables.objects[int(rng.integers(len(tables.objects)))]
+        for _ in range(LOCATION_TRIES):
+            location_type = obj.location_types[int(rng.integers(len(obj.location_types)))]
+            candidates = tables.locations_of_type(location_type)
+            loc = candidates[int(rng.integers(len(candidates)))]
+            for _ in range(POSITION_TRIES):
+                x = round(float(rng.uniform(*loc.x)), POSITION_DECIMALS)
+                y = round(float(rng.uniform(*loc.y)), POSITION_DECIMALS)
+                position: Point = (x, y, loc.z)
+                if free_of(obj.name, position, placed):
+                    return SampledObject(index, obj.name, loc.name, position, dummy)
+    raise ValueError(f"no room left for object {index} in the kitchen")
 
 
 def sample_kitchens(
@@ -129,8 +160,10 @@ def sample_kitchens(
     for k in range(n_train + n_test):
         test = k >= n_train
         name = f"test-{k - n_train:02d}" if test else f"train-{k:02d}"
-        objects = tuple(sample_object(rng, i, test, tables) for i in range(n_objects))
-        kitchens.append(Kitchen(name, test, objects))
+        objects: list[SampledObject] = []
+        for i in range(n_objects):
+            objects.append(sample_object(rng, i, test, tables, objects))
+        kitchens.append(Kitchen(name, test, tuple(objects)))
     return kitchens
 
 

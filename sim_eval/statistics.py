@@ -12,6 +12,10 @@
 * *Average location rank* -- the mean rank of the true type among them;
 * *Average tries* -- the mean number of tries of the successful and of the
   unsuccessful completions (``None`` if there are none).
+
+Every value comes with the number of objects behind it.  Runs with several
+seeds are summarised by :func:`summarise`: the mean over the seeds and its
+95 % confidence interval (Student's t over the per-seed values).
 """
 
 from __future__ import annotations
@@ -19,6 +23,9 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from statistics import mean
+
+import numpy as np
+from scipy import stats
 
 Row = Mapping[str, str]
 THRESHOLD = 0.5
@@ -31,6 +38,21 @@ class Statistic:
     section: str
     metric: str
     ours: float | None
+    thesis: float | None
+    objects: int = 0  #: how many objects the value is computed from
+
+
+@dataclass(frozen=True)
+class Summary:
+    """One line of table 7.3 over several seeds: mean and 95 % interval beside the thesis's."""
+
+    section: str
+    metric: str
+    mean: float | None
+    low: float | None  #: bounds of the 95 % confidence interval of the mean (None for one seed)
+    high: float | None
+    seeds: int  #: seeds with a value
+    objects: int  #: objects behind the values of all seeds
     thesis: float | None
 
 
@@ -61,17 +83,20 @@ THESIS_TABLE_7_3: dict[tuple[str, str], float | None] = {
 }
 
 
-def _mean(values: Iterable[float]) -> float | None:
+Value = tuple[float | None, int]  #: a statistic and the number of objects behind it
+
+
+def _mean(values: Iterable[float]) -> Value:
     values = list(values)
-    return mean(values) if values else None
+    return (mean(values) if values else None), len(values)
 
 
-def _percent(flags: Iterable[bool]) -> float | None:
-    share = _mean(float(f) for f in flags)
-    return None if share is None else 100 * share
+def _percent(flags: Iterable[bool]) -> Value:
+    share, n = _mean(float(f) for f in flags)
+    return (None if share is None else 100 * share), n
 
 
-def completion(rows: Sequence[Row], success: str = "success", tries: str = "tries") -> list[float | None]:
+def completion(rows: Sequence[Row], success: str = "success", tries: str = "tries") -> list[Value]:
     """Successful grasps (%) and the average tries of successes and failures."""
     ok = [bool(int(r[success])) for r in rows]
     return [
@@ -81,17 +106,21 @@ def completion(rows: Sequence[Row], success: str = "success", tries: str = "trie
     ]
 
 
-def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[float | None]:
-    """The first part of table 7.3: the informed test beside the theoretical estimates."""
+def outcomes(informed: Sequence[Row], theory: Sequence[Row]) -> list[tuple[float, bool]]:
+    """(estimated success, actual success) of every test object, in the theoretical test's order."""
     actual = {(r["kitchen"], r["object"]): bool(int(r["success"])) for r in informed}
-    estimates = [float(r["estimated_success"]) for r in theory]
-    guessed = [(e >= THRESHOLD) == actual[(r["kitchen"], r["object"])] for r, e in zip(theory, estimates)]
+    return [(float(r["estimated_success"]), actual[(r["kitchen"], r["object"])]) for r in theory]
+
+
+def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[Value]:
+    """The first part of table 7.3: the informed test beside the theoretical estimates."""
+    pairs = outcomes(informed, theory)
     ranks = [int(r["type_rank"]) for r in theory if r["type_rank"] != ""]
-    average = _mean(estimates)
+    average, n = _mean(e for e, _ in pairs)
     return [
-        _percent(actual.values()),
-        None if average is None else 100 * average,
-        _percent(guessed),
+        _percent(bool(int(r["success"])) for r in informed),
+        (None if average is None else 100 * average, n),
+        _percent((e >= THRESHOLD) == a for e, a in pairs),
         _percent(r["type_rank"] != "" for r in theory),
         _mean(ranks),
     ]
@@ -109,6 +138,113 @@ def table_7_3(
         + completion(theory, "naive_success", "naive_tries")
     )
     return [
-        Statistic(section, metric, value, thesis)
-        for ((section, metric), thesis), value in zip(THESIS_TABLE_7_3.items(), ours, strict=True)
+        Statistic(section, metric, value, thesis, n)
+        for ((section, metric), thesis), (value, n) in zip(THESIS_TABLE_7_3.items(), ours, strict=True)
     ]
+
+
+def is_share(metric: str) -> bool:
+    """Whether a statistic is a percentage (its name says ``(%)``)."""
+    return "(%)" in metric
+
+
+def interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float | None, float | None]:
+    """The ``confidence`` interval of the mean of ``values`` (Student's t); None for fewer than two.
+
+    >>> interval([1.0, 2.0, 3.0])
+    (-0.484..., 4.484...)
+    """
+    if len(values) < 2:
+        return None, None
+    sem = stats.sem(values)
+    if sem == 0:
+        return float(np.mean(values)), float(np.mean(values))
+    low, high = stats.t.interval(confidence, len(values) - 1, loc=np.mean(values), scale=sem)
+    return float(low), float(high)
+
+
+def summarise(runs: Sequence[Sequence[Statistic]]) -> list[Summary]:
+    """Each statistic over the runs of several seeds (the same lines in the same order)."""
+    summaries = []
+    for lines in zip(*runs, strict=True):
+        values = [s.ours for s in lines if s.ours is not None]
+        low, high = interval(values)
+        first = lines[0]
+        if low is not None and high is not None:  # a share's interval stays within 0..100 %, others above 0
+            low, high = max(low, 0.0), (min(high, 100.0) if is_share(first.metric) else high)
+        summaries.append(
+            Summary(
+                first.section,
+                first.metric,
+                float(np.mean(values)) if values else None,
+                low,
+                high,
+                len(values),
+                sum(s.objects for s in lines),
+                first.thesis,
+            )
+        )
+    return summaries
+
+
+#: The lines beside table 7.3 on how well success can be guessed (not in the thesis).
+PREDICTION = "Success prediction (beyond table 7.3)"
+GUESSED = "Correctly guessed success at 0.5 (%)"
+BRIER = "Brier score"
+PREDICTORS = ("memory", "majority class", "frequency per (type, location)", "decision tree")
+
+
+def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
+    """(type, location, success) of each row of a phase CSV."""
+    return [(r["type"], r["location"], bool(int(r["success"]))) for r in rows]
+
+
+def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
+    """Accuracy at 0.5 and Brier score of the memory's estimates and of the baselines
+    trained on the same training kitchens (:mod:`sim_eval.baselines`), on the test objects."""
+    from sim_eval import baselines
+
+    pairs = outcomes(informed, theory)
+    actual = [a for _, a in pairs]
+    train = examples(training)
+    cells = [(r["type"], r["location"]) for r in theory]
+    probabilities = {
+        "memory": [e for e, _ in pairs],
+        "majority class": baselines.majority(train)(cells),
+        "frequency per (type, location)": baselines.frequency(train)(cells),
+        "decision tree": baselines.decision_tree(train)(cells),
+    }
+    lines = []
+    for measure, score, scale in ((GUESSED, baselines.accuracy, 100.0), (BRIER, baselines.brier, 1.0)):
+        for name in PREDICTORS:
+            value = scale * score(probabilities[name], actual) if actual else None
+            thesis = THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]
+            lines.append(
+                Statistic(
+                    PREDICTION,
+                    f"{measure}: {name}",
+                    value,
+                    thesis if (measure, name) == (GUESSED, "memory") else None,
+                    len(actual),
+                )
+            )
+    return lines
+
+
+def ceilings(objects: Sequence[tuple[str, str, bool]], seeds: int) -> list[Summary]:
+    """The designator-only ceilings (:mod:`sim_eval.baselines`) on the test objects of all
+    seeds pooled, each with its 95 % (Wilson) interval."""
+    from sim_eval import baselines
+
+    lines = []
+    for metric, share in (
+        ("Designator-only ceiling, leave-one-out (%)", baselines.ceiling_leave_one_out),
+        ("Designator-only ceiling, in sample (%)", baselines.ceiling_in_sample),
+    ):
+        if not objects:
+            lines.append(Summary(PREDICTION, metric, None, None, None, 0, 0, None))
+            continue
+        value = share(objects)
+        ci = stats.binomtest(round(value * len(objects)), len(objects)).proportion_ci(method="wilson")
+        lines.append(Summary(PREDICTION, metric, 100 * value, 100 * ci.low, 100 * ci.high, seeds, len(objects), None))
+    return lines

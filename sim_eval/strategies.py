@@ -12,13 +12,18 @@ does with each object of a kitchen, one CSV row per object.
   displaces the object with each completion in turn until one succeeds or
   no completion is left, counting the tries;
 * **theory** (the theoretical test) -- no plan runs.  Per object: the
-  estimated success of ``achieve (loc ?obj ?loc)`` with the training
-  designator and the ``pancake_table``; the rank of the object's type among
+  estimated success of ``achieve (loc ?obj ?loc)`` given the training object
+  designator alone (as listing 4.30 conditions on the object only); the rank of the object's type among
   the objects expected for ``perceive-object (a ?obj-desig)`` given only the
   training object's location; the MLN and the naive completion, a try
   succeeding when its location equals the training designator's.
 
-Designators go into the CSV files in CRAM notation (:func:`queries.to_cram`).
+A completion attempt counts as a success (``success``) only when the plan
+succeeded *and* put down the intended object; in training and the informed
+test, an object the training designator equally describes (same type, same
+location) counts too.  ``plan_success`` is what the plan itself reported
+(and what its log says).  Designators go into the CSV
+files in CRAM notation (:func:`queries.to_cram`).
 """
 
 from __future__ import annotations
@@ -48,26 +53,50 @@ def target_designator() -> Designator:
     return Designator("location", (("ON", TARGET_LOCATION_TYPE), ("NAME", TARGET_LOCATION_NAME)))
 
 
-def _outcome_columns(outcome: Outcome) -> dict[str, Any]:
-    return {"success": int(outcome.success), "failure": outcome.failure or "", "found_at": outcome.found_at or ""}
+#: The ``failure`` column of a plan that succeeded with another object than the intended one.
+OTHER_OBJECT = "another object displaced"
+
+
+def _outcome_columns(outcome: Outcome, obj: SampledObject, strict: bool) -> dict[str, Any]:
+    """The CSV columns of one displacement.  ``plan_success`` is what the plan
+    reported (and its log says); ``success`` also asks that the displaced object
+    was the intended one (``strict``) or one the designator equally describes,
+    of its type at its location (the informed test's designator cannot tell
+    two mugs on one counter top apart)."""
+    if strict:
+        intended = outcome.success and outcome.displaced == obj.index
+    else:
+        intended = outcome.success and outcome.found_at == obj.location
+    return {
+        "success": int(intended),
+        "plan_success": int(outcome.success),
+        "failure": outcome.failure or ("" if intended else OTHER_OBJECT),
+        "found_at": outcome.found_at or "",
+        "displaced": "" if outcome.displaced is None else outcome.displaced,
+    }
 
 
 def informed(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
     """Training and informed test: displace with the training object designator."""
     assert plans is not None, "the informed test runs plans"
     designator = obj.training_designator(tables)
-    return {"designator": to_cram(designator), **_outcome_columns(plans.displace(designator, target_designator()))}
+    outcome = plans.displace(designator, target_designator())
+    return {"designator": to_cram(designator), **_outcome_columns(outcome, obj, strict=False)}
 
 
-def try_in_turn(plans: Plans, candidates: Iterable[Designator]) -> dict[str, Any]:
-    """Displace with each candidate designator until one succeeds; count the tries."""
+def try_in_turn(plans: Plans, obj: SampledObject, candidates: Iterable[Designator]) -> dict[str, Any]:
+    """Displace with each candidate designator until a plan succeeds; count the tries.
+
+    The robot stops at the first plan that reports success, as a plan would;
+    the row counts a success only if that plan displaced ``obj`` itself."""
     tries, outcome, designator = 0, Outcome(False, "no candidate"), None
     for designator in candidates:
         tries += 1
         outcome = plans.displace(designator, target_designator())
         if outcome.success:
             break
-    return {"designator": to_cram(designator) if designator else "", "tries": tries, **_outcome_columns(outcome)}
+    columns = _outcome_columns(outcome, obj, strict=True)
+    return {"designator": to_cram(designator) if designator else "", "tries": tries, **columns}
 
 
 def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
@@ -79,7 +108,7 @@ def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]
 def naive(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
     """Naive completion test: complete the test designator with each row of table 7.2 in turn."""
     assert plans is not None, "the naive completion test runs plans"
-    return try_in_turn(plans, naive_candidates(obj, tables))
+    return try_in_turn(plans, obj, naive_candidates(obj, tables))
 
 
 def mln_candidates(memory: RobotMemory, obj: SampledObject, tables: Tables) -> Iterator[Designator]:
@@ -109,7 +138,7 @@ def mln_completion(memory: RobotMemory) -> Strategy:
 
     def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
         assert plans is not None, "the MLN completion test runs plans"
-        return try_in_turn(plans, mln_candidates(memory, obj, tables))
+        return try_in_turn(plans, obj, mln_candidates(memory, obj, tables))
 
     return strategy
 
@@ -121,7 +150,7 @@ def theoretical(memory: RobotMemory) -> Strategy:
         training = obj.training_designator(tables)
         location = training.get("AT")
         assert isinstance(location, Designator)
-        estimate = memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: training, "?LOC": target_designator()})
+        estimate = memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: training})  # listing 4.30
         expected = memory.expected_objects(location, *PERCEIVE)
         rank = expected.rank(tables.object_type(obj.type).symbol)
         mln_success, mln_tries = tries_until(mln_candidates(memory, obj, tables), location)

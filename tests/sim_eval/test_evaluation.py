@@ -8,7 +8,7 @@ from robot_memory_cli.main import main
 from sim_eval.csv_files import read_csv
 from sim_eval.report import format_statistics
 from sim_eval.sampling import SampledObject, location_designator
-from sim_eval.statistics import THESIS_TABLE_7_3, table_7_3
+from sim_eval.statistics import PREDICTION, THESIS_TABLE_7_3, Statistic, interval, summarise, table_7_3
 from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.tables import THESIS_TABLES
 from sim_eval.timing import measure
@@ -18,14 +18,33 @@ pytestmark = pytest.mark.slow  # runs the pybullet kitchen
 LOCATIONS = [loc.name for loc in THESIS_TABLES.locations]
 
 
+RUN = ["--train", "1", "--test", "1", "--objects", "3", "--seeds", "2", "--quiet"]
+
+
 @pytest.fixture(scope="module")
-def cli_run(tmp_path_factory):
+def experiment(tmp_path_factory):
     out = tmp_path_factory.mktemp("sim")
-    assert main(["sim", "run", "--out", str(out), "--train", "1", "--test", "1", "--objects", "3", "--quiet"]) == 0
+    assert main(["sim", "run", "--out", str(out), *RUN]) == 0
     return out
 
 
-def test_two_kitchen_run_writes_every_csv(cli_run, capsys):
+@pytest.fixture(scope="module")
+def cli_run(experiment):
+    """The first seed's run."""
+    return experiment / "seed-0"
+
+
+def test_every_seed_is_a_whole_run_with_its_own_kitchens(experiment):
+    assert sorted(p.name for p in experiment.iterdir() if p.is_dir()) == ["seed-0", "seed-1"]
+    first, second = (read_csv(experiment / f"seed-{s}" / "informed.csv") for s in (0, 1))
+    assert len(first) == len(second) == 3
+    assert [(r["type"], r["x"]) for r in first] != [(r["type"], r["x"]) for r in second]
+    assert (experiment / "seed-1" / "memory" / "memory.mln").exists()
+    assert not (experiment / "seed-1" / "table74.csv").exists()  # table 7.4 is measured on the first seed
+    assert (experiment / "reliability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_two_kitchen_run_writes_every_csv(cli_run, experiment):
     out = cli_run
     informed = read_csv(out / "informed.csv")
     mln, theory = read_csv(out / "mln.csv"), read_csv(out / "theory.csv")
@@ -41,17 +60,30 @@ def test_two_kitchen_run_writes_every_csv(cli_run, capsys):
         assert row["type_rank"] == "" or 1 <= int(row["type_rank"]) <= int(row["types_expected"])
     assert not (out / "theory" / "test-00" / "log.owl").exists()  # no plans ran
     assert (out / "mln" / "test-00" / "log.owl").exists()
-    assert (out / "statistics.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (experiment / "statistics.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_statistics_csv_has_table_7_3(cli_run):
-    rows = read_csv(cli_run / "statistics.csv")
-    assert [(r["section"], r["metric"]) for r in rows] == list(THESIS_TABLE_7_3)
-    assert [r["thesis"] for r in rows][:5] == ["62", "64", "78", "98", "3.16"]
-    informed = read_csv(cli_run / "informed.csv")
-    share = 100 * sum(int(r["success"]) for r in informed) / len(informed)
-    assert float(rows[0]["ours"]) == pytest.approx(share, abs=1e-4)
-    assert rows[-1]["ours"] == "" and rows[-1]["thesis"] == ""  # naive in theory never fails
+def test_statistics_csv_has_table_7_3_over_the_seeds(experiment):
+    rows = read_csv(experiment / "statistics.csv")
+    table = rows[: len(THESIS_TABLE_7_3)]
+    assert [(r["section"], r["metric"]) for r in table] == list(THESIS_TABLE_7_3)
+    assert [r["thesis"] for r in table][:5] == ["62", "64", "78", "98", "3.16"]
+    shares = []
+    for seed in (0, 1):
+        informed = read_csv(experiment / f"seed-{seed}" / "informed.csv")
+        shares.append(100 * sum(int(r["success"]) for r in informed) / len(informed))
+    first = table[0]
+    assert float(first["mean"]) == pytest.approx(sum(shares) / 2, abs=1e-4)
+    assert (first["seeds"], first["objects"]) == ("2", "6")
+    assert float(first["ci_low"]) <= float(first["mean"]) <= float(first["ci_high"])
+    assert table[-1]["mean"] == "" and table[-1]["thesis"] == ""  # naive in theory never fails
+    beyond = [r["metric"] for r in rows[len(THESIS_TABLE_7_3) :]]
+    assert all(r["section"] == PREDICTION for r in rows[len(THESIS_TABLE_7_3) :])
+    assert "Brier score: memory" in beyond and "Designator-only ceiling, leave-one-out (%)" in beyond
+    assert any("decision tree" in m for m in beyond) and any("majority class" in m for m in beyond)
+    for r in rows:  # intervals stay within what the statistic can be
+        if r["ci_low"] != "":
+            assert float(r["ci_low"]) >= 0 and ("(%)" not in r["metric"] or float(r["ci_high"]) <= 100), r
 
 
 def test_table_7_4(cli_run):
@@ -75,13 +107,14 @@ def test_table_7_4(cli_run):
     assert len({r["completion"] for r in done}) <= 1
 
 
-def test_sim_report_recomputes_from_the_csvs(cli_run, capsys):
-    written = (cli_run / "statistics.csv").read_text()
-    (cli_run / "statistics.csv").unlink()
+def test_sim_report_recomputes_from_the_csvs(experiment, capsys):
+    written = (experiment / "statistics.csv").read_text()
+    (experiment / "statistics.csv").unlink()
     capsys.readouterr()
-    assert main(["sim", "report", str(cli_run)]) == 0
+    assert main(["sim", "report", str(experiment)]) == 0
     printed = capsys.readouterr().out
-    assert (cli_run / "statistics.csv").read_text() == written
+    assert (experiment / "statistics.csv").read_text() == written
+    assert "over 2 seed(s)" in printed and "Designator-only ceiling" in printed
     assert "Table 7.3" in printed and "Average location rank" in printed
     assert "Table 7.4" in printed and "EnumerationAsk" in printed
 
@@ -107,8 +140,25 @@ def test_statistics_from_hand_made_rows():
     stats = table_7_3(informed, naive, mln, theory)
     ours = [s.ours for s in stats]
     assert ours == pytest.approx([50, 55, 75, 75, 2.0, 25, 1, 3, 75, 3, 7, 50, 1.5, 2, 100, 4.75, None])
+    assert [s.objects for s in stats][:8] == [4, 4, 4, 4, 3, 4, 1, 3]
     assert [s.thesis for s in stats][5:8] == [54, 1.41, 1.83]
-    assert "None" in format_statistics(stats).splitlines()[-1]
+    summaries = summarise([stats])
+    assert [s.mean for s in summaries] == pytest.approx(ours) and all(s.low is None for s in summaries)
+    assert "None" in format_statistics(summaries, 1).splitlines()[-1]
+
+
+def test_seeds_are_summarised_by_mean_and_t_interval():
+    runs = [
+        [Statistic("s", "share (%)", v, 62, 50), Statistic("s", "tries", t, None, n)]
+        for v, t, n in [(40.0, 1.0, 3), (60.0, 2.0, 4), (80.0, 3.0, 5), (99.0, None, 0)]
+    ]
+    share, tries = summarise(runs)
+    assert share.mean == pytest.approx(69.75) and (share.seeds, share.objects) == (4, 200)
+    low, high = interval([40.0, 60.0, 80.0, 99.0])
+    assert (share.low, share.high) == (pytest.approx(low), 100.0)  # a share's interval is clipped to 100 %
+    assert tries.mean == 2.0 and tries.seeds == 3 and tries.objects == 12  # seeds without a value left out
+    # mean 2 +- t(0.975, 2) * sem, the lower end clipped at 0 (no statistic here is negative)
+    assert tries.low == 0.0 and tries.high == pytest.approx(2.0 + 4.302653 / 3**0.5)
 
 
 def test_location_comparison_ignores_property_order():
@@ -153,7 +203,7 @@ def test_theoretical_test_asks_the_memory_and_compares_with_the_training_object(
     assert (row["mln_success"], row["mln_tries"]) == (1, 2)
     assert (row["naive_success"], row["naive_tries"]) == (1, LOCATIONS.index("drawer_fridge_upper") + 1)
     assert memory.asked == [
-        ("ACHIEVE", "LOC ?OBJ ?LOC", ["?LOC", "?OBJ"]),
+        ("ACHIEVE", "LOC ?OBJ ?LOC", ["?OBJ"]),  # the object designator only (listing 4.30)
         ("PERCEIVE-OBJECT", "A ?OBJ-DESIG", location_designator("drawer_fridge_upper")),
         ("ACHIEVE", "LOC ?OBJ ?LOC", "?OBJ"),
     ]
@@ -162,3 +212,19 @@ def test_theoretical_test_asks_the_memory_and_compares_with_the_training_object(
 def test_sim_report_without_a_run_says_so(tmp_path, capsys):
     assert main(["sim", "report", str(tmp_path)]) == 1
     assert "informed.csv is missing" in capsys.readouterr().err
+
+
+def test_sim_report_reads_a_run_of_the_single_seed_layout(cli_run, tmp_path, capsys):
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(cli_run, old)
+    assert main(["sim", "report", str(old)]) == 0
+    assert "over 1 seed(s)" in capsys.readouterr().out and (old / "statistics.csv").exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "two"])
+def test_sim_run_rejects_a_bad_number_of_seeds(tmp_path, value, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["sim", "run", "--out", str(tmp_path), "--seeds", value])
+    assert stop.value.code == 2 and "--seeds" in capsys.readouterr().err

@@ -51,6 +51,6 @@ def test_log_has_the_cram_plan_structure(tmp_path):
     assert achieve.name == "ACHIEVE"
     text = (tmp_path / "k" / "log.owl").read_text()
     assert "(LOC ?OBJ ?LOC)" in text and "(OBJECT-IN-HAND ?OBJ)" in text
-    failed = [r for r in rows if not int(r["success"])]
+    failed = [r for r in rows if not int(r["plan_success"])]
     for row in failed:
         assert row["failure"] in text

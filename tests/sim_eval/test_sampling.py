@@ -32,7 +32,10 @@ def test_distributions_are_uniform_where_the_thesis_says_so():
     objects = [o for k in sample_kitchens(n_train=400, n_test=0) for o in k.objects]  # 4000 objects
     types = Counter(o.type for o in objects)
     assert set(types) == {o.name for o in T.objects}
-    assert all(abs(n - 4000 / 13) < 70 for n in types.values())
+    # uniform, but for pots: one fills the oven's range, two the fridge's, and a pot with no
+    # room left is drawn again as another type (the sampler's docstring)
+    assert all(abs(n - 4000 / 13) < 70 for t, n in types.items() if t != "pot")
+    assert 0.6 * 4000 / 13 < types["pot"] < 4000 / 13
     # location type uniform over the object's types: plates are in each of 3 types about 1/3 of the time
     plates = Counter(T.location(o.location).type for o in objects if o.type == "plate")
     assert all(abs(n / sum(plates.values()) - 1 / 3) < 0.08 for n in plates.values())

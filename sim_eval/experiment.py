@@ -1,0 +1,82 @@
+"""Several seeds of the protocol, one folder each, run side by side (thesis section 7.1.1).
+
+One seed is 50 test objects, too few to compare a share with the thesis's
+(a 95 % interval of ±13 points around 62 %), so ``robot-memory sim run``
+repeats the whole protocol -- kitchens, training, tests -- with the seeds
+``seed``, ``seed + 1``, ... in ``OUT/seed-<n>/`` (each a complete run that
+:func:`sim_eval.protocol.run` can resume) and :mod:`sim_eval.report`
+summarises them.  Seeds run in worker processes, one per core by default;
+each seed's results do not depend on how many run at once.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from multiprocessing import get_context
+from pathlib import Path
+
+from tqdm import tqdm
+
+from sim_eval.protocol import PHASES, Config, run
+
+SEED_FOLDER = re.compile(r"seed-(\d+)")
+#: What one finished seed reports back: per phase, (successes, objects).
+Tally = dict[str, tuple[int, int]]
+#: The column counted per phase where it is not ``success``.
+SUCCESS_COLUMN = {"theory": "mln_success"}
+
+
+def seed_folder(out: Path, seed: int) -> Path:
+    return out / f"seed-{seed}"
+
+
+def seed_folders(out: Path) -> list[Path]:
+    """The seed folders of a run, by seed; a run of the single-seed layout (phase
+    CSVs directly in ``out``) is its own one folder."""
+    found = sorted(
+        (int(m.group(1)), p) for p in out.glob("seed-*") if (m := SEED_FOLDER.fullmatch(p.name)) and p.is_dir()
+    )
+    if found:
+        return [p for _, p in found]
+    return [out] if (out / "informed.csv").exists() else []
+
+
+def _run_seed(out: Path, config: Config, progress: bool = False) -> Tally:
+    results = run(out, config, progress=progress)
+    return {
+        phase: (sum(int(r[SUCCESS_COLUMN.get(phase, "success")]) for r in rows), len(rows))
+        for phase, rows in results.items()
+    }
+
+
+def run_seeds(
+    out: Path, config: Config, seeds: int, workers: int | None = None, progress: bool = False
+) -> dict[int, Tally]:
+    """Run (or resume) ``seeds`` seeds from ``config.seed`` on, ``workers`` at a time
+    (default: one per core); returns each seed's successes per phase."""
+    if seeds < 1:
+        raise ValueError(f"seeds must be at least 1, not {seeds}")
+    numbers = [config.seed + i for i in range(seeds)]
+    workers = max(1, min(workers or os.cpu_count() or 1, seeds))
+    out.mkdir(parents=True, exist_ok=True)
+    if workers == 1:
+        return {s: _run_seed(seed_folder(out, s), replace(config, seed=s), progress) for s in numbers}
+    tallies: dict[int, Tally] = {}
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(_run_seed, seed_folder(out, s), replace(config, seed=s)): s for s in numbers}
+        for future in tqdm(as_completed(futures), total=len(futures), desc="seeds", unit="seed", disable=not progress):
+            tallies[futures[future]] = future.result()
+    return dict(sorted(tallies.items()))
+
+
+def format_tallies(tallies: dict[int, Tally], phases: Sequence[str] = PHASES) -> str:
+    """One line per seed: successes per phase."""
+    lines = []
+    for seed, tally in tallies.items():
+        parts = [f"{phase} {tally[phase][0]}/{tally[phase][1]}" for phase in phases if phase in tally]
+        lines.append(f"seed {seed}: " + ", ".join(parts))
+    return "\n".join(lines)
