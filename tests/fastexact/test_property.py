@@ -226,16 +226,17 @@ def definition_formulas(draw, doms, preds, literal) -> tuple[str, list[str]]:
 
 
 UNSAT = (OracleUnsatisfiable, SatisfiabilityException)
-
-
-@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(
-    max_examples=150,
+#: The same examples on every run, however slow or large they are.
+REPRODUCIBLE = dict(
     deadline=None,
     derandomize=True,
     database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
 )
+
+
+@pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
+@settings(max_examples=150, **REPRODUCIBLE)
 @given(case=cases())
 def test_fastexact_equals_exact_enumeration(route, case):
     """FastExact == oracle (1e-9, logs for tiny values, ln Z too) == EnumerationAsk,
@@ -288,13 +289,7 @@ def _equals_oracle(case: Case, what: str, **params):
 
 
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(
-    max_examples=100,
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
-)
+@settings(max_examples=100, **REPRODUCIBLE)
 @given(case=cases(soft_connectives=True))
 def test_fallback_splits_soft_formulas_exactly(route, case):
     """With fallback=True, non-conjunctive soft formulas are split into disjoint
@@ -313,13 +308,7 @@ def test_fallback_splits_soft_formulas_exactly(route, case):
 
 
 @pytest.mark.parametrize('route', ['auto', 'combinations', 'enumeration'])
-@settings(
-    max_examples=200,
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
-)
+@settings(max_examples=200, **REPRODUCIBLE)
 @given(case=cases(definition=True))
 def test_definitions_are_eliminated_exactly(route, case):
     """Hard definitions ``dfn(x) <=> phi`` (eliminated where dfn occurs nowhere

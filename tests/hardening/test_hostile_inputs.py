@@ -37,6 +37,10 @@ BODY = (
 )
 
 
+#: The task and goal the CLI calls here ask about.
+IN_HAND = ("--task", "ACHIEVE", "--goal", "OBJECT-IN-HAND ?OBJ")
+
+
 def owl(entities: str = "", context: str = "GOAL-ACHIEVE") -> str:
     return HEADER.format(entities=entities) + BODY.format(context=context)
 
@@ -418,20 +422,7 @@ def test_learned_keys_come_back_escaped(tmp_path, capsys):
         [write_goals(tmp_path / "ep", [Goal([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator})])], tmp_path / "memory"
     )
     assert (
-        main(
-            [
-                "complete",
-                "--memory",
-                str(tmp_path / "memory"),
-                "--task",
-                "ACHIEVE",
-                "--goal",
-                "OBJECT-IN-HAND ?OBJ",
-                "--parameter",
-                "?OBJ=(:type :mug)",
-                "--json",
-            ]
-        )
+        main(["complete", "--memory", str(tmp_path / "memory"), *IN_HAND, "--parameter", "?OBJ=(:type :mug)", "--json"])
         == 0
     )
     out = json.loads(capsys.readouterr().out)
@@ -449,22 +440,7 @@ def test_query_size_is_bounded(goods, tmp_path, capsys):
     estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": many})
     assert estimate.experience and estimate.success == pytest.approx(1.0, abs=1e-6)
     too_many = "(an object " + " ".join(f"(k{i} v)" for i in range(1001)) + ")"
-    assert (
-        main(
-            [
-                "success",
-                "--memory",
-                str(tmp_path / "memory"),
-                "--task",
-                "ACHIEVE",
-                "--goal",
-                "OBJECT-IN-HAND ?OBJ",
-                "--parameter",
-                f"?OBJ={too_many}",
-            ]
-        )
-        == 2
-    )
+    assert main(["success", "--memory", str(tmp_path / "memory"), *IN_HAND, "--parameter", f"?OBJ={too_many}"]) == 2
     assert "more than the limit of 1000" in capsys.readouterr().err
     deep = "(an object " + "(at (a location " * 40 + '(name "x")' + "))" * 40 + ")"
     with pytest.raises(DesignatorSyntaxError, match="nested deeper than 32"):

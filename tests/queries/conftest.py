@@ -20,3 +20,19 @@ def learn_memory(tmp_path):
         return RobotMemory(tmp_path / name, **options)
 
     return build
+
+
+@pytest.fixture
+def ask_cli(capsys):
+    """ask_cli(command, *arguments) -> the JSON that ``robot-memory COMMAND --json
+    ARGUMENTS...`` printed (its exit status 0 is asserted)."""
+    import json
+
+    from robot_memory_cli.main import main
+
+    def ask(command: str, *arguments: str):
+        capsys.readouterr()
+        assert main([command, "--json", *arguments]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    return ask

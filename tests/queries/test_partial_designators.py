@@ -146,58 +146,19 @@ def test_parameterless_tasks_are_asked_with_their_placeholder(learn_memory):
     assert memory.success_probability("ACHIEVE", "NOTHING-LEARNED").experience is False
 
 
-def test_python_answers_and_cli_json_agree(posed, capsys):
+def test_python_answers_and_cli_json_agree(posed, ask_cli):
     import json
 
-    from robot_memory_cli.main import main
-
     mem = str(posed.memory.directory)
+    asked = ("--memory", mem, "--task", TASK, "--goal", GOAL)
     mug = "(an object (type mug))"
     estimate = posed.success_probability(TASK, GOAL, {"?OBJ": parse_designator(mug)})
-    assert (
-        main(["success", "--memory", mem, "--task", TASK, "--goal", GOAL, "--json", "--parameter", f"?OBJ={mug}"]) == 0
-    )
-    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(estimate.to_json()))
+    assert ask_cli("success", *asked, "--parameter", f"?OBJ={mug}") == json.loads(json.dumps(estimate.to_json()))
     ranking = posed.expected_objects(parse_designator('(a location (on "Cupboard"))'), TASK, GOAL)
-    assert (
-        main(
-            [
-                "expect",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--location",
-                '(a location (on "Cupboard"))',
-            ]
-        )
-        == 0
-    )
-    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(ranking.to_json()))
+    expected = ask_cli("expect", *asked, "--location", '(a location (on "Cupboard"))')
+    assert expected == json.loads(json.dumps(ranking.to_json()))
     candidates = list(posed.complete(parse_designator(mug), TASK, GOAL))[:2]
-    assert (
-        main(
-            [
-                "complete",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--max",
-                "2",
-                "--parameter",
-                f"?OBJ={mug}",
-            ]
-        )
-        == 0
-    )
-    out = json.loads(capsys.readouterr().out)
+    out = ask_cli("complete", *asked, "--max", "2", "--parameter", f"?OBJ={mug}")
     assert out == json.loads(json.dumps({"experience": True, "candidates": [c.to_json() for c in candidates]}))
     assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',

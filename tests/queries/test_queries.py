@@ -212,72 +212,18 @@ def test_other_methods_agree(walkthrough):
         assert p == pytest.approx(b.probability(value), abs=1e-9)
 
 
-def test_cli_json(walkthrough, capsys):
-    import json
-
+def test_cli_json(walkthrough, ask_cli, capsys):
     from robot_memory_cli.main import main
 
     mem = str(walkthrough.memory.directory)
-    assert (
-        main(
-            [
-                "success",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--parameter",
-                '?OBJ=(:type :mug) (:at ((:on "Cupboard")))',
-            ]
-        )
-        == 0
-    )
-    out = json.loads(capsys.readouterr().out)
+    asked = ("--memory", mem, "--task", TASK, "--goal", GOAL)
+    out = ask_cli("success", *asked, "--parameter", '?OBJ=(:type :mug) (:at ((:on "Cupboard")))')
     assert out["success"] == pytest.approx(1.0, abs=TOL) and out["experience"] is True
     assert all(f["probability"] < TOL for f in out["failures"])
-    assert (
-        main(
-            [
-                "expect",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--location",
-                '(:on "Cupboard") (:name "pancake_table")',
-            ]
-        )
-        == 0
-    )
-    ranking = json.loads(capsys.readouterr().out)["ranking"]
+    ranking = ask_cli("expect", *asked, "--location", '(:on "Cupboard") (:name "pancake_table")')["ranking"]
     assert {r["value"] for r in ranking} == {"MUG", "PLATE"}
     assert sum(r["probability"] for r in ranking) == pytest.approx(1.0, abs=TOL)
-    assert (
-        main(
-            [
-                "complete",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--max",
-                "2",
-                "--parameter",
-                "?OBJ=(:type :mug)",
-            ]
-        )
-        == 0
-    )
-    out = json.loads(capsys.readouterr().out)
+    out = ask_cli("complete", *asked, "--max", "2", "--parameter", "?OBJ=(:type :mug)")
     assert out["experience"] is True
     assert [c["designator"] for c in out["candidates"]] == [
         '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
@@ -293,25 +239,7 @@ def test_cli_json(walkthrough, capsys):
     assert [s["value_probability"] for s in first["steps"]] == pytest.approx([3 / 4, 3 / 5], abs=TOL)
     assert first["probability"] == pytest.approx(2 / 3 * 3 / 4 * 3 / 5, abs=TOL)
     assert second["probability"] == pytest.approx(2 / 3 * 3 / 4 * 2 / 5, abs=TOL)
-    assert (
-        main(
-            [
-                "complete",
-                "--memory",
-                mem,
-                "--task",
-                TASK,
-                "--goal",
-                GOAL,
-                "--json",
-                "--max",
-                "0",
-                "--parameter",
-                "?OBJ=(:type :mug)",
-            ]
-        )
-        == 0
-    )
-    assert json.loads(capsys.readouterr().out) == {"experience": True, "candidates": []}
+    out = ask_cli("complete", *asked, "--max", "0", "--parameter", "?OBJ=(:type :mug)")
+    assert out == {"experience": True, "candidates": []}
     assert main(["complete", "--memory", mem, "--parameter", "?OBJ=(:type :mug"]) == 2
     assert "unclosed" in capsys.readouterr().err
