@@ -49,21 +49,55 @@ WeightedTerm = tuple
 
 
 def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> nx.Graph:
-    """Nodes are formula indices; an edge means "satisfiable together"."""
-    graph = nx.Graph()
-    graph.add_nodes_from(range(len(formulas)))
-    by_variable: dict[int, list[int]] = {}
+    """Nodes are formula indices; an edge means "satisfiable together".
+
+    Two terms are satisfiable together unless they put contradicting
+    constraints on a variable they share; each term alone admits worlds.  On
+    a variable that only positive constraints ``(True, code)`` touch, two
+    terms contradict each other when their codes differ, which sparse
+    products of the terms' indicator matrices count for all pairs at once
+    (shared variables minus shared constraints); on any other variable the
+    groups of terms that constrain it alike are merged pairwise.
+    """
+    from scipy import sparse
+
+    n = len(formulas)
+    mixed = {v for _, term in formulas for v, c in term.items() if not c[0]}
+    columns: dict = {}  # (variable, code) or variable -> column of the indicator matrices
+    # (rows, columns) of the nonzero entries: a term's (variable, code) constraints, its variables
+    same: tuple[list[int], list[int]] = ([], [])
+    shared: tuple[list[int], list[int]] = ([], [])
+    groups: dict[int, dict] = {}  # mixed variable -> constraint -> formulas
+    dead = []
     for i, (_, term) in enumerate(formulas):
-        for v in term:
-            by_variable.setdefault(v, []).append(i)
-    sharing: dict[int, set] = {i: set() for i in range(len(formulas))}
-    for members in by_variable.values():
-        for i in members:
-            sharing[i].update(members)
-    for i in range(len(formulas)):
-        for j in range(i + 1, len(formulas)):
-            if j not in sharing[i] or space.compatible(formulas[i][1], formulas[j][1]):
-                graph.add_edge(i, j)
+        for v, c in term.items():
+            if space.count(v, c) == 0:
+                dead.append(i)  # admits no world (WorldSpace.term makes no such term)
+            if v in mixed:
+                groups.setdefault(v, {}).setdefault(c, []).append(i)
+                continue
+            for entries, key in ((same, (v, c[1])), (shared, v)):
+                entries[0].append(i)
+                entries[1].append(columns.setdefault(key, len(columns)))
+    conflicts = np.zeros((n, n), dtype=bool)
+    if columns:
+        counts = []
+        for rows, cols in (same, shared):
+            matrix = sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, len(columns)))
+            counts.append(matrix @ matrix.T)
+        conflicts |= (counts[1] - counts[0]).toarray() > 0
+    for v, by_constraint in groups.items():
+        constraints = list(by_constraint)
+        for a, first in enumerate(constraints):
+            for second in constraints[a + 1 :]:
+                merged = space.merge(first, second)
+                if merged is None or space.count(v, merged) == 0:
+                    rows, cols = np.ix_(by_constraint[first], by_constraint[second])
+                    conflicts[rows, cols] = conflicts[cols.T, rows.T] = True
+    conflicts[dead, :] = conflicts[:, dead] = True
+    graph = nx.Graph()
+    graph.add_nodes_from(range(n))
+    graph.add_edges_from(zip(*(index.tolist() for index in np.nonzero(np.triu(~conflicts, k=1)))))
     return graph
 
 

@@ -140,3 +140,34 @@ def test_compatible_is_conjoin_not_none(data):
 
     a, b = term(), term()
     assert space.compatible(a, b) == (space.conjoin(a, b) is not None)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
+@given(st.data())
+def test_compatibility_graph_joins_exactly_the_pairs_that_conjoin(data):
+    """The graph's conflicts, counted per variable with sparse products and
+    pairwise merges, are exactly the pairs WorldSpace.conjoin refuses."""
+    from itertools import combinations
+
+    from pracmln_fastexact.worldspace import BINARY, MUTEX, WorldSpace
+
+    kinds = data.draw(st.lists(st.sampled_from([BINARY, MUTEX]), min_size=1, max_size=5))
+    allowed = [frozenset(data.draw(st.sets(st.integers(0, 1 if k == BINARY else 3), min_size=1))) for k in kinds]
+    space = WorldSpace(kinds, [2 if k == BINARY else 4 for k in kinds], allowed, [], [])
+
+    def constraint(v):
+        if kinds[v] == BINARY or data.draw(st.booleans()):
+            return (True, data.draw(st.integers(0, 1 if kinds[v] == BINARY else 3)))
+        return (False, frozenset(data.draw(st.sets(st.integers(0, 3), min_size=1, max_size=3))))
+
+    drawn = [
+        {v: constraint(v) for v in data.draw(st.sets(st.integers(0, len(kinds) - 1), min_size=1))}
+        for _ in range(data.draw(st.integers(0, 12)))
+    ]
+    # the grounder's terms each admit worlds (WorldSpace.term); one that admits none joins nothing
+    terms = [t for t in drawn if all(space.count(v, c) > 0 for v, c in t.items())]
+    dead = [t for t in drawn if t not in terms]
+    graph = combination.compatibility_graph(space, [(1.0, t) for t in terms + dead])
+    assert set(graph.nodes) == set(range(len(terms) + len(dead)))
+    expected = {(i, j) for i, j in combinations(range(len(terms)), 2) if space.conjoin(terms[i], terms[j]) is not None}
+    assert {tuple(sorted(edge)) for edge in graph.edges} == expected
