@@ -68,11 +68,11 @@ def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> 
     same: tuple[list[int], list[int]] = ([], [])
     shared: tuple[list[int], list[int]] = ([], [])
     groups: dict[int, dict] = {}  # mixed variable -> constraint -> formulas
-    dead = []
+    dead: set[int] = set()
     for i, (_, term) in enumerate(formulas):
         for v, c in term.items():
             if space.count(v, c) == 0:
-                dead.append(i)  # admits no world (WorldSpace.term makes no such term)
+                dead.add(i)  # admits no world (WorldSpace.term makes no such term)
             if v in mixed:
                 groups.setdefault(v, {}).setdefault(c, []).append(i)
                 continue
@@ -94,7 +94,7 @@ def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> 
                 if merged is None or space.count(v, merged) == 0:
                     rows, cols = np.ix_(by_constraint[first], by_constraint[second])
                     conflicts[rows, cols] = conflicts[cols.T, rows.T] = True
-    conflicts[dead, :] = conflicts[:, dead] = True
+    conflicts[list(dead), :] = conflicts[:, list(dead)] = True
     graph = nx.Graph()
     graph.add_nodes_from(range(n))
     graph.add_edges_from(zip(*(index.tolist() for index in np.nonzero(np.triu(~conflicts, k=1)))))

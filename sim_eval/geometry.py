@@ -29,6 +29,8 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from sim_eval.tables import TARGET_LOCATION_NAME
+
 Range = tuple[float, float]
 Point = tuple[float, float, float]
 
@@ -124,7 +126,7 @@ SITES: dict[str, Site] = {
     "drawer_fridge_upper": EAST,
     "kitchen_island_counter_top": WEST,
     "kitchen_sink_block_counter_top": EAST,
-    "pancake_table": SOUTH,
+    TARGET_LOCATION_NAME: SOUTH,
 }
 
 #: Where objects are put down on the pancake table, in the order they are tried.

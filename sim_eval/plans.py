@@ -283,27 +283,25 @@ class Plans:
         return Designator("object", props)
 
     # -- navigation -------------------------------------------------------
-    def go_to(
-        self, where: Designator, site_name: str, target: Sequence[float], standoff: float, pose: BasePose | None = None
-    ) -> None:
-        """``achieve (loc robot ?loc)``: drive to ``pose`` or to the cheapest
-        collision-free pose in front of ``target``."""
+    def go_to(self, where: Designator, site_name: str, target: Sequence[float], standoff: float) -> None:
+        """``achieve (loc robot ?loc)``: drive to the cheapest collision-free pose in front of ``target``."""
+        self.drive_to(where, self.robot.standing_pose(SITES[site_name], target, standoff))
+
+    def drive_to(self, where: Designator, pose: BasePose | None) -> None:
+        """``achieve (loc robot ?loc)`` to ``pose``; None: no collision-free pose was found."""
         with self.task("GOAL-ACHIEVE", [["LOC", "ROBOT", "?LOC"]], {"?LOC": where}):
             with self.task("REPLACEABLE-FUNCTION-NAVIGATE", goalLocation=where):
                 start = self.robot.pose
-                if pose is None:
-                    pose = self.robot.standing_pose(SITES[site_name], target, standoff)
-                goal = pose
                 action = Designator("action", (("TYPE", "NAVIGATION"), ("GOAL", where)))
 
                 def drive() -> str | None:
-                    if goal is None:
+                    if pose is None:
                         self.robot.move_base(start)
                         return LOCATION_NOT_REACHED
-                    self.robot.move_base(goal)
+                    self.robot.move_base(pose)
                     return None
 
-                distance = 0.0 if goal is None else math.hypot(goal.x - start.x, goal.y - start.y)
+                distance = 0.0 if pose is None else math.hypot(pose.x - start.x, pose.y - start.y)
                 self.perform(action, drive, NAVIGATION_OVERHEAD + distance / BASE_SPEED)
 
     # -- manipulation -----------------------------------------------------
@@ -328,7 +326,7 @@ class Plans:
                 self.perform(action, execute, ARM_MOTION_TIME)
 
             def from_pose(pose: BasePose | None) -> None:
-                self.go_to(where, sim.location, sim.position, STANDOFF, pose)
+                self.drive_to(where, pose)
                 self.with_failure_handling(GRASPS.get(sim.sampled.type, DEFAULT_GRASPS), grasp)
 
             self.with_failure_handling(poses or [None], from_pose)

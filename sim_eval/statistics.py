@@ -27,6 +27,8 @@ from statistics import mean
 import numpy as np
 from scipy import stats
 
+from sim_eval import baselines
+
 Row = Mapping[str, str]
 THRESHOLD = 0.5
 
@@ -202,8 +204,6 @@ def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
 def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
     """Accuracy at 0.5 and Brier score of the memory's estimates and of the baselines
     trained on the same training kitchens (:mod:`sim_eval.baselines`), on the test objects."""
-    from sim_eval import baselines
-
     pairs = outcomes(informed, theory)
     actual = [a for _, a in pairs]
     train = examples(training)
@@ -214,28 +214,18 @@ def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequenc
         "frequency per (type, location)": baselines.frequency(train)(cells),
         "decision tree": baselines.decision_tree(train)(cells),
     }
+    thesis = {(GUESSED, "memory"): THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]}
     lines = []
     for measure, score, scale in ((GUESSED, baselines.accuracy, 100.0), (BRIER, baselines.brier, 1.0)):
         for name in PREDICTORS:
             value = scale * score(probabilities[name], actual) if actual else None
-            thesis = THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]
-            lines.append(
-                Statistic(
-                    PREDICTION,
-                    f"{measure}: {name}",
-                    value,
-                    thesis if (measure, name) == (GUESSED, "memory") else None,
-                    len(actual),
-                )
-            )
+            lines.append(Statistic(PREDICTION, f"{measure}: {name}", value, thesis.get((measure, name)), len(actual)))
     return lines
 
 
 def ceilings(objects: Sequence[tuple[str, str, bool]], seeds: int) -> list[Summary]:
     """The designator-only ceilings (:mod:`sim_eval.baselines`) on the test objects of all
     seeds pooled, each with its 95 % (Wilson) interval."""
-    from sim_eval import baselines
-
     lines = []
     for metric, share in (
         ("Designator-only ceiling, leave-one-out (%)", baselines.ceiling_leave_one_out),

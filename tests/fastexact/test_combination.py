@@ -120,24 +120,33 @@ def test_pairwise_compatible_but_jointly_inconsistent():
     assert exact == {(): 0, (0,): 0, (1,): 0, (2,): 0, (0, 1): 1, (0, 2): 1, (1, 2): 1}
 
 
-@settings(max_examples=200, deadline=None, derandomize=True, database=None)
-@given(st.data())
-def test_compatible_is_conjoin_not_none(data):
-    """WorldSpace.compatible (the compatibility graph's test) agrees with conjoin."""
+def _space_and_terms(data, max_variables: int, empty_sets: bool):
+    """A world space of binary and four-valued functional variables with drawn
+    allowed values, and a function drawing terms over it (empty terms and
+    empty negative constraints only if ``empty_sets``)."""
     from pracmln_fastexact.worldspace import BINARY, MUTEX, WorldSpace
 
-    kinds = data.draw(st.lists(st.sampled_from([BINARY, MUTEX]), min_size=1, max_size=4))
+    kinds = data.draw(st.lists(st.sampled_from([BINARY, MUTEX]), min_size=1, max_size=max_variables))
     allowed = [frozenset(data.draw(st.sets(st.integers(0, 1 if k == BINARY else 3), min_size=1))) for k in kinds]
     space = WorldSpace(kinds, [2 if k == BINARY else 4 for k in kinds], allowed, [], [])
+    least = 0 if empty_sets else 1
 
     def constraint(v):
         if kinds[v] == BINARY or data.draw(st.booleans()):
             return (True, data.draw(st.integers(0, 1 if kinds[v] == BINARY else 3)))
-        return (False, frozenset(data.draw(st.sets(st.integers(0, 3), max_size=3))))
+        return (False, frozenset(data.draw(st.sets(st.integers(0, 3), min_size=least, max_size=3))))
 
     def term():
-        return {v: constraint(v) for v in data.draw(st.sets(st.integers(0, len(kinds) - 1)))}
+        return {v: constraint(v) for v in data.draw(st.sets(st.integers(0, len(kinds) - 1), min_size=least))}
 
+    return space, term
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.data())
+def test_compatible_is_conjoin_not_none(data):
+    """WorldSpace.compatible (the compatibility graph's test) agrees with conjoin."""
+    space, term = _space_and_terms(data, max_variables=4, empty_sets=True)
     a, b = term(), term()
     assert space.compatible(a, b) == (space.conjoin(a, b) is not None)
 
@@ -149,21 +158,8 @@ def test_compatibility_graph_joins_exactly_the_pairs_that_conjoin(data):
     pairwise merges, are exactly the pairs WorldSpace.conjoin refuses."""
     from itertools import combinations
 
-    from pracmln_fastexact.worldspace import BINARY, MUTEX, WorldSpace
-
-    kinds = data.draw(st.lists(st.sampled_from([BINARY, MUTEX]), min_size=1, max_size=5))
-    allowed = [frozenset(data.draw(st.sets(st.integers(0, 1 if k == BINARY else 3), min_size=1))) for k in kinds]
-    space = WorldSpace(kinds, [2 if k == BINARY else 4 for k in kinds], allowed, [], [])
-
-    def constraint(v):
-        if kinds[v] == BINARY or data.draw(st.booleans()):
-            return (True, data.draw(st.integers(0, 1 if kinds[v] == BINARY else 3)))
-        return (False, frozenset(data.draw(st.sets(st.integers(0, 3), min_size=1, max_size=3))))
-
-    drawn = [
-        {v: constraint(v) for v in data.draw(st.sets(st.integers(0, len(kinds) - 1), min_size=1))}
-        for _ in range(data.draw(st.integers(0, 12)))
-    ]
+    space, term = _space_and_terms(data, max_variables=5, empty_sets=False)
+    drawn = [term() for _ in range(data.draw(st.integers(0, 12)))]
     # the grounder's terms each admit worlds (WorldSpace.term); one that admits none joins nothing
     terms = [t for t in drawn if all(space.count(v, c) > 0 for v, c in t.items())]
     dead = [t for t in drawn if t not in terms]
