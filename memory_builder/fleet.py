@@ -4,7 +4,7 @@ A fleet's episodes are read, normalised and counted where they are, by the
 cluster's workers: the episodes are cut into ``partitions`` contiguous
 chunks, one task each.  A chunk's results stay on its worker; the client
 gathers only what decides which episodes are learned -- each episode's record
-(content hash, source, sizes), warnings and notices, or why it could not be
+(content hash, robot run, source, sizes), warnings and notices, or why it could not be
 read -- and then asks for the counts of the chosen ones.  Those are summed on
 the workers, pairwise in a tree (:class:`~memory_builder.training.EpisodeCounts`
 addition is associative and commutative), and only the total travels to the

@@ -47,6 +47,7 @@ from .format_check import check_cram_log
 from .memory import CALIBRATED, MEMORY_FILE, EpisodeRecord, Memory
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
 from .owl_reader import read_owl
+from .run_identity import run_identity
 from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
 from .training import EpisodeCounts, count_formulas
 from .weights import check_constant
@@ -232,6 +233,14 @@ def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
     return digest.hexdigest()
 
 
+def _same_run_notice(record: EpisodeRecord, learned_from: str) -> str:
+    return (
+        f"{record.source}: the same robot run as {learned_from} (the same task names and times; "
+        "other bytes, edits or designator documents), learned already: not learned again. "
+        "To learn the run with other documents, learn its episodes into a new memory"
+    )
+
+
 def _unresolved_notices(owl: Path, source: EpisodeSource, unresolved: list[Unresolved], links: int) -> list[str]:
     """One notice for the episode, plus one per designator with conflicting documents."""
     if source.designators is None:
@@ -323,6 +332,7 @@ def _read_episode(
         databases=sum(counts.task.values()),
         warnings=len(log.warnings) + len(notices),
         unresolved=len(unresolved),
+        run=run_identity(log.tasks.values()),
     )
     return EpisodeResult(record, counts, log.warnings, notices)
 
@@ -476,18 +486,22 @@ def learn_sources(
             memory.user_constant, changed = constant, True
         if weights is not None and memory.set_weights(weights, prior_variance):
             changed = True
-        chosen, seen = [], set(memory.episodes)
+        chosen, seen, runs = [], set(memory.episodes), memory.learned_runs()
         for index, result in enumerate(results):
             summary.warnings += result.warnings
-            if result.record.hash in seen:
-                summary.already_known.append(result.record.source)
+            record = result.record
+            if record.hash in seen or record.run in runs:
+                summary.already_known.append(record.source)
+                if record.hash not in seen:
+                    summary.notices.append(_same_run_notice(record, runs[record.run]))
                 continue
-            seen.add(result.record.hash)
+            seen.add(record.hash)
+            runs[record.run] = record.source
             chosen.append(index)
-            summary.learned.append(result.record.source)
-            summary.tasks += result.record.tasks
-            summary.databases += result.record.databases
-            summary.unresolved_designators += result.record.unresolved
+            summary.learned.append(record.source)
+            summary.tasks += record.tasks
+            summary.databases += record.databases
+            summary.unresolved_designators += record.unresolved
             summary.notices += result.notices
             if result.notices:
                 warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=2)

@@ -4,7 +4,7 @@ A memory is a directory::
 
     memory.json            source of truth: format version, constant c (and
                            whether the user set it), learned episodes (content
-                           hash, source, sizes), counts per formula key of the
+                           hash, robot run, source, sizes), counts per formula key of the
                            task MLN and of the task-less MLN, every task as an
                            example (goal, outcome, features), the weight mode
                            and, when calibrated, its fitted parameters, stats
@@ -77,6 +77,8 @@ class EpisodeRecord:
     warnings: int
     #: designator links learned without their document (issue 12); 0 in memories before it
     unresolved: int = 0
+    #: the robot run the log records (:mod:`run_identity`); "" in memories before it
+    run: str = ""
 
 
 def _task_key(row: list) -> TaskFormula:
@@ -241,11 +243,17 @@ class Memory:
         self.add_episodes([record], counts)
         return True
 
+    def learned_runs(self) -> dict[str, str]:
+        """The robot runs learned (:mod:`run_identity`) and the source each was learned from."""
+        return {r.run: r.source for r in self.episodes.values() if r.run}
+
     def add_episodes(self, records: list[EpisodeRecord], counts: EpisodeCounts) -> None:
-        """Add new episodes and their summed counts (none of them learned already)."""
-        known = [r.source for r in records if r.hash in self.episodes]
-        if known or len({r.hash for r in records}) != len(records):
-            raise ValueError(f"episodes learned already or given twice: {known or 'a repeated hash'}")
+        """Add new episodes and their summed counts (none of them, nor their runs, learned already)."""
+        runs = self.learned_runs()
+        known = [r.source for r in records if r.hash in self.episodes or r.run in runs]
+        new_runs = [r.run for r in records if r.run]
+        if known or len({r.hash for r in records}) != len(records) or len(set(new_runs)) != len(new_runs):
+            raise ValueError(f"episodes learned already or given twice: {known or 'a repeated hash or run'}")
         self.episodes.update((r.hash, r) for r in records)
         self.task_counts.update(counts.task)
         self.taskless_counts.update(counts.taskless)
@@ -463,19 +471,21 @@ class Memory:
 
 def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Path) -> Memory:
     """A memory with the episodes and summed counts of two memories (thesis 6.2:
-    adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``).  Episodes in
-    both are refused; a user-set constant is kept (the larger of two), and the
-    first memory's weight mode (calibrated weights are refitted on all tasks)."""
+    adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``).  Episodes or
+    robot runs (:mod:`run_identity`) in both are refused; a user-set constant
+    is kept (the larger of two), and the first memory's weight mode (calibrated
+    weights are refitted on all tasks)."""
     a, b = Memory.open(memory_a_dir), Memory.open(memory_b_dir)
     with Memory.lock(out_dir):
         out = Memory(out_dir)
         if out.memory_path.exists() or (Path(out_dir) / storage.GENERATIONS).exists():
             raise FileExistsError(f"{out_dir}: already holds a memory; merge into a new directory")
-        shared = a.episodes.keys() & b.episodes.keys()
+        runs_b = b.learned_runs()
+        shared = sorted(r.source for h, r in a.episodes.items() if h in b.episodes or r.run in runs_b)
         if shared:
             raise ValueError(
-                f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes; "
-                f"adding their counts would count them twice"
+                f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes or robot runs "
+                f"(first: {shared[0]}); adding their counts would count them twice"
             )
         if a.dropped_contexts != b.dropped_contexts:
             raise ValueError(f"{memory_a_dir} and {memory_b_dir} were learned with different task filters")

@@ -76,6 +76,7 @@ SCHEMA: dict[str, Any] = {
                     "databases": _SIZE,
                     "warnings": _SIZE,
                     "unresolved": _SIZE,
+                    "run": {"type": "string", "pattern": "^([0-9a-f]{64})?$"},
                 },
                 "additionalProperties": False,
             },

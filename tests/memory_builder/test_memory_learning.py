@@ -86,6 +86,27 @@ def test_relearning_an_episode_is_detected(tmp_path):
     assert snapshot(tmp_path / "mem") == before
 
 
+def test_a_run_is_learned_once_whatever_its_documents(tmp_path):
+    """A run learned from its OWL file alone is the same run when its dump
+    turns up: learning it again would count its tasks twice (run_identity)."""
+    with_documents = write_raw_episode(tmp_path / "ep")
+    alone = tmp_path / "owl-alone"
+    alone.mkdir()
+    (alone / "log.owl").write_bytes((with_documents / "log.owl").read_bytes())
+    learn([alone], tmp_path / "mem")
+    before = snapshot(tmp_path / "mem")
+    summary = learn([with_documents], tmp_path / "mem")
+    assert summary.already_known == [str(with_documents / "log.owl")] and not summary.learned
+    (notice,) = summary.notices
+    assert notice.startswith(f"{with_documents / 'log.owl'}: the same robot run as {alone / 'log.owl'} ")
+    assert "learn its episodes into a new memory" in notice
+    assert snapshot(tmp_path / "mem") == before
+    learn([with_documents], tmp_path / "other")
+    with pytest.raises(ValueError, match="share 1 episodes or robot runs"):
+        merge(tmp_path / "mem", tmp_path / "other", tmp_path / "merged")
+    assert not (tmp_path / "merged" / "memory.json").exists()
+
+
 POOL_SIZE = 6
 
 

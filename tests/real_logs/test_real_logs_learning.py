@@ -95,12 +95,41 @@ def test_every_semrec_run_learns_as_one_episode(reallogs, tmp_path, run):
     assert sum(n for f, n in memory.task_counts.items() if f.failure != NO_FAILURE) >= failed
 
 
-def test_all_semrec_runs_learn_together(reallogs, tmp_path):
-    owls = [owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS]
-    summary = learn([reallogs / "semrec"], tmp_path / "mem")
-    assert sorted(summary.learned) == sorted(map(str, owls)) and not summary.failed
-    assert len(summary.notices) == len(owls)  # one notice per episode about its unresolved links
-    assert Memory.open(tmp_path / "mem").stats()["episodes"] == len(owls)
+def _run_of(path):
+    """The file's task individuals with their start and end time points, as
+    the test reads them itself with rdflib."""
+    graph = Graph().parse(str(path), format="xml")
+    tasks = {local_name(str(s)) for s, p, _ in graph if local_name(str(p)) == "taskContext"}
+    times = {
+        (local_name(str(s)), local_name(str(p))): local_name(str(o))
+        for s, p, o in graph
+        if local_name(str(p)) in ("startTime", "endTime")
+    }
+    return frozenset((t, times.get((t, "startTime")), times.get((t, "endTime"))) for t in tasks)
+
+
+def test_all_semrec_runs_learn_together_each_robot_run_once(reallogs, tmp_path):
+    """The five runs in the folder twice (``-raw``: as first committed, and
+    edited by hand) are learned once: their files differ, their tasks and
+    times do not."""
+    runs = {}
+    for owl in sorted(owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS):
+        runs.setdefault(_run_of(owl), []).append(owl)
+    twice = [files for files in runs.values() if len(files) > 1]
+    assert sorted(sorted(f.parent.name for f in files) for files in twice) == sorted(
+        [run.removesuffix("-raw"), run] for run in SEMREC_RUNS if run.endswith("-raw")
+    )
+    assert all(files[0].read_bytes() != files[1].read_bytes() for files in twice)
+    summary = learn([reallogs / "semrec"], tmp_path / "mem")  # in path order, the first of a run is learned
+    assert summary.learned == [str(files[0]) for files in sorted(runs.values())] and not summary.failed
+    assert sorted(summary.already_known) == sorted(str(files[1]) for files in twice)
+    same = sorted(n for n in summary.notices if "the same robot run as" in n)
+    assert all(any(n.startswith(f"{f[1]}: the same robot run as {f[0]} ") for f in twice) for n in same)
+    assert len(same) == len(twice) and len(summary.notices) == len(runs) + len(twice)  # + one per unresolved links
+    assert Memory.open(tmp_path / "mem").stats()["episodes"] == len(runs)
+    # the memory is the one of the first file of each run alone
+    learn([files[0] for files in runs.values()], tmp_path / "first")
+    assert _snapshot(tmp_path / "first") == _snapshot(tmp_path / "mem")
 
 
 @pytest.mark.parametrize("name", sorted(OTHER_FORMATS))

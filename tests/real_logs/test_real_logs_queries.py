@@ -27,8 +27,9 @@ pytestmark = pytest.mark.slow  # learns all real runs
 def real_memory(reallogs, tmp_path_factory):
     directory = tmp_path_factory.mktemp("real") / "memory"
     summary = learn([owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS], directory)
-    assert len(summary.learned) == len(SEMREC_RUNS)
-    return RobotMemory(directory)
+    # a run that is in the folder twice (-raw) is learned once
+    assert len(summary.learned) == len({run.removesuffix("-raw") for run in SEMREC_RUNS})
+    return RobotMemory(directory), summary.learned
 
 
 def goal_outcomes(path):
@@ -79,8 +80,9 @@ def goal_outcomes(path):
             yield pattern, found, failure.get(task, NO_FAILURE)
 
 
-def test_success_of_a_real_task_follows_the_owl_counts(reallogs, real_memory):
-    outcomes = [o for run in SEMREC_RUNS for o in goal_outcomes(owl_of(reallogs / "semrec" / run))]
+def test_success_of_a_real_task_follows_the_owl_counts(real_memory):
+    memory, learned = real_memory
+    outcomes = [o for owl in learned for o in goal_outcomes(owl)]
     by_type = {}
     for pattern, found, failure in outcomes:
         for key, value in found:
@@ -88,7 +90,7 @@ def test_success_of_a_real_task_follows_the_owl_counts(reallogs, real_memory):
                 by_type.setdefault((pattern, value), []).append((found, failure))
     mixed = {k: v for k, v in by_type.items() if len({f == NO_FAILURE for _, f in v}) == 2}
     assert mixed, "the real runs hold a goal whose object type both succeeded and failed"
-    counts, c = real_memory.memory.task_counts, real_memory.memory.constant
+    counts, c = memory.memory.task_counts, memory.memory.constant
     keys = {k for f in counts for k, _ in f.properties}
     values = {v for f in counts for _, v in f.properties}
     for (pattern, object_type), instances in sorted(mixed.items()):
@@ -109,7 +111,7 @@ def test_success_of_a_real_task_follows_the_owl_counts(reallogs, real_memory):
             for failure in failures
         }
         expected = totals[NO_FAILURE] / sum(totals.values())
-        estimate = real_memory.success_probability(
+        estimate = memory.success_probability(
             "ACHIEVE", pattern, {ANNOTATION_KEY: Designator("object", (("OBJECT-TYPE", object_type),))}
         )
         assert estimate.experience and 0 < estimate.success < 1
