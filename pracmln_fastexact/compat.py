@@ -5,7 +5,7 @@ from the outside, at import time, without touching site-packages.  It is
 applied by importing :mod:`pracmln_fastexact` (whose first act is ``from .
 import compat``), which this project's packages do wherever they need pracmln.
 
-The items follow the table C1..C11 of ``docs/pracmln-on-python311.md`` §3:
+The items follow the table C1..C12 of ``docs/pracmln-on-python311.md`` §3:
 
 =====  ===============================================================
 C1     ``tkinter.filedialog.StringVar`` (removed in 3.9) -- set before
@@ -21,6 +21,7 @@ C8     SAMaxWalkSAT grounding only negative-weight formulas.
 C9     GibbsSampler resampling evidence atoms.
 C10    mpmath is a hard dependency (checked with a clear message).
 C11    ``colorize`` printing ``{''}`` with colored >= 2.
+C12    ``import pracmln`` failing where ``sys.stdout`` has no ``buffer``.
 =====  ===============================================================
 
 Also: WCSPInference fails with a clear message when toulbar2 is absent, and
@@ -45,10 +46,12 @@ Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
 from __future__ import annotations
 
 import collections.abc
+import contextlib
 import functools
 import importlib.abc
 import importlib.machinery
 import importlib.util
+import io
 import os
 import sys
 import types
@@ -456,6 +459,26 @@ def _install_speedups() -> None:
     APPLIED.append("speedups")
 
 
+@contextlib.contextmanager
+def _stdout_with_buffer():
+    """C12: ``pracmln.wcsp`` binds ``sys.stdout.buffer`` as a default argument
+    when it is imported, so importing pracmln fails where ``sys.stdout`` is a
+    text stream without one (``io.StringIO``, an IDE's or a notebook's
+    console) or None (no console).  Such a stream is swapped for the
+    interpreter's own stdout, or a discarding one, while pracmln imports."""
+    stream = sys.stdout
+    if getattr(stream, "buffer", None) is not None:
+        yield
+        return
+    original = sys.__stdout__
+    sys.stdout = original if getattr(original, "buffer", None) is not None else io.TextIOWrapper(io.BytesIO())
+    try:
+        yield
+    finally:
+        sys.stdout = stream
+    APPLIED.append("C12")
+
+
 def _quiet_pracmln_import():
     """pracmln logs a toulbar2 error at import when the solver is missing; we
     report that ourselves, on use, so keep the import silent."""
@@ -480,7 +503,7 @@ def apply() -> None:
     _check_mpmath()
     import warnings
 
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _stdout_with_buffer():
         warnings.simplefilter("ignore", DeprecationWarning)
         _quiet_pracmln_import()
         _lazy_package()

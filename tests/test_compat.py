@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 import random
+import subprocess
 import sys
 
 from pracmln_fastexact import compat, example_path
@@ -176,6 +177,24 @@ def test_colorize_prints_no_set_braces():
 
     text = colorize("hello", (None, "red", True), True)
     assert "{" not in text and "hello" in text
+
+
+@pytest.mark.parametrize("stdout", ["io.StringIO()", "None"])
+def test_pracmln_imports_where_stdout_has_no_buffer(stdout):
+    """C12: a console without a byte buffer (an IDE's, a notebook's) or none at all."""
+    script = (
+        "import io, sys\n"
+        f"fake = sys.stdout = {stdout}\n"
+        "import pracmln_fastexact\n"
+        "from pracmln import MLN, MLNQuery\n"
+        "from pracmln.wcsp import wcsp\n"
+        "kept = sys.stdout is fake\n"
+        "sys.stdout = sys.__stdout__\n"
+        "print(kept, MLNQuery.__name__, 'C12' in pracmln_fastexact.compat.APPLIED)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "MLNQuery", "True"]
 
 
 def test_wcsp_without_toulbar2_fails_clearly(pizza, monkeypatch):
