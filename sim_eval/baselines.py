@@ -13,7 +13,8 @@ object's type and location (and a dummy property that carries nothing), so:
 * baselines trained on the training kitchens' outcomes (the episodes the
   memory learned, read from ``training.csv``): :func:`majority` (always the
   training majority, with its share as probability), :func:`frequency` (the
-  success share of the (type, location) cell with Laplace smoothing) and
+  success share of the (type, location) cell with Laplace smoothing),
+  :func:`location_frequency` (the same for the location alone) and
   :func:`decision_tree` (scikit-learn's CART on the one-hot type and location,
   in the spirit of the decision trees of Winkler and Beetz 2015, thesis
   reference WB15).
@@ -24,6 +25,8 @@ table 7.3 and :func:`brier` scores the probabilities themselves.
 >>> train = [("mug", "sink", True), ("mug", "sink", True), ("mug", "sink", False), ("pot", "oven", False)]
 >>> frequency(train)([("mug", "sink"), ("pot", "oven"), ("cup", "sink")])
 [0.6, 0.333..., 0.5]
+>>> location_frequency(train)([("mug", "sink"), ("cup", "sink")])
+[0.6, 0.6]
 >>> accuracy([0.6, 0.3], [True, True]), round(brier([0.6, 0.3], [True, True]), 6)
 (0.5, 0.325)
 """
@@ -104,6 +107,12 @@ def frequency(train: Sequence[Example]) -> Predictor:
         counts[(t, loc)] += 1
         successes[(t, loc)] += s
     return lambda cells: [(successes[c] + 1) / (counts[c] + 2) for c in cells]
+
+
+def location_frequency(train: Sequence[Example]) -> Predictor:
+    """The location's success share with Laplace smoothing, whatever the type."""
+    by_location = frequency([("", loc, s) for _, loc, s in train])
+    return lambda cells: by_location([("", loc) for _, loc in cells])
 
 
 def decision_tree(train: Sequence[Example], min_samples_leaf: int = 3) -> Predictor:

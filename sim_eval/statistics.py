@@ -194,7 +194,13 @@ PREDICTION = "Success prediction (beyond table 7.3)"
 GUESSED = "Correctly guessed success at 0.5 (%)"
 BRIER = "Brier score"
 CALIBRATION = "Calibration error (10 bins)"
-PREDICTORS = ("memory", "majority class", "frequency per (type, location)", "decision tree")
+PREDICTORS = (
+    "memory",
+    "majority class",
+    "frequency per (type, location)",
+    "frequency per location",
+    "decision tree",
+)
 
 
 def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
@@ -213,6 +219,7 @@ def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequenc
         "memory": [e for e, _ in pairs],
         "majority class": baselines.majority(train)(cells),
         "frequency per (type, location)": baselines.frequency(train)(cells),
+        "frequency per location": baselines.location_frequency(train)(cells),
         "decision tree": baselines.decision_tree(train)(cells),
     }
     thesis = {(GUESSED, "memory"): THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]}

@@ -81,6 +81,7 @@ def test_statistics_csv_has_table_7_3_over_the_seeds(experiment):
     assert all(r["section"] == PREDICTION for r in rows[len(THESIS_TABLE_7_3) :])
     assert "Brier score: memory" in beyond and "Designator-only ceiling, leave-one-out (%)" in beyond
     assert any("decision tree" in m for m in beyond) and any("majority class" in m for m in beyond)
+    assert "Brier score: frequency per location" in beyond
     for r in rows:  # intervals stay within what the statistic can be
         if r["ci_low"] != "":
             assert float(r["ci_low"]) >= 0 and ("(%)" not in r["metric"] or float(r["ci_high"]) <= 100), r
