@@ -11,7 +11,9 @@ everything else and the unresolved links are counted, one warning per
 episode; ``strict=True`` skips such episodes instead (issue 12).  Many episodes are read by worker
 processes, one per core (rdflib's RDF/XML parser is most of the time); the
 memory is updated in the order the episodes were given, so the result does
-not depend on the number of workers.
+not depend on the number of workers.  A new episode's counts are added to one
+total as soon as it is read (:mod:`running_counts`), so a batch holds the
+counts of its memory, not of every episode.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import hashlib
 import multiprocessing
 import os
 import warnings
+from collections import OrderedDict
 from collections.abc import Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -48,14 +51,16 @@ from .memory import CALIBRATED, MEMORY_FILE, EpisodeRecord, Memory
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
 from .owl_reader import read_owl
 from .run_identity import run_identity
+from .running_counts import EpisodeResult, RunningCounts
 from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
-from .training import EpisodeCounts, count_formulas
+from .training import count_formulas
 from .weights import check_constant
 from .xml_guard import time_limit
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
 PROGRESS_THRESHOLD = 10
 PARALLEL_THRESHOLD = 8  # episodes; fewer are read in this process
+CACHED_FILES = 8  # designator files whose documents DocumentCache keeps
 
 
 class EpisodeSkipped(UserWarning):
@@ -75,17 +80,6 @@ class EpisodeSource:
 
     owl: Path
     designators: Path | MongoSource | str | None
-
-
-@dataclass
-class EpisodeResult:
-    """The counts one episode contributes."""
-
-    record: EpisodeRecord
-    counts: EpisodeCounts
-    warnings: list[str]
-    #: what a user must hear even without ``--verbose``: unresolved designators
-    notices: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -152,13 +146,15 @@ def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
 
 
 class DocumentCache:
-    """Designator documents per source, read once per learn call (collections
-    are shared by the episodes of an experiment, log format §2.7); a MongoDB
-    server that failed once fails the later episodes at once, with the same
-    error, instead of each waiting for it again."""
+    """Designator documents per source, read once while its episodes are read
+    (collections are shared by the episodes of an experiment, log format §2.7,
+    which sit side by side); the last ``CACHED_FILES`` files are kept, not
+    every file of the call.  A MongoDB server that failed once fails the later
+    episodes at once, with the same error, instead of each waiting for it
+    again."""
 
     def __init__(self) -> None:
-        self._files: dict[Path, tuple[dict[str, list[Pairs]], list[str]]] = {}
+        self._files: OrderedDict[Path, tuple[dict[str, list[Pairs]], list[str]]] = OrderedDict()
         self._failed: dict[MongoSource, LogError] = {}
 
     def index(self, source: Path | MongoSource | str, ids: set[str]) -> tuple[dict[str, list[Pairs]], list[str]]:
@@ -183,6 +179,9 @@ class DocumentCache:
             else:
                 docs, problems = read_json_lines(path)
             self._files[path] = index_documents(docs), problems + _collapsed_warnings(str(path), docs)
+            if len(self._files) > CACHED_FILES:
+                self._files.popitem(last=False)
+        self._files.move_to_end(path)
         return self._files[path]
 
 
@@ -390,6 +389,25 @@ def read_episodes(
         yield from pool.map(_read_in_worker, sources, [options] * len(sources), chunksize=chunk)
 
 
+def _read_again(
+    sources: list[EpisodeSource],
+    results: list[EpisodeResult],
+    positions: list[int],
+    options: dict,
+    wanted: list[int],
+) -> list[EpisodeResult]:
+    """The episodes at source positions ``wanted`` read again, counts included
+    (:class:`RunningCounts`: another learner saved episodes meanwhile);
+    :class:`LogError` for one that no longer reads as it did."""
+    first = {position: result for position, result in zip(positions, results)}
+    again = []
+    for position, result in zip(wanted, read_episodes([sources[p] for p in wanted], options)):
+        if isinstance(result, LogError) or result.record.hash != first[position].record.hash:
+            raise LogError(sources[position].owl, "episode", "changed while it was being learned; learn it again")
+        again.append(result)
+    return again
+
+
 def _check_weights(memory: Memory, weights: str | None, prior_variance: float | None) -> None:
     """ValueError if ``memory`` cannot take the weight mode (it is not changed)."""
     if weights is not None:
@@ -428,10 +446,14 @@ def learn_sources(
     if weights is None and prior_variance is not None:
         weights = CALIBRATED
     try:  # a damaged memory, or one that cannot take the weights, fails before any episode is read
-        _check_weights(Memory.open_or_create(memory_dir), weights, prior_variance)
+        before = Memory.open_or_create(memory_dir)
+        _check_weights(before, weights, prior_variance)
     except MemoryFormatError:
         with Memory.lock(memory_dir, lock_timeout):  # or another learner was saving it: look again after it
-            _check_weights(Memory.open_or_create(memory_dir), weights, prior_variance)
+            before = Memory.open_or_create(memory_dir)
+            _check_weights(before, weights, prior_variance)
+    running = RunningCounts(before.episodes, before.learned_runs())
+    del before
     summary = LearnSummary(str(memory_dir))
     options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
     bar = tqdm(
@@ -461,7 +483,7 @@ def learn_sources(
                 summary.failed.append((str(source.owl), str(result)))
                 warnings.warn(f"skipped episode: {result}", EpisodeSkipped, stacklevel=2)
             else:
-                results.append(result)
+                results.append(result if client is not None else running.add(position, result))
                 positions.append(position)
     with Memory.lock(memory_dir, lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
@@ -506,12 +528,11 @@ def learn_sources(
             if result.notices:
                 warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=2)
         if chosen:
+            wanted = [positions[index] for index in chosen]
             if fetch is None:
-                counts = EpisodeCounts()
-                for index in chosen:
-                    counts.update(results[index].counts)
+                counts = running.fetch(wanted, functools.partial(_read_again, sources, results, positions, options))
             else:
-                counts = fetch([positions[index] for index in chosen])
+                counts = fetch(wanted)
             memory.add_episodes([results[i].record for i in chosen], counts)
             changed = True
         for check in memory.constant_checks():

@@ -133,6 +133,64 @@ def test_one_at_a_time_equals_all_at_once(pool, order, n):
         assert snapshot(Path(tmp) / "all") == snapshot(Path(tmp) / "single")
 
 
+def _another_learner_meanwhile(monkeypatch, batch: int, episodes: list, memory_dir: Path, then=None):
+    """Make learn_sources' reading of a batch of ``batch`` episodes learn
+    ``episodes`` into ``memory_dir`` (another learner, between the reading and
+    the lock) before it hands on its results; then call ``then``."""
+    module = importlib.import_module("memory_builder.learn")
+    original = module.read_episodes
+
+    def reading(sources, options, jobs=None):
+        results = list(original(sources, options, jobs))
+        if len(sources) == batch:
+            learn(episodes, memory_dir)
+            if then is not None:
+                then()
+        yield from results
+
+    monkeypatch.setattr(module, "read_episodes", reading)
+
+
+def test_episodes_another_learner_saves_meanwhile_are_counted_once(tmp_path, monkeypatch):
+    """Counts are summed while episodes are read (running_counts); what another
+    learner saved before the lock is taken away again."""
+    episodes = [generated_episode(i, fail=i % 2 == 1).write(tmp_path / f"ep{i}") for i in range(5)]
+    learn(episodes, tmp_path / "at-once")
+    learn(episodes[:1], tmp_path / "mem")
+    _another_learner_meanwhile(monkeypatch, len(episodes), [episodes[1], episodes[3]], tmp_path / "mem")
+    summary = learn(episodes, tmp_path / "mem")
+    assert summary.learned == [str(episodes[i]) for i in (2, 4)]
+    assert sorted(summary.already_known) == sorted(str(episodes[i]) for i in (0, 1, 3))
+    assert snapshot(tmp_path / "mem") == snapshot(tmp_path / "at-once")
+
+
+def test_an_episode_changed_while_it_is_learned_changes_nothing(tmp_path, monkeypatch):
+    episodes = [generated_episode(i).write(tmp_path / f"ep{i}") for i in range(3)]
+    owl = episodes[1]
+
+    def edit():
+        owl.write_bytes(owl.read_bytes() + b"\n<!-- edited -->\n")
+
+    _another_learner_meanwhile(monkeypatch, len(episodes), [episodes[1]], tmp_path / "mem", then=edit)
+    with pytest.raises(LogError, match="changed while it was being learned"):
+        learn(episodes, tmp_path / "mem")
+    assert Memory.open(tmp_path / "mem").stats()["episodes"] == 1  # the other learner's
+
+
+def test_the_document_cache_keeps_the_last_files_only(tmp_path, monkeypatch):
+    """A shared dump is read once for its episodes side by side, but a call of
+    many episodes does not keep every episode's documents."""
+    module = importlib.import_module("memory_builder.learn")
+    files = [write_raw_episode(tmp_path / f"ep{i}") / "logged_designators.json" for i in range(module.CACHED_FILES + 2)]
+    reads, original = [], module.read_json_lines
+    monkeypatch.setattr(module, "read_json_lines", lambda path: reads.append(path) or original(path))
+    cache = module.DocumentCache()
+    for path in files + files[-1:] + files[:1]:
+        index, _ = cache.index(path, set())
+        assert index
+    assert reads == files + files[:1]  # the last file again from the cache; the first was let go
+
+
 def test_merge_adds_counts(pool, tmp_path):
     learn(pool[:3], tmp_path / "a")
     learn(pool[3:], tmp_path / "b")
