@@ -311,6 +311,46 @@ def test_serve_binds_loopback_by_default_and_reports_a_busy_port(tmp_path):
     assert missing.returncode == 2 and "not a robot memory" in missing.stderr
 
 
+def test_an_unexpected_failure_is_a_json_500_and_the_service_goes_on(tmp_path, monkeypatch, caplog):
+    """A bug behind a question (here a failing json_api.success) answers 500
+    with the error's JSON shape and a logged traceback; the next request is
+    answered.  In process, so that the bug can be planted."""
+    import uvicorn
+
+    from queries import service
+
+    learn(episode_dirs(tmp_path)[:1], tmp_path / "memory")
+    expected = in_process(tmp_path / "memory")["success"]
+    original, failures = json_api.success, [RuntimeError("planted")]
+
+    def success(*args):
+        if failures:
+            raise failures.pop()
+        return original(*args)
+
+    monkeypatch.setattr(json_api, "success", success)
+    live = LiveMemory(tmp_path / "memory", poll=0.05)
+    sock = service._bind("127.0.0.1", 0)
+    server = uvicorn.Server(uvicorn.Config(service.create_app(live), log_level="warning", access_log=False))
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    try:
+        client = MemoryClient(f"http://127.0.0.1:{sock.getsockname()[1]}")
+        deadline = time.monotonic() + 30
+        while not server.started and time.monotonic() < deadline:
+            time.sleep(0.01)
+        with pytest.raises(ServiceError) as error:
+            client.success(TASK, GOAL, {"?OBJ": MUG})
+        assert error.value.status == 500
+        assert error.value.message.startswith("internal error (RuntimeError: planted); the service goes on")
+        assert same(client.success(TASK, GOAL, {"?OBJ": MUG}), expected)
+    finally:
+        server.should_exit = True
+        thread.join(timeout=30)
+        sock.close()
+    assert "POST /success failed" in caplog.text and "RuntimeError: planted" in caplog.text
+
+
 def test_the_client_reports_a_service_that_is_not_there():
     with pytest.raises(ServiceError) as error:
         MemoryClient("http://127.0.0.1:9", timeout=5).info()  # the discard port: nobody listens
