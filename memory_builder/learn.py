@@ -518,7 +518,8 @@ def learn_sources(
                     summary.notices.append(_same_run_notice(record, runs[record.run]))
                 continue
             seen.add(record.hash)
-            runs[record.run] = record.source
+            if record.run:
+                runs[record.run] = record.source
             chosen.append(index)
             summary.learned.append(record.source)
             summary.tasks += record.tasks
