@@ -1,17 +1,20 @@
-"""Cost of calibrated weights as a memory grows (issue 15 item 2); run on demand:
+"""Cost of fitted weights as a memory grows; run on demand:
 
-    .venv/bin/python benchmarks/calibration.py [--sizes 10,100,1000] [--tasks-per-episode 40]
+    .venv/bin/python benchmarks/calibration.py [--sizes 10,100,1000,10000] [--tasks-per-episode 40]
+                                               [--weights closed-form,calibrated,backoff] [--repeats 5]
 
-Memories of 10, 100 and 1,000 generated episodes (each ``--tasks-per-episode``
+Memories of 10 to 10,000 generated episodes (each ``--tasks-per-episode``
 grasps of an object designator with a type of 120, a place of 30, a location
 name of 40 and a pose; success depends on type and place, with three failure
 labels), made from examples directly (reading OWL is
-``benchmarks/learning.py``'s).  Per size, adding one more episode (median of
-5): the in-memory update, the warm-started refit of the goals it touches
-(:func:`memory_builder.calibration.fit`), writing the files; beside it the
-baseline, fitting all episodes at once from zero, and the largest difference
-between the weights of the two ways (the documented tolerance is 1e-7).
-The same additions with closed-form weights are printed for comparison.
+``benchmarks/learning.py``'s).  Per size and weight mode, adding one more
+episode (median of ``--repeats``): the in-memory update, the refit of the goals
+it touches (:func:`memory_builder.calibration.fit`, warm-started;
+:func:`memory_builder.backoff.fit`, from a cold start), writing the files;
+beside it the baseline, fitting all episodes at once from zero, and the
+largest difference between the weights of the two ways (calibrated: the
+documented tolerance is 1e-7; back-off: they are equal).  The closed form,
+which fits nothing, is the yardstick.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from memory_builder.memory import CALIBRATED, CLOSED_FORM, EpisodeRecord, Memory  # noqa: E402
+from memory_builder.memory import FITTED, WEIGHT_MODES, EpisodeRecord, Memory  # noqa: E402
 from memory_builder.mln_design import TasklessFormula  # noqa: E402
 from memory_builder.training import EpisodeCounts, Example, counts_of_examples  # noqa: E402
 
@@ -72,15 +75,18 @@ def grown(directory: Path, weights: str, episodes: list[EpisodeCounts]) -> Memor
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="10,100,1000")
+    parser.add_argument("--sizes", default="10,100,1000,10000")
     parser.add_argument("--tasks-per-episode", type=int, default=40)
+    parser.add_argument("--weights", default=",".join(WEIGHT_MODES), help="weight modes (comma-separated)")
+    parser.add_argument("--repeats", type=int, default=5, help="episodes added per size and mode (median)")
     args = parser.parse_args()
-    print("adding one episode to a memory of N episodes (median of 5)")
+    modes = args.weights.split(",")
+    print(f"adding one episode to a memory of N episodes (median of {args.repeats})")
     with tempfile.TemporaryDirectory() as tmp:
         for size in (int(s) for s in args.sizes.split(",")):
             episodes = [episode(i, args.tasks_per_episode) for i in range(size)]
-            extra = [episode(100_000 + size + r, args.tasks_per_episode) for r in range(5)]
-            for weights in (CLOSED_FORM, CALIBRATED):
+            extra = [episode(100_000 + size + r, args.tasks_per_episode) for r in range(args.repeats)]
+            for weights in modes:
                 memory = grown(Path(tmp) / f"{weights}-{size}", weights, episodes)
                 times: dict[str, list[float]] = {"update": [], "fit": [], "save": []}
                 for r, counts in enumerate(extra):
@@ -93,24 +99,24 @@ def main() -> None:
                     t3 = time.perf_counter()
                     for name, seconds in zip(times, (t1 - t0, t2 - t1, t3 - t2)):
                         times[name].append(seconds)
-                update, fit, save = (sorted(v)[2] * 1e3 for v in times.values())
+                update, fit, save = (sorted(v)[len(v) // 2] * 1e3 for v in times.values())
                 line = (
                     f"  N = {size:5d} ({memory.stats()['tasks'] or size * args.tasks_per_episode} tasks), "
-                    f"{weights:11s}: update {update:6.2f} ms, fit {fit:8.1f} ms, write {save:7.1f} ms, "
+                    f"{weights:11s}: update {update:6.2f} ms, fit {fit:9.1f} ms, write {save:8.1f} ms, "
                     f"{memory.formula_count} formulas"
                 )
-                if weights == CALIBRATED:
+                if weights in FITTED:
                     start = time.perf_counter()
-                    batch = grown(Path(tmp) / f"batch-{size}", CALIBRATED, episodes + extra)
+                    batch = grown(Path(tmp) / f"batch-{weights}-{size}", weights, episodes + extra)
                     seconds = (time.perf_counter() - start) * 1e3
                     a, b = memory.formula_weights(), batch.formula_weights()
-                    difference = max(abs(a[f] - b[f]) for f in a)
+                    difference = max(abs(a[f] - b[f]) for f in a) if a.keys() == b.keys() else float("inf")
                     line += (
-                        f"\n      baseline, all {size + len(extra)} episodes fitted at once: {seconds:8.1f} ms "
-                        f"(the warm-started refit is {seconds / fit:.1f}x faster); "
-                        f"largest weight difference {difference:.1e}"
+                        f"\n      baseline, all {size + len(extra)} episodes fitted at once: {seconds:9.1f} ms "
+                        f"(adding one is {seconds / fit:.1f}x faster); largest weight difference {difference:.1e}"
                     )
-                print(line)
+                print(line, flush=True)
+                del memory
 
 
 if __name__ == "__main__":

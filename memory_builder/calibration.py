@@ -11,7 +11,7 @@ short, for a goal ``g`` = (task name, goal pattern), a failure ``F`` (``" "``
 for success) and a feature ``f`` = (goal-parameter key, property pair)::
 
     w(g, F, f) = c + ln n(g, f) + theta(g, F, f)      (listing 4.26's formula)
-    w(g, F)    = b(g, F)                               (name ^ failure ^ goalPattern)
+    w(g, F)    = c + b(g, F)                           (name ^ failure ^ goalPattern)
 
 for *every* failure ``F`` seen with ``g`` and every feature ``f`` seen with
 ``g``, where ``n(g, f)`` counts ``f`` over all outcomes.  Given a task's goal
@@ -31,7 +31,7 @@ separates formulas with experience from those without, and
 The objective is strictly convex in every identified direction, so its
 optimum is unique: a fit warm-started from the previous parameters when
 episodes arrive ends where a fit of all episodes at once does, to the
-solver's tolerance (:data:`GRADIENT_TOLERANCE`).  Goals without new tasks keep
+solver's tolerance (:data:`memory_builder.logistic.GRADIENT_TOLERANCE`).  Goals without new tasks keep
 their parameters.
 
     >>> from memory_builder.training import Example
@@ -54,14 +54,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from . import logistic
 from .memory_schema import DEFAULT_PRIOR_VARIANCE
 from .mln_design import GoalFormula, TaskFormula
 from .training import Example, Feature
 
-#: The fit stops when the gradient's norm is below this.
-GRADIENT_TOLERANCE = 1e-9
-#: Newton steps at most.
-MAX_ITERATIONS = 100
 #: (failure, feature) -> theta of one goal; feature None: the intercept.
 GoalParameters = dict[tuple[str, Feature | None], float]
 Goal = tuple[str, str]
@@ -83,103 +80,18 @@ def goal_of(item: TaskFormula | GoalFormula | Example) -> Goal:
     return item.name, item.goal_pattern
 
 
-class _Problem:
-    """The MAP objective of one goal: rows are distinct examples, weighted by
-    count; the last column is the intercept (all ones, no prior: its sum is
-    pinned to 0 instead, the likelihood does not depend on it)."""
-
-    def __init__(self, examples: Mapping[Example, int], classes: list[str], features: list[Feature]):
-        column = {f: j for j, f in enumerate(features)}
-        row_of = {F: k for k, F in enumerate(classes)}
-        items = sorted(examples.items())
-        entries: Counter = Counter()
-        for i, (example, _) in enumerate(items):
-            entries[(i, len(features))] = 1
-            for f in example.features:
-                entries[(i, column[f])] += 1
-        rows, cols = zip(*entries) if entries else ((), ())
-        from scipy import sparse  # imported when a memory is fitted: the command line starts without it
-
-        self.x = sparse.csr_matrix(
-            (np.fromiter(entries.values(), float, len(entries)), (rows, cols)), shape=(len(items), len(features) + 1)
-        )
-        self.counts = np.array([n for _, n in items], float)
-        self.labels = np.array([row_of[e.failure] for e, _ in items])
-        self.shape = (len(classes), len(features) + 1)
-
-    def _prior(self, theta: np.ndarray, precision: float) -> np.ndarray:
-        """The gradient of the penalty ``precision |theta|^2 / 2 + (sum of intercepts)^2 / 2``."""
-        out = precision * theta
-        out[:, -1] = theta[:, -1].sum()
-        return out
-
-    def _probabilities(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        logits = np.asarray(self.x @ theta.T)
-        top = logits.max(axis=1, keepdims=True)
-        lse = top[:, 0] + np.log(np.exp(logits - top).sum(axis=1))
-        return logits, np.exp(logits - lse[:, None]), lse
-
-    def value_and_gradient(self, flat: np.ndarray, precision: float) -> tuple[float, np.ndarray]:
-        theta = flat.reshape(self.shape)
-        logits, p, lse = self._probabilities(theta)
-        picked = logits[np.arange(len(self.labels)), self.labels]
-        slopes = theta[:, :-1]
-        penalty = precision * float((slopes * slopes).sum()) + float(theta[:, -1].sum()) ** 2
-        value = float(self.counts @ (lse - picked)) + 0.5 * penalty
-        residual = p
-        residual[np.arange(len(self.labels)), self.labels] -= 1.0
-        gradient = np.asarray((self.x.T @ (residual * self.counts[:, None])).T) + self._prior(theta, precision)
-        return value, gradient.ravel()
-
-    def hessian(self, flat: np.ndarray, precision: float):
-        """The Hessian at ``flat`` and its diagonal, as linear operators (the
-        probabilities computed once for all products)."""
-        _, p, _ = self._probabilities(flat.reshape(self.shape))
-        weighted = p * self.counts[:, None]
-        transposed = self.x.T.tocsr()
-
-        def product(vector: np.ndarray) -> np.ndarray:
-            v = vector.reshape(self.shape)
-            a = np.asarray(self.x @ v.T)
-            b = weighted * a - weighted * (p * a).sum(axis=1, keepdims=True)
-            return (np.asarray(transposed @ b).T + self._prior(v, precision)).ravel()
-
-        diagonal = np.asarray((self.x.multiply(self.x).T @ (weighted * (1 - p))).T)
-        diagonal[:, :-1] += precision
-        diagonal[:, -1] += 1.0
-        size, inverse = flat.size, 1.0 / diagonal.ravel()
-        from scipy.sparse import linalg
-
-        return (
-            linalg.LinearOperator((size, size), matvec=product),
-            linalg.LinearOperator((size, size), matvec=lambda v: inverse * v),
-        )
-
-
-def _newton(problem: _Problem, x: np.ndarray, precision: float) -> np.ndarray | None:
-    """Damped Newton steps, each solved by conjugate gradients with the Hessian's
-    diagonal as preconditioner, until the gradient's norm is below
-    :data:`GRADIENT_TOLERANCE` (None if it never is).  Step halving uses the
-    objective only while its decrease is above rounding: near the optimum,
-    where a full Newton step is right, comparing sums over many tasks is noise."""
-    from scipy.sparse.linalg import cg
-
-    value, gradient = problem.value_and_gradient(x, precision)
-    for _ in range(MAX_ITERATIONS):
-        norm = float(np.linalg.norm(gradient))
-        if norm <= GRADIENT_TOLERANCE:
-            return x
-        hessian, diagonal = problem.hessian(x, precision)
-        forcing = min(0.5, math.sqrt(norm))  # inexact Newton: exact enough to converge quadratically
-        step, _ = cg(hessian, -gradient, rtol=forcing, atol=GRADIENT_TOLERANCE / 10, maxiter=10 * x.size, M=diagonal)
-        noise = 1e-12 * max(1.0, abs(value))
-        for _ in range(40):
-            new_value, new_gradient = problem.value_and_gradient(x + step, precision)
-            if new_value <= value + noise or np.linalg.norm(new_gradient) < norm:
-                break
-            step = step / 2
-        x, value, gradient = x + step, new_value, new_gradient
-    return None
+def _problem(examples: Mapping[Example, int], classes: list[str], features: list[Feature]) -> logistic.Problem:
+    """The rows of one goal: distinct examples, weighted by count."""
+    column = {f: j for j, f in enumerate(features)}
+    row_of = {F: k for k, F in enumerate(classes)}
+    items = sorted(examples.items())
+    entries: Counter = Counter()
+    for i, (example, _) in enumerate(items):
+        for f in example.features:
+            entries[(i, column[f])] += 1
+    return logistic.Problem(
+        entries, [n for _, n in items], [row_of[e.failure] for e, _ in items], len(classes), len(features)
+    )
 
 
 def fit_goal(
@@ -193,15 +105,14 @@ def fit_goal(
     features: list = sorted({f for e in examples for f in e.features})
     if len(classes) == 1:  # one outcome: the likelihood is constant, the prior puts theta at 0
         return {(classes[0], f): 0.0 for f in [*features, None]}
-    problem = _Problem(examples, classes, features)
+    problem = _problem(examples, classes, features)
     start = start or {}
     columns = [*features, None]
     x0 = np.array([start.get((F, f), 0.0) for F in classes for f in columns])
-    precision = 1.0 / prior_variance
-    x = _newton(problem, x0, precision)
-    if x is None:
-        raise ArithmeticError(f"the calibrated fit of {goal_of(next(iter(examples)))} did not converge")
-    theta = x.reshape(problem.shape)
+    try:
+        theta = logistic.fit(problem, np.full(len(features), 1.0 / prior_variance), x0)
+    except ArithmeticError:
+        raise ArithmeticError(f"the calibrated fit of {goal_of(next(iter(examples)))} did not converge") from None
     return {(F, f): float(theta[k, j]) for k, F in enumerate(classes) for j, f in enumerate(columns)}
 
 
@@ -251,11 +162,13 @@ def weights(
     parameters: Mapping[TaskFormula | GoalFormula, float], task_counts: Mapping[TaskFormula, int], constant: float
 ) -> dict[TaskFormula | GoalFormula, float]:
     """``c + ln n(g, f) + theta(g, F, f)`` for every formula of the calibrated
-    task MLN, and the intercept ``b(g, F)`` for every goal formula."""
+    task MLN, and ``c + b(g, F)`` for every goal formula (the ``c`` keeps the
+    failures of other goals, which have no formula here, ``exp(-c)``-unlikely
+    for a designator the memory knows nothing of)."""
     n = feature_counts(task_counts)
     return {
         f: constant + math.log(n[(f.name, f.goal_pattern, f.parameter, f.properties)]) + theta
         if isinstance(f, TaskFormula)
-        else theta
+        else constant + theta
         for f, theta in parameters.items()
     }

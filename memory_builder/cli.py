@@ -11,16 +11,29 @@ from pathlib import Path
 
 from .designator_reader import DESIGNATOR_COLLECTION, MONGODB_TIMEOUT
 from .errors import LogError, MemoryFormatError, NotAMemoryError
+from .escaping import lines_for_terminal
 from .memory_schema import DEFAULT_PRIOR_VARIANCE, WEIGHT_MODES
-from .storage import LOCK_TIMEOUT, StorageError
+from .storage import LOCK_TIMEOUT, StorageError, check_timeout
+
+
+def print_text(text: str, file=None) -> None:
+    """Print a message for people: every line escaped for the terminal (a file
+    name or a value from a log may hold control characters)."""
+    print(lines_for_terminal(text), file=file)
 
 
 def _learn(args: argparse.Namespace) -> int:
     from . import fleet
     from .learn import EpisodeSkipped, UnresolvedDesignators, learn
 
-    if not args.episodes and not (Path(args.memory) / "memory.json").exists():
-        print(
+    if args.neem_collection and not args.mongodb:
+        print_text(
+            "robot-memory learn: error: --neem-collection needs --mongodb URI naming the NEEM's database",
+            file=sys.stderr,
+        )
+        return 2
+    if not args.episodes and not args.neem_collection and not (Path(args.memory) / "memory.json").exists():
+        print_text(
             f"robot-memory learn: error: no episodes given, and {args.memory} holds no memory to check", file=sys.stderr
         )
         return 2
@@ -35,6 +48,7 @@ def _learn(args: argparse.Namespace) -> int:
                 mongodb=args.mongodb,
                 mongodb_collection=args.mongodb_collection,
                 mongodb_timeout=args.mongodb_timeout,
+                neem_collection=args.neem_collection,
                 client=client,
                 partitions=args.partitions,
                 constant=args.constant,
@@ -48,16 +62,19 @@ def _learn(args: argparse.Namespace) -> int:
                 lock_timeout=args.lock_timeout,
             )
         except (LogError, NotAMemoryError, MemoryFormatError, StorageError, ValueError, ConnectionError) as exc:
-            print(f"robot-memory learn: error: {exc}", file=sys.stderr)
+            print_text(f"robot-memory learn: error: {exc}", file=sys.stderr)
             return 2
     for _, problem in summary.failed:
-        print(f"warning: skipped {problem}", file=sys.stderr)
+        print_text(f"warning: skipped {problem}", file=sys.stderr)
     for notice in summary.notices:
-        print(f"note: {notice}", file=sys.stderr)
+        print_text(f"note: {notice}", file=sys.stderr)
     if args.verbose:
         for warning in summary.warnings:
-            print(f"warning: {warning}", file=sys.stderr)
-    print(json.dumps(summary.to_json(), sort_keys=True) if args.json else summary.line())
+            print_text(f"warning: {warning}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary.to_json(), sort_keys=True))
+    else:
+        print_text(summary.line())
     return 1 if summary.failed else 0
 
 
@@ -68,14 +85,14 @@ def _info(args: argparse.Namespace) -> int:
         memory = Memory.open(args.memory)
         stats = memory.stats()
     except (NotAMemoryError, MemoryFormatError) as exc:
-        print(f"robot-memory info: error: {exc}", file=sys.stderr)
+        print_text(f"robot-memory info: error: {exc}", file=sys.stderr)
         return 2
     stats["damaged_files"] = memory.damaged()
     if args.json:
         print(json.dumps(stats, sort_keys=True))
     else:
         largest = "-" if stats["largest_weight"] is None else f"{stats['largest_weight']:.3f}"
-        print(
+        print_text(
             f"{args.memory}: {stats['episodes']} episodes, {stats['tasks']} tasks, "
             f"{stats['designators']} designators ({stats['unresolved_designators']} links "
             f"unresolved), {stats['formulas']} formulas "
@@ -83,9 +100,10 @@ def _info(args: argparse.Namespace) -> int:
             f"{' (user set)' if stats['constant_user_set'] else ''}, largest weight {largest}, "
             f"{stats['weights']} weights"
             + (f" (prior variance {stats['prior_variance']:g})" if stats["prior_variance"] is not None else "")
+            + (f", {stats['numeric_keys']} numeric keys binned" if stats.get("numeric_keys") else "")
         )
         if stats["damaged_files"]:
-            print(
+            print_text(
                 f"warning: {', '.join(stats['damaged_files'])} do not match memory.json; "
                 f"run 'robot-memory learn --memory {args.memory}' to regenerate them",
                 file=sys.stderr,
@@ -93,13 +111,21 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seconds(text: str) -> float:
+    """A lock timeout from the command line: finite seconds, 0 or more."""
+    try:
+        return check_timeout(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``learn`` and ``info`` to the ``robot-memory`` command line."""
     p = subparsers.add_parser(
         "learn",
-        help="learn CRAM plan logs into a memory",
-        description="Learn episodes (OWL files, episode folders or directories "
-        "of them; designators next to each OWL file) into a memory.",
+        help="learn CRAM plan logs and NEEMs into a memory",
+        description="Learn episodes (semrec OWL files with designators next to each, NEEMs as "
+        ".owl/.jsonld/.ttl files or triples.bson dumps, episode folders or directories of them) into a memory.",
     )
     p.add_argument(
         "episodes",
@@ -112,8 +138,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--weights",
         choices=WEIGHT_MODES,
-        help="closed-form: the thesis's c + ln(count) (a new memory's default); calibrated: fitted so that "
-        "success estimates are calibrated (docs/calibrated-weights.md); default: keep the memory's",
+        help="backoff (a new memory's default): success estimates from every level of the designator, "
+        "numbers binned (docs/success-estimates.md); closed-form: the thesis's c + ln(count); calibrated: "
+        "a regression on property pairs (docs/calibrated-weights.md); default: keep the memory's",
     )
     p.add_argument(
         "--prior-variance",
@@ -146,6 +173,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--mongodb-collection", default=DESIGNATOR_COLLECTION, metavar="NAME", help="(default %(default)s)")
     p.add_argument(
+        "--neem-collection",
+        metavar="NAME",
+        help="learn the KnowRob 2 NEEM whose triples are in this collection (usually 'triples') of the "
+        "--mongodb database, as one episode",
+    )
+    p.add_argument(
         "--mongodb-timeout",
         type=float,
         default=MONGODB_TIMEOUT,
@@ -163,7 +196,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--lock-timeout",
-        type=float,
+        type=_seconds,
         default=LOCK_TIMEOUT,
         metavar="SECONDS",
         help=f"how long to wait for another writer of the memory (default {LOCK_TIMEOUT:g})",

@@ -5,6 +5,7 @@ live MongoDB collection (log format §2.7), as ordered, duplicate-preserving
 
 from __future__ import annotations
 
+import io
 import json
 from collections.abc import Iterable, Iterator, MutableMapping
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ from bson.errors import BSONError
 from bson.raw_bson import RawBSONDocument
 
 from .errors import LogError
+from .files import NotRegularFile, TooLarge, read_regular
 
 
 class Pairs(MutableMapping):
@@ -67,6 +69,8 @@ class Pairs(MutableMapping):
 
 
 CODEC_OPTIONS = CodecOptions(document_class=Pairs, tz_aware=True)
+#: The largest designator dump read for one episode (docs/hardening.md).
+MAX_DUMP_BYTES = 256 * 2**20
 _JSON_OPTIONS = json_util.JSONOptions(json_mode=json_util.JSONMode.RELAXED, document_class=Pairs, tz_aware=True)
 
 
@@ -77,11 +81,19 @@ def _json_hook(pairs: list[tuple[str, Any]]) -> Any:
     return Pairs(pairs)
 
 
+def _read(path: str | Path) -> bytes:
+    """A designator file's bytes: a regular file of at most :data:`MAX_DUMP_BYTES` (:mod:`files`)."""
+    try:
+        return read_regular(path, MAX_DUMP_BYTES)
+    except (NotRegularFile, TooLarge) as exc:
+        raise LogError(path, "file", str(exc).removeprefix(f"{path}: ")) from exc
+
+
 def read_bson(path: str | Path) -> list[Pairs]:
     """All documents of a mongodump ``.bson`` file (log format §2.7)."""
+    data = _read(path)
     try:
-        with open(path, "rb") as f:
-            return list(bson.decode_file_iter(f, codec_options=CODEC_OPTIONS))
+        return list(bson.decode_file_iter(io.BytesIO(data), codec_options=CODEC_OPTIONS))
     except (BSONError, ValueError, RecursionError) as exc:
         raise LogError(path, "BSON data", f"corrupt mongodump file ({type(exc).__name__}: {exc})") from exc
 
@@ -90,7 +102,7 @@ def read_json_lines(path: str | Path) -> tuple[list[Pairs], list[str]]:
     """Documents of a mongoexport file in any of the three dialects, plus
     warnings for lines that do not parse (log format §2.7: report, do not crash)."""
     docs, warnings = [], []
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with io.StringIO(_read(path).decode("utf-8", errors="replace"), newline=None) as f:
         for number, line in enumerate(f, 1):
             if not line.strip():
                 continue

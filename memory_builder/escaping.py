@@ -56,3 +56,28 @@ def unquote(constant: str) -> str:
     if any(char not in SAFE_CHARACTERS for char in rest):
         raise ValueError(f"not a constant made by quote(): {constant!r}")
     return _ESCAPE.sub(lambda m: bytes.fromhex(m.group(0).replace("%", "")).decode("utf-8"), body)
+
+
+def for_terminal(text: str) -> str:
+    """``text`` safe to print on a terminal: control and format characters
+    (ESC sequences, carriage returns, bidirectional overrides), and what is
+    not text (lone surrogates), become visible escapes such as ``\\x1b``; a
+    value read from a log cannot move the cursor, retitle the window or hide
+    what follows.  JSON output needs none of this (``json.dumps`` escapes).
+
+    >>> for_terminal("MUG\\x1b]0;owned\\x07 \\u202e")
+    'MUG\\\\x1b]0;owned\\\\x07 \\\\u202e'
+    """
+    if text.isprintable():
+        return text
+    return "".join(char if char.isprintable() or char == " " else _visible(char) for char in text)
+
+
+def lines_for_terminal(text: str) -> str:
+    """A message of several lines for the terminal: each line :func:`for_terminal`."""
+    return "\n".join(map(for_terminal, text.split("\n")))
+
+
+def _visible(char: str) -> str:
+    code = ord(char)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"

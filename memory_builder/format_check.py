@@ -45,6 +45,19 @@ def _examples(names, n: int = 3) -> str:
     return ", ".join(repr(x) for x in list(names)[:n])
 
 
+def is_cram_cloud_logger(log: OwlLog) -> bool:
+    """The file looks like a cram_cloud_logger NEEM: several tasks, all with one
+    context that is not a CRAM context (the experiment's name), and none of the
+    namespaces of the other loggers (module docstring)."""
+    contexts = {t.context for t in log.tasks.values()}
+    return (
+        len(log.tasks) > 1
+        and len(contexts) == 1
+        and not looks_like_cram_context(next(iter(contexts)))
+        and not any(fragment in ns for fragment, _ in _OTHER_LOGGERS for ns in log.namespaces)
+    )
+
+
 def check_cram_log(log: OwlLog) -> None:
     """Raise :class:`LogError` naming the file and what it looks like if
     ``log`` is not a semrec CRAM log (module docstring)."""

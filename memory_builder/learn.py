@@ -18,8 +18,8 @@ counts of its memory, not of every episode.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import hashlib
 import multiprocessing
 import os
 import warnings
@@ -46,18 +46,30 @@ from .designator_reader import (
     read_mongodb,
 )
 from .errors import LogError, MemoryFormatError
-from .format_check import check_cram_log
+from .format_check import check_cram_log, is_cram_cloud_logger
 from .memory import CALIBRATED, MEMORY_FILE, EpisodeRecord, Memory
+from .neem_reader import DUL, NeemEpisode, read_neem
+from .neem_sources import (
+    TRIPLES_DUMP,
+    NeemCollection,
+    base_of,
+    from_graph,
+    is_neem_file,
+    read_neem_file,
+    read_triples_collection,
+)
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
-from .owl_reader import read_owl
+from .owl_reader import OwlLog, read_owl
 from .run_identity import run_identity
 from .running_counts import EpisodeResult, RunningCounts
-from .task_tree import NO_DOCUMENT, Unresolved, attach_designators, build_tree, iter_tasks
-from .training import count_formulas
+from .task_tree import NO_DOCUMENT, Task, Unresolved, attach_designators, build_tree, iter_tasks
+from .training import MAX_DESIGNATOR_PROPERTIES, count_formulas, drop_oversized
 from .weights import check_constant
 from .xml_guard import time_limit
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
+EPISODE_SUFFIXES = (".owl", ".jsonld", ".ttl")
+EPISODE_KINDS = (".owl", ".jsonld", ".ttl", TRIPLES_DUMP)
 PROGRESS_THRESHOLD = 10
 PARALLEL_THRESHOLD = 8  # episodes; fewer are read in this process
 CACHED_FILES = 8  # designator files whose documents DocumentCache keeps
@@ -76,9 +88,10 @@ class UnresolvedDesignators(UserWarning):
 class EpisodeSource:
     """An OWL file and where its designators are: a ``.bson``/``.json`` file,
     a live MongoDB (:class:`MongoSource`, or its ``mongodb://`` URI), or None
-    when the episode links no designators."""
+    when the episode links no designators.  A NEEM (a file, or a live
+    :class:`~memory_builder.neem_sources.NeemCollection`) has none."""
 
-    owl: Path
+    owl: Path | NeemCollection
     designators: Path | MongoSource | str | None
 
 
@@ -95,6 +108,8 @@ class LearnSummary:
     tasks: int = 0
     databases: int = 0
     unresolved_designators: int = 0
+    #: the actions of learned NEEMs that were not learned, with their reason
+    dropped_actions: list[dict] = field(default_factory=list)
     stats: dict = field(default_factory=dict)
 
     def line(self) -> str:
@@ -118,6 +133,7 @@ class LearnSummary:
             "tasks": self.tasks,
             "training_databases": self.databases,
             "unresolved_designators": self.unresolved_designators,
+            "dropped_actions": self.dropped_actions,
             "notices": self.notices,
             "warnings": self.warnings,
             "stats": self.stats,
@@ -128,21 +144,27 @@ def _next_to(owl: Path) -> Path | None:
     return next((owl.parent / n for n in DESIGNATOR_FILES if (owl.parent / n).is_file()), None)
 
 
+def _episode_files(folder: Path) -> list[Path]:
+    """The episode files under a folder: OWL files and NEEMs (:mod:`neem_sources`)."""
+    found = [p for p in folder.rglob("*") if p.suffix.lower() in EPISODE_SUFFIXES or p.name == TRIPLES_DUMP]
+    return sorted(p for p in found if p.is_file() or p.is_symlink())
+
+
 def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
-    """OWL files, episode folders or directories of episode folders -> sources,
-    designators found next to each OWL file."""
+    """OWL files, NEEM files, episode folders or directories of episode folders
+    -> sources, designators found next to each OWL file (a NEEM has none)."""
     owls: list[Path] = []
     for path in map(Path, paths):
         if path.is_dir():
-            found = sorted(path.rglob("*.owl"))
+            found = _episode_files(path)
             if not found:
-                raise LogError(path, "directory", "contains no .owl episode")
+                raise LogError(path, "directory", f"contains no episode ({', '.join(EPISODE_KINDS)})")
             owls += found
-        elif path.is_file():
+        elif path.exists() or path.is_symlink():  # anything but a regular file is refused when it is read
             owls.append(path)
         else:
             raise LogError(path, "path", "does not exist")
-    return [EpisodeSource(owl, _next_to(owl)) for owl in dict.fromkeys(owls)]
+    return [EpisodeSource(owl, None if is_neem_file(owl) else _next_to(owl)) for owl in dict.fromkeys(owls)]
 
 
 class DocumentCache:
@@ -225,8 +247,8 @@ class _Key(str):
     """A key in :func:`_text`'s walk."""
 
 
-def _hash(owl: Path, index: dict[str, list[Pairs]], ids: set[str]) -> str:
-    digest = hashlib.sha256(owl.read_bytes())
+def _hash(log: OwlLog, index: dict[str, list[Pairs]], ids: set[str]) -> str:
+    digest = log.digest.copy()  # the OWL file's bytes as they were read
     for ident in sorted(ids):
         digest.update(b"\0" + ident.encode() + b"\0" + _text([d["designator"] for d in index.get(ident, [])]).encode())
     return digest.hexdigest()
@@ -268,16 +290,24 @@ def read_episode(
 ) -> EpisodeResult:
     """One episode's formula counts; :class:`LogError` if it cannot be learned
     (with ``strict``, also if a designator link cannot be resolved)."""
-    owl = Path(source.owl)
+    where = str(source.owl)
     try:
-        with time_limit(owl):
-            return _read_episode(owl, source, keep_goal_perform, contexts, cache, strict)
+        with time_limit(where):
+            if isinstance(source.owl, NeemCollection):
+                neem = read_triples_collection(source.owl)
+                return _neem_result(read_neem(neem, dropped_contexts(keep_goal_perform, contexts)), strict)
+            return _read_episode(Path(source.owl), source, keep_goal_perform, contexts, cache, strict)
     except OSError as exc:
-        raise LogError(owl, "file", f"cannot read ({exc})") from exc
+        raise LogError(where, "file", f"cannot read ({exc})") from exc
     except RecursionError as exc:
         raise LogError(
-            owl, "episode", "nested too deeply to read (a designator or task tree thousands of levels deep?)"
+            where, "episode", "nested too deeply to read (a designator or task tree thousands of levels deep?)"
         ) from exc
+
+
+def looks_like_neem(log: OwlLog) -> bool:
+    """An RDF/XML file that is a NEEM: SOMA individuals, or a cram_cloud_logger episode."""
+    return any(ns.startswith(DUL) for ns in log.namespaces) or is_cram_cloud_logger(log)
 
 
 def _read_episode(
@@ -288,10 +318,17 @@ def _read_episode(
     cache: DocumentCache | None,
     strict: bool,
 ) -> EpisodeResult:
-    """:func:`read_episode` without the budget and error translation."""
-    log = read_owl(owl)
-    check_cram_log(log)
+    """:func:`read_episode` of a file, without the budget and error translation."""
     dropped = dropped_contexts(keep_goal_perform, contexts)
+    if is_neem_file(owl):
+        return _neem_result(read_neem(read_neem_file(owl), dropped), strict)
+    log = read_owl(owl)
+    if looks_like_neem(log):
+        neem = from_graph(str(owl), log.graph, base_of(owl))
+        del log
+        return _neem_result(read_neem(neem, dropped), strict)
+    check_cram_log(log)
+    log.graph = None
     roots = filter_tasks(build_tree(log), dropped, log.warnings)
     if not roots:
         raise LogError(
@@ -320,20 +357,59 @@ def _read_episode(
             f"{problem} ({len(unresolved)} unresolved link(s); strict mode)",
         )
     notices = _unresolved_notices(owl, source, unresolved, len(links)) if unresolved else []
-    normalise_values(roots)
-    counts = count_formulas(roots)
-    tasks = list(iter_tasks(roots))
     record = EpisodeRecord(
-        hash=_hash(owl, index, ids),
+        hash=_hash(log, index, ids),
         source=str(owl),
-        tasks=len(tasks),
-        designators=sum(len(t.parameters) for t in tasks),
-        databases=sum(counts.task.values()),
-        warnings=len(log.warnings) + len(notices),
+        tasks=0,
+        designators=0,
+        databases=0,
+        warnings=0,
         unresolved=len(unresolved),
         run=run_identity(log.tasks.values()),
     )
-    return EpisodeResult(record, counts, log.warnings, notices)
+    return _counted(roots, record, log.warnings, notices, strict)
+
+
+def _neem_result(episode: NeemEpisode, strict: bool) -> EpisodeResult:
+    """A NEEM's counts; its actions not learned, by type and reason, go with them."""
+    record = EpisodeRecord(
+        hash=episode.hash, source=episode.source, tasks=0, designators=0, databases=0, warnings=0, run=episode.run
+    )
+    result = _counted(episode.roots, record, episode.warnings, [], strict)
+    result.dropped = sorted((kind, reason, n) for (kind, reason), n in episode.dropped.items())
+    return result
+
+
+def _counted(
+    roots: list[Task], record: EpisodeRecord, warnings_: list[str], notices: list[str], strict: bool
+) -> EpisodeResult:
+    """Normalise a joined task tree, drop oversized designators and count its
+    formulas (the steps every kind of episode shares)."""
+    where = record.source
+    normalise_values(roots)
+    oversized = drop_oversized(roots)  # before any pair is made
+    if oversized and strict:
+        task, key, size = oversized[0]
+        raise LogError(
+            where,
+            f"designator {key} of task {task}",
+            f"{size} properties, more than the limit of {MAX_DESIGNATOR_PROPERTIES} (strict mode)",
+        )
+    notices = notices + [
+        f"{where}: designator {key} of task {task}: {size} properties, more than the limit of "
+        f"{MAX_DESIGNATOR_PROPERTIES} (its property pairs grow quadratically); left out"
+        for task, key, size in oversized
+    ]
+    counts = count_formulas(roots)
+    tasks = list(iter_tasks(roots))
+    record = dataclasses.replace(
+        record,
+        tasks=len(tasks),
+        designators=sum(len(t.parameters) for t in tasks),
+        databases=sum(counts.task.values()),
+        warnings=len(warnings_) + len(notices),
+    )
+    return EpisodeResult(record, counts, warnings_, notices)
 
 
 def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -> EpisodeResult | LogError:
@@ -346,7 +422,7 @@ def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -
     except LogError as exc:
         return LogError(exc.path, exc.element, exc.problem)
     except Exception as exc:  # a reader bug must cost one episode, not the batch (issue 18 item 2)
-        return LogError(source.owl, "episode", f"cannot be read: {type(exc).__name__}: {exc}")
+        return LogError(str(source.owl), "episode", f"cannot be read: {type(exc).__name__}: {exc}")
 
 
 _WORKER_CACHE: DocumentCache | None = None
@@ -403,7 +479,7 @@ def _read_again(
     again = []
     for position, result in zip(wanted, read_episodes([sources[p] for p in wanted], options)):
         if isinstance(result, LogError) or result.record.hash != first[position].record.hash:
-            raise LogError(sources[position].owl, "episode", "changed while it was being learned; learn it again")
+            raise LogError(str(sources[position].owl), "episode", "changed while it was being learned; learn it again")
         again.append(result)
     return again
 
@@ -525,6 +601,10 @@ def learn_sources(
             summary.tasks += record.tasks
             summary.databases += record.databases
             summary.unresolved_designators += record.unresolved
+            summary.dropped_actions += [
+                {"episode": record.source, "action_type": kind, "reason": reason, "actions": n}
+                for kind, reason, n in result.dropped
+            ]
             summary.notices += result.notices
             if result.notices:
                 warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=2)
@@ -552,15 +632,25 @@ def learn(
     mongodb: str | None = None,
     mongodb_collection: str = DESIGNATOR_COLLECTION,
     mongodb_timeout: float = MONGODB_TIMEOUT,
+    neem_collection: str | None = None,
     **options: Any,
 ) -> LearnSummary:
-    """Learn OWL files, episode folders or directories of them into ``memory_dir``
-    (created if needed).  Designators are read from the files next to each OWL
-    file, or with ``mongodb`` (a ``mongodb://`` URI; database ``roslog`` unless
-    it names one) from that server's ``mongodb_collection``, giving up on an
-    unreachable server after ``mongodb_timeout`` seconds; an episode without
-    them is learned from its OWL alone (unless ``strict``).  ``options`` are
-    those of :func:`learn_sources`."""
+    """Learn OWL files, NEEM files, episode folders or directories of them into
+    ``memory_dir`` (created if needed).  Designators are read from the files
+    next to each OWL file, or with ``mongodb`` (a ``mongodb://`` URI; database
+    ``roslog`` unless it names one) from that server's ``mongodb_collection``,
+    giving up on an unreachable server after ``mongodb_timeout`` seconds; an
+    episode without them is learned from its OWL alone (unless ``strict``).
+    With ``neem_collection``, ``mongodb`` names a KnowRob 2 NEEM database
+    instead, whose triples collection of that name is learned as one episode
+    (besides ``paths``).  ``options`` are those of :func:`learn_sources`."""
+    paths = list(paths)
+    if neem_collection is not None:
+        if mongodb is None:
+            raise ValueError("a NEEM collection needs the MongoDB URI of its database (mongodb=...)")
+        sources = find_episodes(paths) if paths else []
+        sources.append(EpisodeSource(NeemCollection(mongodb, neem_collection, mongodb_timeout), None))
+        return learn_sources(sources, memory_dir, **options)
     sources = find_episodes(paths)
     if mongodb is not None:
         where = MongoSource(mongodb, mongodb_collection, mongodb_timeout)

@@ -35,14 +35,17 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from . import calibration, memory_schema, storage
+from . import backoff, binning, calibration, memory_schema, storage
 from .errors import MemoryFormatError, NotAMemoryError
+from .files import read_regular
 from .mln_design import (
     PREDICATES,
     TASKLESS_PREDICATES,
     GoalFormula,
+    SingleFormula,
     TaskFormula,
     TasklessFormula,
+    formula_order,
     task_database,
     task_formula,
     taskless_database,
@@ -54,13 +57,18 @@ from .weights import ClosedFormWeights, ConstantCheck, choose_constant, log_worl
 
 FORMAT = "robot-memory"
 FORMAT_VERSION = 1
-#: The weight modes: the thesis's closed form (default) and :mod:`calibration`'s.
+#: The weight modes: the thesis's closed form, :mod:`calibration`'s and
+#: :mod:`backoff`'s (a new memory's default).
 WEIGHT_MODES = memory_schema.WEIGHT_MODES
-CLOSED_FORM, CALIBRATED = WEIGHT_MODES
+CLOSED_FORM, CALIBRATED, BACKOFF = WEIGHT_MODES
+#: the modes whose weights are fitted to the task examples
+FITTED = (CALIBRATED, BACKOFF)
 MEMORY_FILE = "memory.json"
 MLN_FILE, TASKLESS_MLN_FILE = "memory.mln", "memory-taskless.mln"
 DB_FILE, TASKLESS_DB_FILE = "training.db", "training-taskless.db"
 PROJECT_FILE = "memory.pracmln"
+#: the largest memory.json read (a memory of a million formulas writes about 300 MB)
+MAX_MEMORY_BYTES = 4 * 2**30
 #: the files derived from memory.json, in the order a save writes them (memory.json last)
 DERIVED_FILES = (MLN_FILE, TASKLESS_MLN_FILE, DB_FILE, TASKLESS_DB_FILE, PROJECT_FILE)
 
@@ -100,6 +108,10 @@ def _pair_row(f: TasklessFormula) -> list[str]:
     return [*f.first, *f.second]
 
 
+def _single_row(f: SingleFormula) -> list[str]:
+    return [f.name, f.failure, f.goal_pattern, f.parameter, *f.property]
+
+
 def _example_row(e: Example, n: int) -> list:
     return [e.name, e.goal_pattern, e.failure, [[key, *_pair_row(pair)] for key, pair in e.features], n]
 
@@ -130,12 +142,16 @@ class Memory:
         self.examples: Counter = Counter()
         #: False for a memory learned before examples were kept: it cannot be calibrated
         self.examples_complete = True
-        self.weight_mode = CLOSED_FORM
+        self.weight_mode = BACKOFF
         self.prior_variance = memory_schema.DEFAULT_PRIOR_VARIANCE
         #: theta and intercepts of the calibrated weights (:mod:`calibration`), fitted on save
         self.parameters: dict[TaskFormula | GoalFormula, float] = {}
+        #: the back-off weights' parameters and numeric bins (:mod:`backoff`, :mod:`binning`), fitted on save
+        self.backoff = backoff.Parameters()
+        self.bins = binning.Bins()
         self._stale: set[calibration.Goal] | None = None  # goals to refit; None: all
         self._weights: dict[bool, tuple[float, Mapping]] = {}  # (c, weights) by taskless
+        self._counts: dict[bool, Mapping] = {}  # binned counts by taskless
         self._ln_worlds: tuple[tuple, float, float] = ((), 0.0, 0.0)  # (what they were counted of, ln |X| twice)
 
     # -- paths (in the current generation) -------------------------------------
@@ -168,7 +184,7 @@ class Memory:
                 )
             raise NotAMemoryError(f"{directory}: not a robot memory (no {MEMORY_FILE})")
         try:
-            text = path.read_text(encoding="utf-8")
+            text = read_regular(path, MAX_MEMORY_BYTES).decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise MemoryFormatError(f"{path}: unreadable ({exc})") from exc
         data = memory_schema.loads(text, str(path))
@@ -205,7 +221,8 @@ class Memory:
         }
         memory_schema.refuse_duplicates(where, "calibration_goals", data.get("calibration_goals", ()), goals, _row_key)
         memory.parameters.update(goals)
-        memory._stale = set() if memory.weight_mode == CALIBRATED else None
+        memory._open_backoff(data, where)
+        memory._stale = set() if memory.weight_mode in FITTED else None
         known = calibration.feature_counts(memory.task_counts) if memory.parameters else {}
         for i, f in enumerate(k for k in memory.parameters if isinstance(k, TaskFormula)):
             if (f.name, f.goal_pattern, f.parameter, f.properties) not in known:
@@ -214,6 +231,48 @@ class Memory:
                     "learned; the memory is damaged"
                 )
         return memory
+
+    def _open_backoff(self, data: dict, where: str) -> None:
+        """The back-off parameters and bins of ``memory.json`` (none in other modes)."""
+        try:
+            self.bins = binning.Bins.from_rows(data.get("bins", ()))
+        except ValueError as exc:
+            raise MemoryFormatError(f"{where}: field $.bins: {exc}; the memory is damaged") from None
+        found = backoff.Parameters()
+        pairs: dict[TaskFormula | SingleFormula, float] = {
+            _task_key(r[:-1]): r[-1] for r in data.get("backoff_pairs", ())
+        }
+        memory_schema.refuse_duplicates(where, "backoff_pairs", data.get("backoff_pairs", ()), pairs, _row_key)
+        found.slopes.update(pairs)
+        singles: dict[TaskFormula | SingleFormula, float] = {
+            SingleFormula(r[0], r[1], r[2], r[3], (r[4], r[5])): r[6] for r in data.get("backoff_singles", ())
+        }
+        memory_schema.refuse_duplicates(where, "backoff_singles", data.get("backoff_singles", ()), singles, _row_key)
+        found.slopes.update(singles)
+        found.intercepts = {GoalFormula(*r[:3]): r[3] for r in data.get("backoff_goals", ())}
+        memory_schema.refuse_duplicates(
+            where, "backoff_goals", data.get("backoff_goals", ()), found.intercepts, _row_key
+        )
+        found.variances = {((r[0], r[1]), (r[2], r[3], *r[4])): r[5] for r in data.get("backoff_variances", ())}
+        self.backoff = found
+        if not (found.slopes or found.intercepts):
+            return
+        learned_pairs = {
+            (f.name, f.goal_pattern, f.parameter, f.properties) for f in self.bins.counts(self.task_counts)
+        }
+        learned_singles = {(k[0], k[1], k[2], p) for k in learned_pairs for p in k[3]}
+        for i, pair in enumerate(f for f in found.slopes if isinstance(f, TaskFormula)):
+            if (pair.name, pair.goal_pattern, pair.parameter, pair.properties) not in learned_pairs:
+                raise MemoryFormatError(
+                    f"{where}: field $.backoff_pairs[{i}]: a parameter of a property pair the memory never learned; "
+                    "the memory is damaged"
+                )
+        for i, single in enumerate(f for f in found.slopes if isinstance(f, SingleFormula)):
+            if (single.name, single.goal_pattern, single.parameter, single.property) not in learned_singles:
+                raise MemoryFormatError(
+                    f"{where}: field $.backoff_singles[{i}]: a parameter of a property the memory never learned; "
+                    "the memory is damaged"
+                )
 
     @classmethod
     def open_or_create(cls, directory: str | Path) -> Memory:
@@ -260,6 +319,7 @@ class Memory:
         self.examples.update(counts.examples)
         if self._stale is not None:
             self._stale.update(map(calibration.goal_of, counts.examples))
+        self._counts.clear()
         self._weights.clear()
 
     def set_weights(self, mode: str, prior_variance: float | None = None) -> bool:
@@ -268,18 +328,21 @@ class Memory:
         if mode not in WEIGHT_MODES:
             raise ValueError(f"the weights must be one of {', '.join(WEIGHT_MODES)}, not {mode!r}")
         variance = self.prior_variance if prior_variance is None else calibration.check_prior_variance(prior_variance)
-        if mode == CALIBRATED and not self.examples_complete:
+        if mode in FITTED and not self.examples_complete:
             raise ValueError(
-                f"{self.directory}: learned before task examples were kept, so it cannot be "
-                "calibrated; learn its episodes into a new memory with --weights calibrated"
+                f"{self.directory}: learned before task examples were kept, so its weights cannot be "
+                f"fitted; learn its episodes into a new memory with --weights {mode}"
             )
         if (mode, variance) == (self.weight_mode, self.prior_variance):
             return False
         self.weight_mode, self.prior_variance = mode, variance
         self._stale = None  # refit every goal (warm-started from the current parameters)
-        if mode == CLOSED_FORM:
+        if mode != CALIBRATED:
             self.parameters = {}
+        if mode != BACKOFF:
+            self.backoff, self.bins = backoff.Parameters(), binning.Bins()
         self._weights.clear()
+        self._counts.clear()
         return True
 
     # -- derived values --------------------------------------------------------
@@ -309,32 +372,61 @@ class Memory:
         return len(self.taskless_counts)
 
     def fit(self) -> None:
-        """Fit the calibrated parameters of the goals with new tasks (no-op with
-        closed-form weights or when nothing changed)."""
-        if self.weight_mode != CALIBRATED or self._stale == set():
+        """Fit the calibrated or back-off parameters of the goals with new tasks
+        (no-op with closed-form weights or when nothing changed).  Back-off
+        weights first re-derive the numeric bins from all task examples; goals
+        with a key whose bins moved are refitted too."""
+        if self.weight_mode not in FITTED or self._stale == set():
             return
-        self.parameters = calibration.fit(self.examples, self.prior_variance, self.parameters, self._stale)
+        if self.weight_mode == CALIBRATED:
+            self.parameters = calibration.fit(self.examples, self.prior_variance, self.parameters, self._stale)
+        else:
+            bins = binning.derive(backoff.observations(self.examples))
+            stale = self._stale
+            if bins != self.bins:
+                moved = {k for k in {*bins.cuts, *self.bins.cuts} if bins.cuts.get(k) != self.bins.cuts.get(k)}
+                stale = None if stale is None else stale | backoff.goals_with_keys(self.examples, moved)
+                self.bins = bins
+                self._counts.clear()
+            self.backoff = backoff.fit(self.examples, self.bins, self.backoff, stale)
         self._stale = set()
         self._weights.clear()
+
+    def counts(self, taskless: bool = False) -> Mapping:
+        """The counts of the task (or task-less) MLN's pair formulas as the
+        files show them: numbers binned under back-off weights (:mod:`binning`)."""
+        if self.weight_mode == BACKOFF:
+            self.fit()
+        raw = self.taskless_counts if taskless else self.task_counts
+        if not self.bins:
+            return raw
+        if taskless not in self._counts:
+            self._counts[taskless] = self.bins.counts(raw)
+        return self._counts[taskless]
 
     def formulas(self, taskless: bool = False) -> Iterable:
         """The formula keys of the task (or task-less) MLN, without computing weights."""
         if self.weight_mode == CALIBRATED and not taskless:
             self.fit()
             return self.parameters.keys()
-        return (self.taskless_counts if taskless else self.task_counts).keys()
+        if self.weight_mode == BACKOFF and not taskless:
+            return self.formula_weights().keys()
+        return self.counts(taskless).keys()
 
     def formula_weights(self, taskless: bool = False) -> Mapping:
         """Formula key -> weight: ``c + ln(count)`` (thesis 4.3), or the
-        calibrated weights of :mod:`calibration` for the task MLN."""
+        calibrated (:mod:`calibration`) or back-off (:mod:`backoff`) weights
+        of the task MLN."""
         c = self.constant
         if self._weights.get(taskless, (None,))[0] != c:
             if self.weight_mode == CALIBRATED and not taskless:
                 self.fit()
                 self._weights[taskless] = (c, calibration.weights(self.parameters, self.task_counts, c))
+            elif self.weight_mode == BACKOFF and not taskless:
+                counts = self.counts()
+                self._weights[taskless] = (c, backoff.formulas(self.backoff, counts, c))
             else:
-                counts = self.taskless_counts if taskless else self.task_counts
-                self._weights[taskless] = (c, ClosedFormWeights(counts, c))
+                self._weights[taskless] = (c, ClosedFormWeights(self.counts(taskless), c))
         return self._weights[taskless][1]
 
     def weights(self, taskless: bool = False) -> dict[str, float]:
@@ -360,6 +452,7 @@ class Memory:
             "largest_weight": round(max(weights.values()), 6) if weights else None,
             "weights": self.weight_mode,
             "prior_variance": self.prior_variance if calibrated else None,
+            "numeric_keys": len(self.bins.cuts),
             "ln_worlds": round(task_check.ln_worlds, 6),
             "ln_worlds_taskless": round(taskless_check.ln_worlds, 6),
             "constant_condition_holds": task_check.ok and taskless_check.ok,
@@ -367,6 +460,7 @@ class Memory:
 
     # -- files -----------------------------------------------------------------
     def mln_text(self, taskless: bool = False) -> str:
+        self.fit()  # the bins, which the header names, come with the fit
         c = self.constant
         kind = "task-less MLN (thesis 6.2, footnote 4)" if taskless else "task MLN (thesis 4.6)"
         rule = f"c + ln(count) with c = {c:g}"
@@ -375,6 +469,13 @@ class Memory:
                 f"calibrated, c + ln(count of the property pair) + theta with c = {c:g}, "
                 f"prior variance {self.prior_variance:g} (docs/calibrated-weights.md)"
             )
+        elif self.weight_mode == BACKOFF and not taskless:
+            rule = (
+                f"back-off, the closed form's success weight (c = {c:g}) + theta relative to success "
+                "(docs/success-estimates.md)"
+            )
+        if self.bins:
+            rule += f"; numbers binned ({', '.join(self.bins.cuts)})"
         lines = [
             f"// robot memory: {kind}; generated from {MEMORY_FILE}, do not edit",
             f"// weights: {rule}",
@@ -385,12 +486,15 @@ class Memory:
         lines += ["", "// formulas"]
         # full precision (shortest round-trip repr): probabilities follow the counts to 1e-9
         render = taskless_formula if taskless else task_formula
-        lines += [f"{w!r} {render(k)}" for k, w in sorted(self.formula_weights(taskless).items())]
+        lines += [
+            f"{w!r} {render(k)}"
+            for k, w in sorted(self.formula_weights(taskless).items(), key=lambda item: formula_order(item[0]))
+        ]
         return "\n".join(lines) + "\n"
 
     def db_text(self, taskless: bool = False) -> str:
         """One training database per formula key, preceded by its count."""
-        counts = self.taskless_counts if taskless else self.task_counts
+        counts = self.counts(taskless)
         render = taskless_database if taskless else task_database
         blocks = [f"// count: {n}\n" + "\n".join(render(k)) for k, n in sorted(counts.items())]
         return "\n---\n".join(blocks) + "\n"
@@ -414,7 +518,24 @@ class Memory:
             "calibration_goals": [
                 [*k, theta] for k, theta in sorted(self.parameters.items()) if isinstance(k, GoalFormula)
             ],
+            **self._backoff_json(),
             "stats": self.stats(),
+        }
+
+    def _backoff_json(self) -> dict[str, Any]:
+        if self.weight_mode != BACKOFF:
+            return {}
+        self.fit()
+        slopes = sorted(self.backoff.slopes.items(), key=lambda item: formula_order(item[0]))
+        return {
+            "bins": self.bins.rows(),
+            "backoff_pairs": [_task_row(k) + [v] for k, v in slopes if isinstance(k, TaskFormula)],
+            "backoff_singles": [_single_row(k) + [v] for k, v in slopes if isinstance(k, SingleFormula)],
+            "backoff_goals": [[*k, v] for k, v in sorted(self.backoff.intercepts.items())],
+            "backoff_variances": [
+                [*goal, group[0], group[1], list(group[2:]), v]
+                for (goal, group), v in sorted(self.backoff.variances.items())
+            ],
         }
 
     def damaged(self, names: tuple[str, ...] = DERIVED_FILES) -> list[str]:
@@ -497,7 +618,8 @@ def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Pat
         out.examples_complete = a.examples_complete and b.examples_complete
         if a.weight_mode == CALIBRATED:  # refit every goal, warm-started from the first memory's
             out.parameters = dict(a.parameters)
-            out.set_weights(CALIBRATED, a.prior_variance)
+        out.weight_mode = CLOSED_FORM
+        out.set_weights(a.weight_mode, a.prior_variance)
         constants = [m.user_constant for m in (a, b) if m.user_constant is not None]
         out.user_constant = max(constants) if constants else None
         out.save()

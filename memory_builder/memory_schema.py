@@ -34,7 +34,7 @@ _TEXT = {"type": "string"}
 #: one feature of a task example: parameter key and two (key, value) properties
 _FEATURE = {"type": "array", "items": _TEXT, "minItems": 5, "maxItems": 5}
 #: the weight modes (memory_builder.memory.WEIGHT_MODES; kept here, which memory imports)
-WEIGHT_MODES = ("closed-form", "calibrated")
+WEIGHT_MODES = ("closed-form", "calibrated", "backoff")
 #: sigma^2 of the calibrated weights' Gaussian prior on each parameter unless a
 #: memory names its own (docs/calibrated-weights.md; memory_builder.calibration)
 DEFAULT_PRIOR_VARIANCE = 1.0
@@ -42,6 +42,19 @@ DEFAULT_PRIOR_VARIANCE = 1.0
 
 def _row(texts: int) -> dict:
     return {"type": "array", "items": [_TEXT] * texts + [_COUNT], "minItems": texts + 1, "maxItems": texts + 1}
+
+
+def _parameters(texts: int) -> dict:
+    """Rows of ``texts`` texts and a fitted number."""
+    return {
+        "type": "array",
+        "items": {
+            "type": "array",
+            "items": [_TEXT] * texts + [{"type": "number"}],
+            "minItems": texts + 1,
+            "maxItems": texts + 1,
+        },
+    }
 
 
 SCHEMA: dict[str, Any] = {
@@ -100,6 +113,34 @@ SCHEMA: dict[str, Any] = {
         "calibration_goals": {
             "type": "array",
             "items": {"type": "array", "items": [_TEXT] * 3 + [{"type": "number"}], "minItems": 4, "maxItems": 4},
+        },
+        "bins": {
+            "type": "array",
+            "items": {
+                "type": "array",
+                "items": [_TEXT, {"type": "array", "items": {"type": "number"}}],
+                "minItems": 2,
+                "maxItems": 2,
+            },
+        },
+        "backoff_pairs": _parameters(8),
+        "backoff_singles": _parameters(6),
+        "backoff_goals": _parameters(3),
+        "backoff_variances": {
+            "type": "array",
+            "items": {
+                "type": "array",
+                "items": [
+                    _TEXT,
+                    _TEXT,
+                    {"enum": ["single", "pair"]},
+                    _TEXT,
+                    {"type": "array", "items": _TEXT, "minItems": 1, "maxItems": 2},
+                    {"type": "number", "exclusiveMinimum": 0},
+                ],
+                "minItems": 6,
+                "maxItems": 6,
+            },
         },
         "taskless_formulas": {"type": "array", "items": _row(4)},
         "files": {"type": "object", "additionalProperties": {"type": "string", "pattern": "^[0-9a-f]{64}$"}},

@@ -81,6 +81,18 @@ class TaskFormula(NamedTuple):
     properties: TasklessFormula
 
 
+class SingleFormula(NamedTuple):
+    """Task information plus one property: the single-property formula of the
+    back-off weights (:mod:`memory_builder.backoff`), a conjunction like listing
+    4.26 with one property object."""
+
+    name: str
+    failure: str
+    goal_pattern: str
+    parameter: str
+    property: Property
+
+
 class GoalFormula(NamedTuple):
     """A goal and an outcome, ``name(?t,N) ^ failure(?t,F) ^ goalPattern(?t,G)``:
     the intercept of the calibrated weights (:mod:`memory_builder.calibration`)."""
@@ -119,7 +131,7 @@ def property_atoms(properties, objects, designator: str) -> list[str]:
     return [atom_text(a) for a in property_literals(properties, objects, designator)]
 
 
-def _task_literals(f: TaskFormula, task: str, designator: str) -> list[Atom]:
+def _task_literals(f: TaskFormula | SingleFormula, task: str, designator: str) -> list[Atom]:
     return [
         ("name", (task, quote(f.name))),
         ("failure", (task, quote(f.failure))),
@@ -129,10 +141,12 @@ def _task_literals(f: TaskFormula, task: str, designator: str) -> list[Atom]:
     ]
 
 
-def formula_literals(f: TaskFormula | GoalFormula | TasklessFormula) -> list[Atom]:
+def formula_literals(f: TaskFormula | SingleFormula | GoalFormula | TasklessFormula) -> list[Atom]:
     """The conjunction of a formula of the task MLN (listing 4.26) or of the
     task-less MLN (thesis 6.2, footnote 4), literal by literal."""
     task, designator, objects = VARIABLES
+    if isinstance(f, SingleFormula):
+        return _task_literals(f, task, designator) + property_literals([f.property], objects, designator)
     if isinstance(f, GoalFormula):
         return [
             ("name", (task, quote(f.name))),
@@ -144,7 +158,15 @@ def formula_literals(f: TaskFormula | GoalFormula | TasklessFormula) -> list[Ato
     return property_literals(f, objects, designator)
 
 
-def task_formula(f: TaskFormula | GoalFormula) -> str:
+def formula_order(f: TaskFormula | SingleFormula | GoalFormula | TasklessFormula) -> tuple:
+    """A sort key for the formulas of one MLN: a single-property formula sorts
+    as a pair formula of its one property would (pair and goal formulas as tuples)."""
+    if isinstance(f, SingleFormula):
+        return (*f[:4], (f.property,))
+    return f
+
+
+def task_formula(f: TaskFormula | SingleFormula | GoalFormula) -> str:
     """The formula text (without weight) of listing 4.26."""
     return " ^ ".join(atom_text(a) for a in formula_literals(f))
 

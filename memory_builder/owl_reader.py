@@ -18,9 +18,14 @@ of the key (``parameter-OBJECT`` -> ``OBJECT``).  See docs/real-logs.md.
 
 from __future__ import annotations
 
+import hashlib
+import logging
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from xml.sax import handler as sax_handler
 
 from defusedxml.expatreader import DefusedExpatParser
@@ -29,8 +34,10 @@ from rdflib.parser import InputSource, create_input_source
 from rdflib.plugins.parsers.rdfxml import ErrorHandler, RDFXMLHandler
 from rdflib.term import Node
 
+from . import xml_guard
 from .errors import LogError
-from .xml_guard import check_entities, check_size
+from .files import NotRegularFile, TooLarge, read_regular
+from .xml_guard import check_entities
 
 KNOWROB_NAMESPACES = (
     "http://knowrob.org/kb/knowrob.owl#",
@@ -121,6 +128,10 @@ class OwlLog:
     #: individuals per class, and the namespaces of classes and typed individuals
     classes: dict[str, int] = field(default_factory=dict)
     namespaces: set[str] = field(default_factory=set)
+    #: SHA-256 of the bytes read (the episode's content hash starts from it)
+    digest: Any = None
+    #: the parsed triples (a NEEM in RDF/XML is read from them: :mod:`neem_reader`)
+    graph: Any = None
 
 
 _LITERAL_START = re.compile(r"<([\w.-]+:[\w.-]+)\b[^<>]*?rdf:datatype=\"[^\"]*\"[^<>]*>")
@@ -188,6 +199,40 @@ class _Triples(Graph):
         return iter(dict.fromkeys(self.collected))  # a graph is a set of triples
 
 
+class _Handler(RDFXMLHandler):
+    """rdflib's RDF/XML handler, remembering the IRIs it made absolute: a
+    semrec file names the same few hundred IRIs (its classes, properties and
+    individuals) over and over, and ``urljoin`` was a third of the parse.
+    The result is a function of the base and the reference alone."""
+
+    def reset(self) -> None:
+        super().reset()
+        self._absolute: dict[tuple[str, str], URIRef] = {}
+
+    def absolutize(self, uri: str) -> URIRef:
+        key = (self.current.base, uri)
+        found = self._absolute.get(key)
+        if found is None:
+            if len(self._absolute) > 100_000:  # every individual has its own IRI: keep the cache small
+                self._absolute.clear()
+            found = self._absolute[key] = super().absolutize(uri)
+        return found
+
+
+@contextmanager
+def quiet_rdflib() -> Iterator[None]:
+    """rdflib logs a warning for every IRI it cannot serialise (a relative
+    reference such as ``(:BOTTOM :TOP)``); read, not serialised, they are no
+    problem, so the warnings are held back while a file is parsed."""
+    term_logger = logging.getLogger("rdflib.term")
+    level = term_logger.level
+    term_logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        term_logger.setLevel(level)
+
+
 def _rdf_xml(source: InputSource) -> _Triples:
     """rdflib's RDF/XML parser driven by defusedxml's hardened expat reader
     (rdflib's own ``create_parser`` with another reader; :mod:`xml_guard`)."""
@@ -195,35 +240,50 @@ def _rdf_xml(source: InputSource) -> _Triples:
     reader = DefusedExpatParser(forbid_dtd=False, forbid_entities=False, forbid_external=True)
     reader.start_namespace_decl("xml", "http://www.w3.org/XML/1998/namespace")
     reader.setFeature(sax_handler.feature_namespaces, 1)
-    content = RDFXMLHandler(graph)
+    content = _Handler(graph)
     # the handler only keeps it and asks it for getPublicId/getSystemId, which an InputSource
     # has; rdflib's own create_parser passes one too (with the same ignore)
     content.setDocumentLocator(source)  # type: ignore[arg-type]
     reader.setContentHandler(content)
     reader.setErrorHandler(ErrorHandler())
     try:
-        reader.parse(source)
+        with quiet_rdflib():
+            reader.parse(source)
     finally:
         source.close()
     return graph
 
 
-def _parse(path: Path) -> tuple[Graph, bool]:
+def _parse(path: Path) -> tuple[Graph, bool, Any]:
+    """The file's graph, whether it had to be repaired, and the SHA-256 of its
+    bytes.  The file is read once, as a regular file of at most
+    :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes read
+    (:mod:`memory_builder.files`), and parsed from those bytes with the
+    file's own URI as base, as rdflib would give it."""
     try:
-        check_size(path, path.stat().st_size)
-        data = path.read_bytes()
+        data = read_regular(path, xml_guard.MAX_OWL_BYTES)
+    except TooLarge as exc:
+        raise LogError(
+            path, "file", f"more than the limit of {xml_guard.MAX_OWL_BYTES:,} bytes for one episode"
+        ) from exc
+    except NotRegularFile as exc:
+        raise LogError(path, "file", str(exc).removeprefix(f"{path}: ")) from exc
     except OSError as exc:
         raise LogError(path, "file", f"cannot read ({exc})") from exc
     check_entities(data, path)
+    digest = hashlib.sha256(data)
     try:
-        return _rdf_xml(create_input_source(location=str(path), format="xml")), False
+        source = create_input_source(data=data, format="xml", publicID=path.absolute().as_uri())
+        return _rdf_xml(source), False, digest
     except Exception as first:  # rdflib raises SAX, rdflib and value errors alike
         try:
             text = repair_xml(data.decode("utf-8", errors="replace"))
             check_entities(text.encode("utf-8"), path)
-            return _rdf_xml(
-                create_input_source(data=text, format="xml", publicID="http://knowrob.org/kb/cram_log.owl")
-            ), True
+            return (
+                _rdf_xml(create_input_source(data=text, format="xml", publicID="http://knowrob.org/kb/cram_log.owl")),
+                True,
+                digest,
+            )
         except LogError:
             raise
         except Exception:
@@ -273,7 +333,7 @@ def _check_single_values(path: Path, name: str, triples) -> None:
 def read_owl(path: str | Path) -> OwlLog:
     """Read one semrec OWL file (log format §1); raises :class:`LogError` if unreadable."""
     path = Path(path)
-    graph, repaired = _parse(path)
+    graph, repaired, digest = _parse(path)
     tasks: dict[str, RawTask] = {}
     by_subject: dict[str, list[tuple[str | None, Node, Node]]] = {}
     classes: dict[str, set[str]] = {}
@@ -313,7 +373,15 @@ def read_owl(path: str | Path) -> OwlLog:
     }
     failures: dict[str, RawFailure] = {}
     log = OwlLog(
-        str(path), tasks, failures, designators, repaired=repaired, classes=class_counts, namespaces=namespaces
+        str(path),
+        tasks,
+        failures,
+        designators,
+        repaired=repaired,
+        classes=class_counts,
+        namespaces=namespaces,
+        digest=digest,
+        graph=graph,
     )
     if repaired:
         log.warnings.append(f"{path}: not well-formed; read after repair (Q4/Q6)")

@@ -49,6 +49,8 @@ class EpisodeResult:
     warnings: list[str]
     #: what a user must hear even without ``--verbose``: unresolved designators
     notices: list[str] = field(default_factory=list)
+    #: a NEEM's actions not learned: ``(action type, reason, number)``
+    dropped: list[tuple[str, str, int]] = field(default_factory=list)
 
 
 class RunningCounts:

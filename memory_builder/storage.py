@@ -19,6 +19,14 @@ generation is kept for readers that resolved it just before the switch.
 
 Memories written before this layout (the files directly in ``DIR``) are read
 as they are and moved to it by their next save.
+
+Storage only ever removes what it made inside the memory's own directory.
+A ``DIR/generations`` that is a symbolic link (to another memory's, say) is
+refused before anything is written; :func:`clean` deletes a generation only
+when ``current`` links to one of the memory's own generations, and never
+follows a link.  A copy made with links followed (``cp -rL``) has a real
+directory ``current``: its next save keeps that directory as the previous
+generation, deleting nothing.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import logging
+import math
 import os
 import shutil
 from pathlib import Path
@@ -116,14 +125,47 @@ def _replace_link(link: Path, target: str) -> None:
         raise
 
 
+def _own_generations(directory: Path) -> Path:
+    """``directory/generations``, refused (:class:`StorageError`) if it is a
+    symbolic link: a memory keeps its generations in its own directory."""
+    generations = directory / GENERATIONS
+    if generations.is_symlink():
+        raise StorageError(
+            errno.EPERM,
+            f"{directory}: {GENERATIONS} is a symbolic link (to {os.readlink(generations)}); a memory keeps its "
+            "generations in its own directory, so nothing was written (copy the memory with cp -a, or "
+            "replace the link by a directory)",
+        )
+    return generations
+
+
+def _adopt_copied_current(directory: Path, generations: Path, number: int) -> int:
+    """A ``current`` that is a real directory (a copy made with links followed)
+    becomes generation ``number``, kept as the previous one; the number the new
+    generation takes.  A ``current`` that is something else is refused."""
+    current = directory / CURRENT
+    if current.is_symlink() or not current.exists():
+        return number
+    if not current.is_dir():
+        raise StorageError(
+            errno.EEXIST, f"{directory}: {CURRENT} is a file, not a link to a generation; nothing was written"
+        )
+    os.rename(current, generations / f"{number:06d}")
+    _log.warning(
+        "%s: %s was a directory (a copy with links followed?); kept as generation %06d", directory, CURRENT, number
+    )
+    return number + 1
+
+
 def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
     """Write ``files`` (in order; the last one is the manifest) as the next
     generation and make it current (module docstring); the caller holds
     :func:`lock`.  Raises :class:`StorageError`, the memory unchanged."""
-    generations = directory / GENERATIONS
+    generations = _own_generations(directory)
     try:
         generations.mkdir(parents=True, exist_ok=True)
         number = 1 + max((int(p.name) for p in generations.iterdir() if p.name.isdigit()), default=0)
+        number = _adopt_copied_current(directory, generations, number)
         final, partial = generations / f"{number:06d}", generations / f"{PARTIAL}{number:06d}"
         unnamed: dict[str, int | None] = {}
         renamed = False
@@ -167,21 +209,64 @@ def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
         ) from exc
 
 
+def _current_generation(directory: Path, generations: Path) -> str | None:
+    """The name of the generation ``current`` links to, if it is one of the
+    memory's own (a numbered directory right inside ``generations``), else None."""
+    link = directory / CURRENT
+    if not link.is_symlink():
+        return None
+    target = Path(os.readlink(link))
+    if target.is_absolute() or target.parent != Path(GENERATIONS) or not target.name.isdigit():
+        return None
+    named = generations / target.name
+    return target.name if named.is_dir() and not named.is_symlink() else None
+
+
 def clean(directory: Path) -> None:
     """Remove what killed saves left and generations older than the previous
-    one (the caller holds :func:`lock`)."""
+    one (the caller holds :func:`lock`).  Nothing is removed through a link,
+    and no generation unless ``current`` links to one of the memory's own."""
     generations = directory / GENERATIONS
-    if not generations.is_dir():
+    if generations.is_symlink() or not generations.is_dir():
         return
-    current = generation(directory).name
-    numbered = sorted(p for p in generations.iterdir() if p.name.isdigit())
+    current = _current_generation(directory, generations)
+    entries = [p for p in generations.iterdir() if not p.is_symlink() and p.is_dir()]
+    numbered = sorted(p for p in entries if p.name.isdigit())
     keep = {current} | ({numbered[-2].name} if len(numbered) > 1 and numbered[-1].name == current else set())
-    for path in generations.iterdir():
-        if path.name.startswith(PARTIAL) or (path.name.isdigit() and path.name not in keep):
+    for path in entries:
+        old = current is not None and path.name.isdigit() and path.name not in keep
+        if path.name.startswith(PARTIAL) or old:
             shutil.rmtree(path, ignore_errors=True)
     for path in directory.glob(".*.link"):
         with contextlib.suppress(OSError):
             path.unlink()
+
+
+def check_timeout(timeout: float | str) -> float:
+    """``timeout`` if a lock can wait that long (finite, 0 or more), else ValueError."""
+    try:
+        value = float(timeout)
+    except (TypeError, ValueError):
+        raise ValueError(f"the lock timeout must be a number of seconds, not {timeout!r}") from None
+    if not 0 <= value < math.inf:  # also refuses NaN
+        raise ValueError(f"the lock timeout must be a finite number of seconds, 0 or more, not {timeout!r}")
+    return value
+
+
+def _refuse_broken_link(directory: Path) -> None:
+    """A clear :class:`StorageError` for a memory directory that is a link loop or a dangling link."""
+    if not directory.is_symlink():
+        return
+    try:
+        directory.resolve(strict=True)
+    except RuntimeError:  # Python < 3.13 reports a loop so
+        raise StorageError(errno.ELOOP, f"{directory}: a symbolic link loop, not a memory directory") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise StorageError(errno.ELOOP, f"{directory}: a symbolic link loop, not a memory directory") from None
+        raise StorageError(
+            errno.ENOENT, f"{directory}: a symbolic link to {os.readlink(directory)}, which does not exist"
+        ) from None
 
 
 @contextlib.contextmanager
@@ -189,6 +274,8 @@ def lock(directory: Path, timeout: float = LOCK_TIMEOUT):
     """Hold the memory's writer lock; say so while waiting for it, and give a
     clear :class:`StorageError` for a directory that cannot be locked."""
     path = directory / LOCK_FILE
+    check_timeout(timeout)
+    _refuse_broken_link(directory)
     try:
         directory.mkdir(parents=True, exist_ok=True)
         file_lock = FileLock(str(path))

@@ -40,6 +40,27 @@ from .mln_design import (
 )
 from .task_tree import Task, iter_tasks
 
+#: The most flattened properties of one goal-parameter designator that is
+#: learned: its pairs grow quadratically (64 properties: 2,016 pairs; docs/hardening.md).
+MAX_DESIGNATOR_PROPERTIES = 64
+
+
+def drop_oversized(roots: list[Task]) -> list[tuple[str, str, int]]:
+    """Remove every goal parameter whose designator has more than
+    :data:`MAX_DESIGNATOR_PROPERTIES` distinct flattened properties, before
+    any pair is made; (task, parameter, properties) of each removed."""
+    dropped = []
+    for task in iter_tasks(roots):
+        kept = []
+        for key, designator in task.parameters:
+            size = len(set(designator.flatten())) if designator is not None else 0
+            if size > MAX_DESIGNATOR_PROPERTIES:
+                dropped.append((task.local_name, key, size))
+            else:
+                kept.append((key, designator))
+        task.parameters = kept
+    return dropped
+
 
 def property_pairs(designator: Designator | None) -> list[TasklessFormula]:
     """The canonical property pairs of one designator (shapes above)."""

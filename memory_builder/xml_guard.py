@@ -4,7 +4,9 @@ semrec files declare one XML entity per namespace prefix in their internal
 DTD (``<!ENTITY log "http://...#">``, log format §1.1) and use them in every IRI,
 so entities cannot simply be forbidden.  Before rdflib sees a file:
 
-* its size must be at most :data:`MAX_OWL_BYTES`;
+* it must be a regular file of at most :data:`MAX_OWL_BYTES` bytes, counted
+  as they are read (:func:`memory_builder.files.read_regular`: a FIFO or
+  ``/dev/zero`` is refused, not waited for);
 * every entity must be an internal general entity whose value refers to no
   other entity (nested expansion, the "billion laughs" file, is refused);
   parameter and external (``SYSTEM``/``PUBLIC``) entities are refused;
@@ -23,8 +25,10 @@ wall-clock time of reading one episode.
 
 from __future__ import annotations
 
+import os
 import re
 import signal
+import stat
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -35,17 +39,14 @@ from .errors import LogError
 MAX_OWL_BYTES = 256 * 2**20
 MAX_EXPANSION = 64 * 2**20
 MAX_ENTITIES = 1024
-#: seconds one episode may take to read (parse, tree, join); None: no limit
+#: seconds one episode may take to read (parse, tree, join), plus SECONDS_PER_MB for
+#: each megabyte of its OWL file (a long day's log is large); None: no limit
 EPISODE_SECONDS: float | None = 120.0
+SECONDS_PER_MB = 2.0
 
 _SUBSET = re.compile(rb"<!DOCTYPE\s[^\[>]*\[(.*?)\]\s*>", re.S)
 _DECLARATION = re.compile(rb"<!ENTITY\b")
 _ENTITY = re.compile(rb"""<!ENTITY\s+(%\s+)?([A-Za-z_][\w.:-]*)\s+(?:"([^"]*)"|'([^']*)'|(SYSTEM|PUBLIC)\b[^>]*)\s*>""")
-
-
-def check_size(path: str | Path, size: int) -> None:
-    if size > MAX_OWL_BYTES:
-        raise LogError(path, "file", f"{size:,} bytes, more than the limit of {MAX_OWL_BYTES:,} for one episode")
 
 
 def check_entities(data: bytes, path: str | Path) -> None:
@@ -93,12 +94,26 @@ class _Timeout(BaseException):
     """Not an Exception: no ``except Exception`` on the way may swallow it."""
 
 
+def episode_budget(path: str | Path) -> float | None:
+    """The seconds reading the episode of OWL file ``path`` may take:
+    :data:`EPISODE_SECONDS` plus :data:`SECONDS_PER_MB` per megabyte of a
+    regular file (anything else gets the base and is refused when read)."""
+    if EPISODE_SECONDS is None:
+        return None
+    try:
+        info = os.stat(path)
+    except OSError:
+        return EPISODE_SECONDS
+    size = info.st_size if stat.S_ISREG(info.st_mode) else 0
+    return EPISODE_SECONDS + SECONDS_PER_MB * min(size, MAX_OWL_BYTES) / 1e6
+
+
 @contextmanager
 def time_limit(path: str | Path, seconds: float | None = None) -> Iterator[None]:
     """Raise :class:`LogError` if the block runs longer than ``seconds``
-    (default :data:`EPISODE_SECONDS`).  Uses ``SIGALRM``, so it applies in a
-    process's main thread (the CLI, worker processes) and nowhere else."""
-    seconds = EPISODE_SECONDS if seconds is None else seconds
+    (default: :func:`episode_budget` of ``path``).  Uses ``SIGALRM``, so it
+    applies in a process's main thread (the CLI, worker processes) and nowhere else."""
+    seconds = episode_budget(path) if seconds is None else seconds
     if not seconds or threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return

@@ -90,7 +90,7 @@ class FastExact(Inference):
         return bool(self._params.get("fallback", False))
 
     def _run(self) -> dict:
-        with objects_frozen():
+        with collector_paused():
             return self._answer()
 
     def _answer(self) -> dict:
@@ -296,23 +296,27 @@ class GroundProblem:
 
 
 @contextlib.contextmanager
-def objects_frozen():
-    """Keep Python's cyclic garbage collector off the objects that exist already.
+def collector_paused():
+    """Keep Python's cyclic garbage collector from running during one inference.
 
-    Grounding allocates many small objects, which triggers full collections;
-    each one would traverse pracmln's whole object graph (an MLN of thousands
-    of formulas), costing several times the inference itself.  ``gc.freeze``
-    parks the existing objects for the duration; nothing is freed late.  Not
-    done when the program uses ``gc.freeze`` itself or has the collector off.
+    Grounding allocates many small objects, which would trigger collections;
+    each full one traverses pracmln's whole object graph (an MLN of thousands
+    of formulas), costing several times the inference itself.  The collector
+    is paused for the duration and resumed after it: what the inference
+    allocated is then young and is examined by the next young collection,
+    as any other garbage.  (``gc.freeze``, used before, parked every object in
+    the permanent generation and gave them back to the oldest one, where the
+    garbage of every query piled up: a long-running service grew without
+    bound.)  Nothing happens when the program has the collector off itself.
     """
-    freeze = gc.isenabled() and gc.get_freeze_count() == 0
-    if freeze:
-        gc.freeze()
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
     try:
         yield
     finally:
-        if freeze:
-            gc.unfreeze()
+        if paused:
+            gc.enable()
 
 
 def _conjunction_literals(gf) -> list[tuple[int, bool]] | None:

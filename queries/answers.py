@@ -23,6 +23,9 @@ from memory_builder.designator import Designator
 
 from .notation import to_cram
 
+#: Probabilities closer than this are equal: the answers are exact to 1e-9.
+TIE = 1e-9
+
 
 def ranking_json(ranking) -> list[dict]:
     return [{"value": value, "probability": p} for value, p in ranking]
@@ -37,8 +40,20 @@ class Distribution:
 
     @classmethod
     def of(cls, probabilities: dict, experience: bool = True) -> Distribution:
-        """Sorted: most probable first, ties by value."""
-        return cls(tuple(sorted(probabilities.items(), key=lambda vp: (-vp[1], vp[0]))), experience)
+        """Sorted: most probable first, ties by value.  Probabilities within
+        :data:`TIE` of the first of a run are a tie: answers are exact to that,
+        so rounding must not decide an order (nor differ between weight modes
+        that give the same answer)."""
+        ordered = sorted(probabilities.items(), key=lambda vp: (-vp[1], vp[0]))
+        ranking: list[tuple[str, float]] = []
+        start = 0
+        while start < len(ordered):
+            end = start + 1
+            while end < len(ordered) and ordered[start][1] - ordered[end][1] <= TIE:
+                end += 1
+            ranking += sorted(ordered[start:end])
+            start = end
+        return cls(tuple(ranking), experience)
 
     @property
     def best(self) -> str | None:

@@ -13,6 +13,7 @@ import sys
 from typing import TYPE_CHECKING
 
 from memory_builder.errors import MemoryFormatError, NotAMemoryError
+from memory_builder.escaping import for_terminal, lines_for_terminal
 
 from .notation import DesignatorSyntaxError
 
@@ -41,7 +42,7 @@ def _success(args, memory: RobotMemory) -> None:
 
     answer = json_api.success(memory, args.task, args.goal, _parameters(args.parameter))
     lines = [f"P(success) = {answer['success']:.4f}"]
-    lines += [f"P({f['value']}) = {f['probability']:.4f}" for f in answer["failures"]]
+    lines += [f"P({for_terminal(f['value'])}) = {f['probability']:.4f}" for f in answer["failures"]]
     if not answer["experience"]:
         lines.append("(no experience with this task and these parameters)")
     _emit(args, answer, "\n".join(lines))
@@ -51,7 +52,8 @@ def _expect(args, memory: RobotMemory) -> None:
     from . import json_api
 
     answer = json_api.expect(memory, args.location, args.task, args.goal, args.property)
-    text = "\n".join(f"{r['probability']:.4f}  {r['value']}" for r in answer["ranking"]) or "(no experience)"
+    ranking = answer["ranking"]
+    text = "\n".join(f"{r['probability']:.4f}  {for_terminal(r['value'])}" for r in ranking) or "(no experience)"
     _emit(args, answer, text)
 
 
@@ -64,7 +66,7 @@ def _complete(args, memory: RobotMemory) -> None:
         raise QueryError("complete needs exactly one --parameter KEY=DESIGNATOR")
     ((key, text),) = params.items()
     answer = json_api.complete(memory, key, text, args.task, args.goal, args.max)
-    lines = [f"{c['probability']:.4f}  {c['designator']}" for c in answer["candidates"]]
+    lines = [f"{c['probability']:.4f}  {for_terminal(c['designator'])}" for c in answer["candidates"]]
     if not answer["experience"]:
         lines.append("(no experience with this designator)")
     _emit(args, answer, "\n".join(lines))
@@ -77,7 +79,7 @@ def _query(args, memory: RobotMemory) -> None:
     answer = json_api.query(
         memory, args.query, args.task, args.goal, _parameters(args.parameter), success, args.evidence or ()
     )
-    lines = [f"{r['probability']:.4f}  {r['atom']}" for r in answer["results"]]
+    lines = [f"{r['probability']:.4f}  {for_terminal(r['atom'])}" for r in answer["results"]]
     if not answer["experience"]:
         lines.append("(no experience with this evidence)")
     _emit(args, answer, "\n".join(lines))
@@ -91,7 +93,7 @@ def _handler(command):
             memory = RobotMemory(args.memory, method=args.method)
             command(args, memory)
         except (NotAMemoryError, MemoryFormatError, QueryError, DesignatorSyntaxError) as exc:
-            print(f"robot-memory {args.command}: {exc}", file=sys.stderr)
+            print(f"robot-memory {args.command}: {lines_for_terminal(str(exc))}", file=sys.stderr)
             return 2
         return 0
 

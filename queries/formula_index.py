@@ -35,13 +35,14 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Generic, TypeVar
 
 from memory_builder.escaping import quote, unquote
-from memory_builder.mln_design import GoalFormula, Property, TaskFormula, TasklessFormula
+from memory_builder.mln_design import GoalFormula, Property, SingleFormula, TaskFormula, TasklessFormula
 
 Literal = tuple[bool, str, list[str]]
-Formula = TaskFormula | GoalFormula | TasklessFormula
+Formula = TaskFormula | SingleFormula | GoalFormula | TasklessFormula
+#: what a group holds: the formulas that name properties
+Named = TaskFormula | SingleFormula | TasklessFormula
 
 #: The domains of the final design's constants, by predicate argument (listing 4.25).
 TASK_DOMAINS = (
@@ -55,26 +56,40 @@ TASK_DOMAINS = (
 PROPERTY_DOMAINS = ("designatorPropertyKey", "designatorPropertyValue")
 
 
-F = TypeVar("F", TaskFormula, TasklessFormula)
-
-
-class _Group(Generic[F]):
+class _Group:
     """The formulas of one task, goal pattern and parameter key (or the task-less ones)."""
 
-    __slots__ = ("formulas", "by_property")
+    __slots__ = ("formulas", "by_property", "by_pair", "singles")
 
     def __init__(self) -> None:
-        self.formulas: list[F] = []
-        self.by_property: dict[Property, list[F]] = defaultdict(list)
+        self.formulas: list[Named] = []
+        self.by_property: dict[Property, list[Named]] = defaultdict(list)
+        #: the formulas of each (canonical) property pair, and the single-property
+        #: formulas of the back-off weights (memory_builder.backoff) under their property
+        self.by_pair: dict[TasklessFormula | Property, list[Named]] = defaultdict(list)
+        self.singles: list[SingleFormula] = []
 
-    def add(self, formula: F) -> None:
+    def add(self, formula: TaskFormula | SingleFormula | TasklessFormula) -> None:
         self.formulas.append(formula)
-        for prop in set(_pair(formula)):
+        if isinstance(formula, SingleFormula):
+            self.singles.append(formula)
+            self.by_pair[formula.property].append(formula)
+        else:
+            self.by_pair[_pair_of(formula)].append(formula)
+        for prop in set(_named(formula)):
             self.by_property[prop].append(formula)
 
 
-def _pair(formula: TaskFormula | TasklessFormula) -> TasklessFormula:
-    """The two properties a formula names."""
+def _pair_of(formula: TaskFormula | TasklessFormula) -> TasklessFormula:
+    """A formula's property pair, sorted (as a question's pairs are looked up)."""
+    pair = formula.properties if isinstance(formula, TaskFormula) else formula
+    return TasklessFormula(*sorted(pair))
+
+
+def _named(formula: TaskFormula | SingleFormula | TasklessFormula) -> tuple[Property, ...]:
+    """The properties a formula names: two, or one for a single-property formula."""
+    if isinstance(formula, SingleFormula):
+        return (formula.property,)
     return formula.properties if isinstance(formula, TaskFormula) else formula
 
 
@@ -172,18 +187,28 @@ def _analyse(literals: Iterable[Literal], taskless: bool):
     return task, keys, by_designator
 
 
-def _pair_fits(formula: TaskFormula | TasklessFormula, objects: list[_PropertyObject]) -> bool:
-    """Two distinct property objects can take the formula's two properties."""
-    first, second = _pair(formula)
+def _pair_fits(formula: TaskFormula | SingleFormula | TasklessFormula, objects: list[_PropertyObject]) -> bool:
+    """Distinct property objects can take the formula's properties."""
+    if isinstance(formula, SingleFormula):
+        return any(o.matches(formula.property) for o in objects)
+    first, second = _named(formula)
     return any(a is not b and a.matches(first) and b.matches(second) for a in objects for b in objects)
 
 
-def _candidates(group: _Group[F], objects: list[_PropertyObject]) -> list[F]:
+def _candidates(group: _Group, objects: list[_PropertyObject]) -> list[Named]:
     """A superset of the group's formulas the objects can make true, without repeats."""
     named = [(o.key, o.value) for o in objects if o.key is not None and o.value is not None]
-    if len(objects) - len(named) >= 2:
+    open_objects = len(objects) - len(named)
+    if open_objects >= 2:
         return group.formulas
+    if not open_objects:  # every pair the designator has, and its properties: looked up directly
+        keys: list[TasklessFormula | Property] = [
+            TasklessFormula(*sorted((a, b))) for i, a in enumerate(named) for b in named[i + 1 :] if a != b
+        ]
+        return [f for key in [*keys, *named] for f in group.by_pair.get(key, ())]
     found = {id(f): f for prop in named for f in group.by_property.get(prop, ())}
+    if open_objects:  # it may take the property of any single-property formula
+        found.update((id(f), f) for f in group.singles)
     return list(found.values())
 
 
@@ -194,9 +219,7 @@ class FormulaIndex:
     def __init__(
         self, task_formulas: Iterable[TaskFormula | GoalFormula], taskless_formulas: Iterable[TasklessFormula]
     ):
-        self.groups: dict[tuple[str, str], dict[str, _Group[TaskFormula]]] = defaultdict(
-            lambda: defaultdict(_Group[TaskFormula])
-        )
+        self.groups: dict[tuple[str, str], dict[str, _Group]] = defaultdict(lambda: defaultdict(_Group))
         #: the calibrated weights' goal formulas (intercepts) by task and goal pattern
         self.goals: dict[tuple[str, str], list[GoalFormula]] = defaultdict(list)
         constants: dict[str, set[str]] = {name: set() for name in TASK_DOMAINS[:4]}
@@ -208,8 +231,8 @@ class FormulaIndex:
             self.groups[(f.name, f.goal_pattern)][f.parameter].add(f)
             for name, value in zip(TASK_DOMAINS[:4], (f.name, f.failure, f.goal_pattern, f.parameter)):
                 constants[name].add(value)
-            properties.update(f.properties)
-        self.taskless: _Group[TasklessFormula] = _Group()
+            properties.update(_named(f))
+        self.taskless = _Group()
         taskless_properties: set[Property] = set()
         for pair in taskless_formulas:
             self.taskless.add(pair)
@@ -226,14 +249,35 @@ class FormulaIndex:
         """Every (key, value) some formula has (raw texts)."""
         return self._properties[taskless]
 
-    def domains(self, taskless: bool) -> dict[str, list[str]]:
+    def domains(
+        self, taskless: bool, literals: Iterable[Literal] | None = None, formulas: Iterable[Formula] | None = None
+    ) -> dict[str, list[str]]:
         """Every constant of the MLN's formulas, quoted, by domain: what pracmln's
-        domains hold before the evidence adds its own."""
+        domains hold before the evidence adds its own.  Given the evidence and
+        the formulas chosen for it, the property keys and values are only
+        those of these formulas when every property object of the evidence has
+        its key and value: then no atom can take another, and the answer is
+        the same (a smaller domain only saves pracmln ground atoms that are
+        false in every world)."""
         if taskless not in self._domains:
             self._domains[taskless] = {
                 name: sorted(quote(v) for v in values) for name, values in self._constants[taskless].items()
             }
-        return self._domains[taskless]
+        full = self._domains[taskless]
+        if literals is None or formulas is None:
+            return full
+        try:
+            _, _, by_designator = _analyse(literals, taskless)
+        except _Unknown:
+            return full
+        if any(o.key is None or o.value is None for objects in by_designator.values() for o in objects):
+            return full
+        named = {p for f in formulas if not isinstance(f, GoalFormula) for p in _named(f)}
+        return {
+            **full,
+            "designatorPropertyKey": sorted({quote(k) for k, _ in named}),
+            "designatorPropertyValue": sorted({quote(v) for _, v in named}),
+        }
 
     def select(self, literals: Iterable[Literal], taskless: bool) -> list[Formula] | None:
         """The formulas that can be true given the evidence ``literals`` (parsed
@@ -261,7 +305,7 @@ class FormulaIndex:
                     found += [
                         f
                         for f in _candidates(group, objects)
-                        if (failure is None or f.failure == failure) and _pair_fits(f, objects)
+                        if (failure is None or getattr(f, "failure", None) == failure) and _pair_fits(f, objects)
                     ]
         if all(isinstance(f, GoalFormula) for f in found):
             # pracmln drops the predicates no formula uses: keep a formula with all of them that cannot be true
@@ -272,21 +316,36 @@ class FormulaIndex:
     def pairs_with(self, task: str, goal_pattern: str, parameter: str, prop: Property) -> list[TaskFormula]:
         """The task formulas of a task, goal pattern and parameter key whose pair has ``prop``."""
         group = self.groups.get((task, goal_pattern), {}).get(parameter)
-        return [] if group is None else group.by_property.get(prop, [])
+        return [] if group is None else [f for f in group.by_property.get(prop, ()) if isinstance(f, TaskFormula)]
 
     def _goal_formulas(self, task: dict[str, str]) -> list[GoalFormula]:
         failure = task.get("failure")
         return [f for f in self.goals.get((task["name"], task["goalPattern"]), ()) if failure in (None, f.failure)]
 
-    def goal_formulas(self, literals: Iterable[Literal], taskless: bool) -> list[GoalFormula]:
-        """The goal formulas the evidence leaves possible: true whatever the
-        designators are, so no experience of them (none for an evidence shape
+    def groundings_without_experience(self, literals: Iterable[Literal], taskless: bool) -> int:
+        """How many compatible groundings the evidence allows whatever its
+        designators' named properties are, so no experience of them: one per
+        goal formula the evidence leaves possible, and one per single-property
+        formula an open property object could take (none for an evidence shape
         the index does not reason about)."""
         try:
-            task, _, _ = _analyse(literals, taskless)
+            task, keys, by_designator = _analyse(literals, taskless)
         except _Unknown:
-            return []
-        return [] if taskless else self._goal_formulas(task)
+            return 0
+        if taskless:
+            return 0
+        groups = self.groups.get((task["name"], task["goalPattern"]), {})
+        failure = task.get("failure")
+        count = len(self._goal_formulas(task))
+        for designator, objects in by_designator.items():
+            group = groups.get(keys[designator])
+            open_objects = [o for o in objects if o.key is None or o.value is None]
+            if group is None or not open_objects:
+                continue
+            count += sum(
+                1 for f in group.singles if failure in (None, f.failure) for o in open_objects if o.matches(f.property)
+            )
+        return count
 
     def _witness(self, task: dict[str, str], by_designator: dict, taskless: bool) -> Formula | None:
         """A formula false in every world the evidence allows, if there is one."""

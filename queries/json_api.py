@@ -18,18 +18,42 @@ from itertools import islice
 from typing import Any
 
 from memory_builder.designator import Designator
+from memory_builder.training import MAX_DESIGNATOR_PROPERTIES
 
 from .answers import Completion
 from .notation import parse_designator
-from .robot_memory import QueryError, RobotMemory
+from .robot_memory import QueryError, QueryTooLarge, RobotMemory
 
 #: The kind of a goal parameter's designator by the words of its variable, as
 #: CRAM names them (``?LOC``, ``?PUTDOWN-LOCATION``, ``?ACTION-DESIGNATOR``, ...).
 KIND_BY_WORD = {"LOC": "location", "LOCATION": "location", "ACTION": "action", "HUMAN": "human", "PERSON": "human"}
 
-#: The most flattened properties a designator in a question may have
-#: (docs/hardening.md); queries grow with the properties the memory knows.
-MAX_PROPERTIES = 1000
+#: The most flattened properties a designator in a question may have, as many
+#: as a learned designator may have (docs/hardening.md): a question's work
+#: grows with the pairs of its properties.
+MAX_PROPERTIES = MAX_DESIGNATOR_PROPERTIES
+#: The most goal parameters a question may name.
+MAX_PARAMETERS = 16
+
+
+def valid_text(value: str, what: str) -> str:
+    """``value`` if it is text that can be written out (UTF-8), else
+    :class:`QueryError`: a lone surrogate (JSON ``"\\ud800"``, a command-line
+    byte that is not UTF-8) can be neither a memory's constant nor printed."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise QueryError(
+            f"{what} is not valid text: {value[max(exc.start - 10, 0) : exc.end + 10]!r} holds "
+            f"{value[exc.start : exc.end]!r} at position {exc.start} (a lone surrogate, or bytes that are not UTF-8)"
+        ) from None
+    return value
+
+
+def _task(task: str | None, goal: str | None) -> None:
+    for value, what in ((task, "the task"), (goal, "the goal pattern")):
+        if value is not None:
+            valid_text(value, what)
 
 
 def kind_for(parameter: str) -> str:
@@ -41,16 +65,19 @@ def kind_for(parameter: str) -> str:
 def designator(text: str, kind: str, what: str) -> Designator:
     """``text`` parsed (:class:`~queries.notation.DesignatorSyntaxError` if it
     is not CRAM notation), at most :data:`MAX_PROPERTIES` properties."""
-    parsed = parse_designator(text, default_kind=kind)
+    parsed = parse_designator(valid_text(text, what), default_kind=kind)
     if len(parsed.flatten()) > MAX_PROPERTIES:
-        raise QueryError(f"{what} has {len(parsed.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
+        raise QueryTooLarge(f"{what} has {len(parsed.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
     return parsed
 
 
 def parameters(texts: Mapping[str, str] | None) -> dict[str, Designator]:
     """Goal parameters by key (``?OBJ``), each a designator in CRAM notation."""
     out = {}
+    if len(texts or {}) > MAX_PARAMETERS:
+        raise QueryTooLarge(f"{len(texts or {})} goal parameters, more than the limit of {MAX_PARAMETERS}")
     for key, text in (texts or {}).items():
+        valid_text(key, "a goal parameter's key")
         if not key:
             raise QueryError("a goal parameter needs a key such as ?OBJ")
         out[key] = designator(text, kind_for(key), f"parameter {key}")
@@ -59,6 +86,7 @@ def parameters(texts: Mapping[str, str] | None) -> dict[str, Designator]:
 
 def success(memory: RobotMemory, task: str, goal: str, params: Mapping[str, str] | None = None) -> dict:
     """``{"experience", "success", "failures": [{"value", "probability"}]}`` (listing 4.30)."""
+    _task(task, goal)
     return memory.success_probability(task, goal, parameters(params)).to_json()
 
 
@@ -70,8 +98,9 @@ def expect(
     property_key: str = "object.TYPE",
 ) -> dict:
     """``{"experience", "ranking": [{"value", "probability"}]}`` (listing 4.29)."""
+    _task(task, goal)
     where = designator(location, "location", "location")
-    return memory.expected_objects(where, task, goal, property_key=property_key).to_json()
+    return memory.expected_objects(where, task, goal, property_key=valid_text(property_key, "the property")).to_json()
 
 
 def query(
@@ -87,6 +116,9 @@ def query(
     (listing 6.1), atoms sorted (pracmln's order changes from run to run)."""
     if not queries:
         raise QueryError("a general query needs at least one query (a predicate, an atom or a formula)")
+    _task(task, goal)
+    for item in [*queries, *evidence]:
+        valid_text(item, "a query or evidence atom")
     answer = memory.query(list(queries), task, goal, parameters(params), success, list(evidence))
     results = [{"atom": str(atom), "probability": float(p)} for atom, p in sorted(answer.results.items())]
     return {"experience": answer.experience, "results": results}
@@ -109,7 +141,9 @@ class CompletionWalk:
     ) -> None:
         if not parameter:
             raise QueryError("a completion needs the goal parameter's key, such as ?OBJ")
-        self._memory, self._task, self._goal, self._parameter = memory, task, goal, parameter
+        valid_text(parameter, "the goal parameter")
+        _task(task, goal)
+        self.memory, self._task, self._goal, self._parameter = memory, task, goal, parameter
         self._designator = designator(text, kind_for(parameter), f"parameter {parameter}")
         self._candidates: Iterator[Completion] = memory.complete(self._designator, task, goal, parameter)
         self._experience: bool | None = None
@@ -129,7 +163,7 @@ class CompletionWalk:
     def experience(self) -> bool:
         if self._experience is None:  # no candidate yet: ask the walk's first question
             flat = self._designator.flatten()
-            self._experience = self._memory.other_key(flat, self._task, self._goal, self._parameter, 0.0).experience
+            self._experience = self.memory.other_key(flat, self._task, self._goal, self._parameter, 0.0).experience
         return self._experience
 
 

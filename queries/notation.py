@@ -210,6 +210,8 @@ def _list_text(items: list) -> str:
             parts.append(_list_text(tok))
         elif isinstance(tok, _Str):
             parts.append('"' + tok.replace("\\", "\\\\").replace('"', '\\"') + '"')
+        elif tok is PRINTED:  # a print form that is no designator, inside a list value
+            parts.append("#<")
         else:
             parts.append(str(tok) if _is_number(tok) else _symbol(tok))
     return "(" + " ".join(parts) + ")"
@@ -229,7 +231,7 @@ def _value(text: str, item, key: str):
 def _properties(text: str, items: list, kind: str) -> Designator:
     props = []
     for tok, pos in items:
-        if not isinstance(tok, list) or len(tok) < 2 or isinstance(tok[0][0], list):
+        if not isinstance(tok, list) or len(tok) < 2 or not isinstance(tok[0][0], str):  # a list or #<: no key
             raise DesignatorSyntaxError(text, pos, "expected a property '(key value)'")
         key = _symbol(tok[0][0])
         if len(tok) == 2:
@@ -272,7 +274,7 @@ def _designator_from(text: str, items: list, pos: int, default_kind: str | None)
         if word == "MAKE-DESIGNATOR":
             return _designator_from(text, items[1:], head_pos, default_kind)
         if word in ("A", "AN"):
-            if len(items) < 2 or isinstance(items[1][0], list):
+            if len(items) < 2 or not isinstance(items[1][0], str):
                 raise DesignatorSyntaxError(text, head_pos, "expected a kind after 'a'/'an'")
             kind = _symbol(items[1][0]).lower()
             if kind not in KINDS:

@@ -29,8 +29,10 @@ designator it was learned with (:mod:`memory_builder.training`).
 
 from __future__ import annotations
 
+import contextlib
 import re
 import threading
+import time
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -40,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 from memory_builder import Memory, MemoryFormatError
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote, unquote
-from memory_builder.memory import MLN_FILE, TASKLESS_MLN_FILE
+from memory_builder.memory import BACKOFF, MLN_FILE, TASKLESS_MLN_FILE
 from memory_builder.mln_design import (
     NO_FAILURE,
     NO_OTHER_PROPERTY,
@@ -49,6 +51,7 @@ from memory_builder.mln_design import (
     PREDICATES,
     TASKLESS_PREDICATES,
     formula_literals,
+    formula_order,
 )
 
 from . import evidence as ev
@@ -69,6 +72,18 @@ _LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
 class QueryError(ValueError):
     """A question the memory cannot be asked (unknown predicate, bad argument)."""
+
+
+class QueryTooLarge(QueryError):
+    """A question over one of the limits on the work it may cause (docs/hardening.md)."""
+
+
+class QueryTimeout(QueryError):
+    """A question that did not finish within its time budget (:meth:`RobotMemory.budget`)."""
+
+
+#: The most formulas one inference of the indexed path may take (docs/hardening.md).
+MAX_SELECTED_FORMULAS = 20_000
 
 
 @dataclass
@@ -124,6 +139,7 @@ class RobotMemory:
         self._queries: dict[tuple[bool, str], Any] = {}  # parsed queries
         self._known: dict[bool, frozenset] = {}
         self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
+        self._deadline = threading.local()  # the time budget of the question asked in this thread
 
     # -- inference --------------------------------------------------------------------
 
@@ -154,7 +170,7 @@ class RobotMemory:
             self._templates[taskless] = mln
         return self._templates[taskless]
 
-    def _sub_mln(self, formulas: list | None, taskless: bool):
+    def _sub_mln(self, formulas: list | None, taskless: bool, literals: list | None = None):
         """A materialised MLN of ``formulas`` (None: all of them) with the whole memory's domains
         (:mod:`queries.formula_index`), made of formula objects built once
         (:meth:`_prototype`) and attached to it: valid until the next query's
@@ -162,12 +178,12 @@ class RobotMemory:
         from pracmln_fastexact.speedups import with_formulas
 
         weights = self.memory.formula_weights(taskless)  # computed on the first query, then kept
-        chosen = sorted(weights if formulas is None else formulas)
+        chosen = sorted(weights if formulas is None else formulas, key=formula_order)
         return with_formulas(
             self._template(taskless),
             [self._prototype(f, taskless) for f in chosen],
             [weights[f] for f in chosen],
-            self.index.domains(taskless),
+            self.index.domains(taskless, literals, chosen if formulas is not None else None),
         )
 
     def _prototype(self, formula, taskless: bool):
@@ -275,11 +291,42 @@ class RobotMemory:
         db.domain({name: values for name, values in domains.items() if values})
         return db
 
+    @contextlib.contextmanager
+    def budget(self, seconds: float) -> Iterator[None]:
+        """Give the questions asked in this thread within the block ``seconds``
+        in all: waiting for another question's inference and each inference
+        started after the time is up raise :class:`QueryTimeout` (an inference
+        under way is not interrupted; the limits on a question bound it)."""
+        outer = getattr(self._deadline, "at", None)
+        self._deadline.at, self._deadline.seconds = time.monotonic() + seconds, seconds
+        try:
+            yield
+        finally:
+            self._deadline.at = outer
+
+    def _remaining(self) -> float | None:
+        at = getattr(self._deadline, "at", None)
+        if at is None:
+            return None
+        left = at - time.monotonic()
+        if left <= 0:
+            raise QueryTimeout(f"the question took more than its time budget of {self._deadline.seconds:g} s")
+        return left
+
     def infer(self, evidence: Sequence[str], queries: Sequence[str] | str, taskless: bool = False) -> Answer:
         """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
         queries = [queries] if isinstance(queries, str) else list(queries)
-        with self.lock:
+        left = self._remaining()
+        if not self.lock.acquire(timeout=-1 if left is None else left):
+            raise QueryTimeout(
+                f"the memory was busy with other questions for all of this one's time budget of "
+                f"{self._deadline.seconds:g} s; ask again"
+            )
+        try:
+            self._remaining()
             return self._infer(evidence, queries, taskless)
+        finally:
+            self.lock.release()
 
     def _infer(self, evidence: Sequence[str], queries: list, taskless: bool) -> Answer:
         from pracmln_fastexact import NotConjunctiveError
@@ -290,7 +337,14 @@ class RobotMemory:
         literals = self._parse(evidence, taskless)
         parsed = self._parse_queries(queries, taskless)
         if self.indexed:  # never reads a file: the generation opened may be gone after two saves
-            mln = self._sub_mln(self.index.select(literals, taskless), taskless)
+            selected = self.index.select(literals, taskless)
+            chosen = len(self.memory.formula_weights(taskless)) if selected is None else len(selected)
+            if chosen > MAX_SELECTED_FORMULAS:
+                raise QueryTooLarge(
+                    f"the question can make {chosen:,} formulas true, more than the limit of "
+                    f"{MAX_SELECTED_FORMULAS:,} for one inference; name more of its properties"
+                )
+            mln = self._sub_mln(selected, taskless, literals)
         else:
             mln = self._mln(taskless)
         try:
@@ -310,8 +364,17 @@ class RobotMemory:
             if not str(exc).startswith(("String query", "Could not ground")):
                 raise
             raise QueryError(f"{exc} (are the query's constants in the evidence?)") from exc
-        # the calibrated weights' goal formulas hold whatever the designators are: not experience of them
-        return Answer(dict(inference.results), compatible > len(self.index.goal_formulas(literals, taskless)))
+        # goal formulas, and single-property formulas of open property objects, hold whatever the
+        # designators are: not experience of them
+        return Answer(
+            dict(inference.results), compatible > self.index.groundings_without_experience(literals, taskless)
+        )
+
+    def _flat(self, designator: Designator | Sequence[tuple[str, str]]) -> list[tuple[str, str]]:
+        """A designator's flattened properties as the memory's formulas name
+        them: numbers in their learned intervals (:mod:`memory_builder.binning`)."""
+        pairs = designator.flatten() if isinstance(designator, Designator) else tuple((k, v) for k, v in designator)
+        return list(self.memory.bins.properties(pairs))
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
@@ -321,20 +384,20 @@ class RobotMemory:
         """``infer`` with the parameters' atoms, again with an unnamed open property
         per designator when no learned formula fits (module docstring)."""
         with_task = not taskless
+        flat = [self._flat(d) for d in parameters.values()]
         atoms = [
             a
-            for i, (key, d) in enumerate(parameters.items())
+            for i, (key, d) in enumerate(zip(parameters, flat))
             for a in ev.parameter_atoms(key, d, i, with_task=with_task)
         ]
         answer = self.infer(evidence + atoms, queries, taskless=taskless)
+        if answer.experience or (self.memory.weight_mode == BACKOFF and not taskless):
+            return answer  # back-off weights have a formula per single property: nothing to sum over
         keys = {unquote(k) for k, _ in self._known_properties(taskless)}
         unnamed = [
-            a
-            for i, d in enumerate(parameters.values())
-            if keys - {k for k, _ in d.flatten()}
-            for a in ev.unnamed_property_atoms(i, d)
+            a for i, d in enumerate(flat) if keys - {k for k, _ in d} for a in ev.unnamed_property_atoms(i, d)
         ]  # only where a key is left for it
-        if answer.experience or not unnamed:
+        if not unnamed:
             return answer
         return self.infer(evidence + atoms + unnamed, queries, taskless=taskless)
 
@@ -372,7 +435,7 @@ class RobotMemory:
         taskless = task is None
         evidence = _task_atoms(task, goal_pattern, success=True)
         key = None if taskless else (parameter or only_variable(goal_pattern))
-        evidence += ev.parameter_atoms(key, obj, 0, with_task=not taskless)
+        evidence += ev.parameter_atoms(key, self._flat(obj), 0, with_task=not taskless)
         evidence += ev.open_property_atoms(0, property_key)  # its one open property: the one asked about
         answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
         if not answer.experience:
@@ -412,7 +475,7 @@ class RobotMemory:
         taskless = task is None
         evidence = _task_atoms(task, goal_pattern, success=True)
         key = None if taskless else (parameter or only_variable(goal_pattern))
-        evidence += ev.parameter_atoms(key, list(properties), 0, with_task=not taskless)
+        evidence += ev.parameter_atoms(key, self._flat(properties), 0, with_task=not taskless)
         return evidence, taskless
 
     def other_key(self, properties, task, goal_pattern, parameter, min_probability: float) -> Distribution:
@@ -433,9 +496,9 @@ class RobotMemory:
         if task is None:
             return None
         parameter = parameter or only_variable(goal_pattern)
-        learned = self.memory.task_counts
+        learned = self.memory.counts()
         found = set()
-        for known in map(tuple, properties):
+        for known in self._flat(properties):
             for f in self.index.pairs_with(task, goal_pattern, parameter, known):
                 if f.failure == NO_FAILURE and learned.get(f):
                     first, second = f.properties

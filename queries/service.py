@@ -39,11 +39,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException
 
 from memory_builder import MemoryFormatError
+from memory_builder.escaping import for_terminal
 
 from . import json_api
 from .live_memory import LiveMemory
 from .notation import DesignatorSyntaxError
-from .robot_memory import QueryError
+from .robot_memory import QueryError, QueryTimeout, QueryTooLarge
 
 _log = logging.getLogger("queries.service")
 
@@ -53,6 +54,8 @@ MAX_BODY = 1_000_000
 MAX_SESSIONS = 1000
 #: Seconds after which an unused completion session is forgotten.
 SESSION_IDLE = 600.0
+#: Seconds one request may take, waiting for other requests' inferences included (docs/hardening.md).
+REQUEST_SECONDS = 10.0
 
 
 # -- requests and answers (the OpenAPI schema) ---------------------------------------------
@@ -222,10 +225,17 @@ class Sessions:
 
 
 def _step(session: _Session) -> dict[str, Any]:
-    """The session's next candidate, as :class:`SessionAnswer` without the id."""
-    with session.lock:  # a walk is a generator: one step at a time
-        candidate = session.walk.next()
-        return {"experience": session.walk.experience, "candidate": candidate, "produced": session.walk.produced}
+    """The session's next candidate, as :class:`SessionAnswer` without the id,
+    within the request's time budget (a step cut short by it ends the walk:
+    the caller forgets the session)."""
+    if not session.lock.acquire(timeout=REQUEST_SECONDS):
+        raise QueryTimeout(f"the session was busy with another request for {REQUEST_SECONDS:g} s; ask again")
+    try:  # a walk is a generator: one step at a time
+        with session.walk.memory.budget(REQUEST_SECONDS):
+            candidate = session.walk.next()
+            return {"experience": session.walk.experience, "candidate": candidate, "produced": session.walk.produced}
+    finally:
+        session.lock.release()
 
 
 # -- the application ----------------------------------------------------------------------
@@ -289,6 +299,14 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
     async def bad_question(request: Request, exc: Exception) -> JSONResponse:
         return _error(400, str(exc))
 
+    @app.exception_handler(QueryTooLarge)
+    async def too_large(request: Request, exc: QueryTooLarge) -> JSONResponse:
+        return _error(422, str(exc))
+
+    @app.exception_handler(QueryTimeout)
+    async def too_long(request: Request, exc: QueryTimeout) -> JSONResponse:
+        return _error(503, str(exc))
+
     @app.exception_handler(_UnknownSession)
     async def unknown_session(request: Request, exc: _UnknownSession) -> JSONResponse:
         return _error(404, str(exc.args[0]))
@@ -321,32 +339,40 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
     @app.post("/success", response_model=SuccessAnswer)
     def success(question: SuccessRequest) -> dict:
         """P(success) of a task with its goal parameters (listing 4.30)."""
-        return json_api.success(live.memory, question.task, question.goal, question.parameters)
+        memory = live.memory
+        with memory.budget(REQUEST_SECONDS):
+            return json_api.success(memory, question.task, question.goal, question.parameters)
 
     @app.post("/expect", response_model=DistributionAnswer)
     def expect(question: ExpectRequest) -> dict:
         """The objects expected at a location (listing 4.29)."""
-        return json_api.expect(live.memory, question.location, question.task, question.goal, question.property)
+        memory = live.memory
+        with memory.budget(REQUEST_SECONDS):
+            return json_api.expect(memory, question.location, question.task, question.goal, question.property)
 
     @app.post("/query", response_model=QueryAnswer)
     def query(question: QueryRequest) -> dict:
         """A general query (listing 6.1)."""
-        return json_api.query(
-            live.memory,
-            question.queries,
-            question.task,
-            question.goal,
-            question.parameters,
-            question.success,
-            question.evidence,
-        )
+        memory = live.memory
+        with memory.budget(REQUEST_SECONDS):
+            return json_api.query(
+                memory,
+                question.queries,
+                question.task,
+                question.goal,
+                question.parameters,
+                question.success,
+                question.evidence,
+            )
 
     @app.post("/complete", response_model=CompleteAnswer)
     def complete(question: CompleteRequest) -> dict:
         """The ``count`` best completions of a designator at once (thesis 6.3)."""
-        return json_api.complete(
-            live.memory, question.parameter, question.designator, question.task, question.goal, question.count
-        )
+        memory = live.memory
+        with memory.budget(REQUEST_SECONDS):
+            return json_api.complete(
+                memory, question.parameter, question.designator, question.task, question.goal, question.count
+            )
 
     @app.post("/completions", response_model=SessionAnswer)
     def start_completion(question: CompletionRequest) -> dict:
@@ -362,7 +388,11 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
     def next_completion(session: str) -> dict:
         """The session's next candidate (the last attempt failed): null when none is left.
         A session answers from the memory it started with."""
-        return {"session": session, **_step(sessions.get(session))}
+        try:
+            return {"session": session, **_step(sessions.get(session))}
+        except QueryTimeout as exc:  # the walk was cut short: it cannot go on
+            sessions.remove(session)
+            raise QueryTimeout(f"{exc}; the completion session is ended, start a new one") from exc
 
     @app.delete("/completions/{session}", status_code=204)
     def end_completion(session: str) -> None:
@@ -390,8 +420,8 @@ def _bind(host: str, port: int) -> socket.socket:
 
 
 def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options) -> int:
-    """Serve the memory in ``directory`` until interrupted (``robot-memory serve``)."""
-    import uvicorn
+    """Serve the memory in ``directory`` until SIGTERM or SIGINT (``robot-memory serve``)."""
+    from . import http_server  # uvicorn: only when serving
 
     logging.basicConfig(level=logging.WARNING, format="robot-memory serve: %(message)s")
     _log.setLevel(logging.INFO)  # reloads are news; every inference's statistics are not
@@ -403,13 +433,14 @@ def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll
         _log.warning("listening on %s: anyone who can reach this machine can query the memory", host)
     info = live.loaded
     print(
-        f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
-        f"on http://{bound_host}:{bound_port} (schema: /openapi.json, /docs)",
+        for_terminal(
+            f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
+            f"on http://{bound_host}:{bound_port} (schema: /openapi.json, /docs)"
+        ),
         flush=True,
     )
-    server = uvicorn.Server(uvicorn.Config(create_app(live), log_level="warning", access_log=False))
     try:
-        server.run(sockets=[sock])
+        http_server.run(create_app(live), sock)
     finally:
         live.stop()
         sock.close()

@@ -55,7 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = commands.add_parser("run", help="run or resume training, tests, statistics and timing")
     parser.add_argument("--out", required=True, help="output folder (resumed if it holds a run)")
     parser.add_argument("--train", type=int, default=20, help="training kitchens (default 20)")
-    parser.add_argument("--test", type=int, default=5, help="test kitchens (default 5)")
+    parser.add_argument(
+        "--test", type=int, default=20, help="test kitchens (default 20: 1,000 test objects over the default seeds)"
+    )
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed of the kitchen sampler (default 0)")
     parser.add_argument(
@@ -63,9 +65,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--weights",
-        choices=("closed-form", "calibrated"),
-        default="closed-form",
-        help="the memory's weights (robot-memory learn --weights; default closed-form, the thesis's)",
+        choices=("closed-form", "calibrated", "backoff"),
+        default="backoff",
+        help="the memory's weights (robot-memory learn --weights; default backoff; closed-form is the thesis's)",
     )
     parser.add_argument("--workers", type=_positive, default=None, help="seeds run at once (default: one per core)")
     parser.add_argument(

@@ -56,11 +56,12 @@ class Config:
     """What a run is; stored as ``OUT/config.json`` so that a resumed run cannot differ."""
 
     n_train: int = 20
-    n_test: int = 5
+    #: 20 test kitchens of 10 objects: 1,000 test objects over the five default seeds
+    n_test: int = 20
     n_objects: int = 10
     seed: int = 0
-    #: the memory's weight mode (``robot-memory learn --weights``; issue 15)
-    weights: str = "closed-form"
+    #: the memory's weight mode (``robot-memory learn --weights``)
+    weights: str = "backoff"
 
 
 def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
@@ -151,7 +152,7 @@ def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[K
     return kitchens
 
 
-def default_learner(folders: Sequence[Path], memory_dir: Path, weights: str = "closed-form") -> Any:
+def default_learner(folders: Sequence[Path], memory_dir: Path, weights: str = "backoff") -> Any:
     from memory_builder import learn
 
     return learn(folders, memory_dir, weights=weights)

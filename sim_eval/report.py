@@ -13,6 +13,7 @@ estimated against observed success.  Table 7.4 is measured on the first seed.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,20 @@ import numpy as np
 from sim_eval import baselines
 from sim_eval.csv_files import read_csv, write_csv
 from sim_eval.experiment import seed_folders
-from sim_eval.statistics import Summary, ceilings, examples, is_share, outcomes, prediction, summarise, table_7_3
+from sim_eval.statistics import (
+    PAIRED,
+    Summary,
+    ceilings,
+    estimates,
+    examples,
+    is_share,
+    outcomes,
+    paired_differences,
+    prediction,
+    summarise,
+    table_7_3,
+    verdict,
+)
 from sim_eval.timing import TABLE
 
 STATISTICS_CSV = "statistics.csv"
@@ -37,18 +51,40 @@ def _rows(folder: Path) -> dict[str, list[dict[str, str]]]:
 
 
 def summaries_of(folders: Sequence[Path]) -> tuple[list[Summary], list[tuple[float, bool]]]:
-    """Table 7.3 and the prediction lines over the seed folders, and every test object's
-    (estimate, outcome) pooled."""
+    """Table 7.3 and the prediction lines over the seed folders, the paired
+    differences between the memory and each baseline on the test objects of
+    all seeds, and every test object's (estimate, outcome) pooled."""
     runs, pairs, objects = [], [], []
-    for folder in folders:
+    pooled: dict[str, list[float]] = {}
+    strata: list[int] = []
+    for seed, folder in enumerate(folders):
         rows = _rows(folder)
         runs.append(
             table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"])
             + prediction(rows["training"], rows["informed"], rows["theory"])
         )
-        pairs += outcomes(rows["informed"], rows["theory"])
+        found = outcomes(rows["informed"], rows["theory"])
+        pairs += found
         objects += examples(rows["informed"])
-    return summarise(runs) + ceilings(objects, len(folders)), pairs
+        for name, values in estimates(rows["training"], rows["informed"], rows["theory"]).items():
+            pooled.setdefault(name, []).extend(values)
+        strata += [seed] * len(found)
+    paired = paired_differences(pooled, [a for _, a in pairs], strata) if pooled else []
+    return summarise(runs) + ceilings(objects, len(folders)) + paired, pairs
+
+
+def weights_line(out: Path) -> str:
+    """Which weights the run's memories have (its ``config.json``)."""
+    config = out / "config.json"
+    if not config.exists():
+        config = seed_folders(out)[0] / "config.json"
+    weights = json.loads(config.read_text()).get("weights", "closed-form")
+    where = {
+        "closed-form": "the thesis's c + ln(count), section 4.3",
+        "calibrated": "docs/calibrated-weights.md",
+        "backoff": "docs/success-estimates.md",
+    }.get(weights, "")
+    return f"Memory weights: {weights} ({where}); completions and expected objects rank as under the closed form"
 
 
 def _number(value: float | None) -> str:
@@ -171,8 +207,9 @@ def format_table_7_4(rows: Sequence[Mapping[str, Any]]) -> str:
     """Table 7.4: seconds per memory and method, with the formula counts, beside the thesis's."""
     if not rows:
         return "Table 7.4: not measured (no test object)"
+    weights = rows[0].get("weights") or "closed-form"
     lines = [
-        f"Table 7.4: one designator completion of {rows[0]['designator']}",
+        f"Table 7.4: one designator completion of {rows[0]['designator']} ({weights} weights)",
         f"{'memory':<22}{'formulas (thesis)':>18}  {'method':<16}{'seconds (thesis)':>22}{'cold, with loading':>20}",
     ]
     for r in rows:
@@ -196,7 +233,9 @@ def report(out: Path) -> str:
     summaries, pairs = summaries_of(folders)
     write_statistics(out, summaries)
     reliability_chart(pairs, out / RELIABILITY_PNG)
-    text = format_statistics(summaries, len(folders))
+    text = f"{weights_line(out)}\n\n" + format_statistics(summaries, len(folders))
+    if any(s.section == PAIRED for s in summaries):
+        text += "\n" + verdict([s for s in summaries if s.section == PAIRED])
     timing = folders[0] / TABLE
     if timing.exists():
         text += "\n\n" + format_table_7_4(read_csv(timing))

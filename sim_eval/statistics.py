@@ -208,31 +208,123 @@ def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
     return [(r["type"], r["location"], bool(int(r["success"]))) for r in rows]
 
 
-def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
-    """Accuracy at 0.5 and Brier score of the memory's estimates and of the baselines
-    trained on the same training kitchens (:mod:`sim_eval.baselines`), on the test objects."""
-    pairs = outcomes(informed, theory)
-    actual = [a for _, a in pairs]
+def estimates(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> dict[str, list[float]]:
+    """Every predictor's success probability of each test object (the memory's and
+    those of the baselines trained on the same training kitchens), in the
+    theoretical test's order."""
     train = examples(training)
     cells = [(r["type"], r["location"]) for r in theory]
-    probabilities = {
-        "memory": [e for e, _ in pairs],
+    return {
+        "memory": [e for e, _ in outcomes(informed, theory)],
         "majority class": baselines.majority(train)(cells),
         "frequency per (type, location)": baselines.frequency(train)(cells),
         "frequency per location": baselines.location_frequency(train)(cells),
         "decision tree": baselines.decision_tree(train)(cells),
     }
+
+
+#: how each prediction line scores the probabilities, and its scale
+MEASURES = (
+    (GUESSED, baselines.accuracy, 100.0),
+    (BRIER, baselines.brier, 1.0),
+    (CALIBRATION, baselines.calibration_error, 1.0),
+)
+
+
+def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
+    """Accuracy at 0.5, Brier score and calibration error of the memory's estimates and of the
+    baselines trained on the same training kitchens (:mod:`sim_eval.baselines`), on the test objects."""
+    actual = [a for _, a in outcomes(informed, theory)]
+    probabilities = estimates(training, informed, theory)
     thesis = {(GUESSED, "memory"): THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]}
     lines = []
-    for measure, score, scale in (
-        (GUESSED, baselines.accuracy, 100.0),
-        (BRIER, baselines.brier, 1.0),
-        (CALIBRATION, baselines.calibration_error, 1.0),
-    ):
+    for measure, score, scale in MEASURES:
         for name in PREDICTORS:
             value = scale * score(probabilities[name], actual) if actual else None
             lines.append(Statistic(PREDICTION, f"{measure}: {name}", value, thesis.get((measure, name)), len(actual)))
     return lines
+
+
+#: The lines of every predictor on all test objects pooled, and comparing the memory with each baseline on them.
+POOLED = "Success prediction, all seeds' test objects pooled (bootstrap 95 % interval)"
+PAIRED = "Success prediction, memory - baseline, paired by object (bootstrap 95 % interval)"
+BOOTSTRAP_REPLICATES = 2000
+
+
+def _calibration_errors(p: np.ndarray, y: np.ndarray, index: np.ndarray, bins: int = 10) -> np.ndarray:
+    """The calibration error of every bootstrap replicate (rows of ``index``), vectorised."""
+    which = np.minimum((p * bins).astype(int), bins - 1)[index]
+    out = np.zeros(len(index))
+    for b in range(bins):  # a bin adds its objects times |mean estimate - mean observed|, over all objects
+        chosen = which == b
+        estimated = np.where(chosen, p[index], 0.0).sum(axis=1)
+        observed = np.where(chosen, y[index], 0.0).sum(axis=1)
+        out += np.abs(estimated - observed) / index.shape[1]
+    return out
+
+
+def paired_differences(
+    probabilities: Mapping[str, Sequence[float]], actual: Sequence[bool], strata: Sequence[int], seed: int = 0
+) -> list[Summary]:
+    """Every predictor's measures on the test objects pooled, and memory -
+    baseline for every baseline and measure on the same objects, each with a
+    percentile bootstrap interval: objects are resampled with replacement
+    within each stratum (seed), the same objects for all predictors."""
+    y = np.asarray(actual, float)
+    groups = [np.flatnonzero(np.asarray(strata) == s) for s in sorted(set(strata))]
+    rng = np.random.default_rng(seed)
+    index = np.hstack([rng.choice(g, size=(BOOTSTRAP_REPLICATES, len(g))) for g in groups]) if len(y) else None
+    lines, paired = [], []
+    for measure, score, scale in MEASURES:
+        replicated = {}
+        for name in PREDICTORS:
+            p = np.asarray(probabilities[name], float)
+            if index is None:
+                lines.append(Summary(POOLED, f"{measure}: {name}", None, None, None, len(groups), 0, None))
+                continue
+            replicated[name] = scale * _replicates(score, p, y, index)
+            low, high = np.percentile(replicated[name], [2.5, 97.5])
+            value = scale * score(p.tolist(), (y > 0.5).tolist())
+            lines.append(
+                Summary(POOLED, f"{measure}: {name}", value, float(low), float(high), len(groups), len(y), None)
+            )
+        for name in PREDICTORS[1:]:
+            metric = f"{measure}: memory - {name}"
+            if index is None:
+                paired.append(Summary(PAIRED, metric, None, None, None, len(groups), 0, None))
+                continue
+            memory, other = (np.asarray(probabilities[n], float) for n in ("memory", name))
+            actual = (y > 0.5).tolist()
+            difference = scale * (score(memory.tolist(), actual) - score(other.tolist(), actual))
+            low, high = np.percentile(replicated["memory"] - replicated[name], [2.5, 97.5])
+            paired.append(
+                Summary(PAIRED, metric, float(difference), float(low), float(high), len(groups), len(y), None)
+            )
+    return lines + paired
+
+
+def _replicates(score, p: np.ndarray, y: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``score`` of ``p`` on every bootstrap replicate (rows of ``index``)."""
+    if score is baselines.calibration_error:
+        return _calibration_errors(p, y, index)
+    if score is baselines.brier:
+        return ((p - y) ** 2)[index].mean(axis=1)
+    return ((p >= THRESHOLD) == (y > 0.5)).astype(float)[index].mean(axis=1)
+
+
+def verdict(lines: Sequence[Summary], baseline: str = "frequency per location") -> str:
+    """One sentence on the memory's Brier score beside ``baseline``'s, as the paired interval allows."""
+    line = next(s for s in lines if s.metric == f"{BRIER}: memory - {baseline}")
+    if line.mean is None or line.low is None or line.high is None:
+        return f"No test objects: nothing to say about the memory beside the {baseline}."
+    figure = f"Brier score difference {line.mean:+.3f}, 95 % interval [{line.low:+.3f}, {line.high:+.3f}]"
+    if line.high < 0:
+        words = f"the memory's success estimates are better than the {baseline}'s"
+    elif line.low > 0:
+        words = f"the memory's success estimates are worse than the {baseline}'s"
+    else:
+        words = f"these {line.objects} test objects cannot tell the memory's success estimates from the {baseline}'s"
+    return f"Verdict: {words} ({figure})."
 
 
 def ceilings(objects: Sequence[tuple[str, str, bool]], seeds: int) -> list[Summary]:

@@ -45,10 +45,13 @@ THESIS_SECONDS = {
 
 def learn_perform_memory(out: Path) -> Path:
     """``OUT/memory-perform``: the training logs learned with ``keep_goal_perform=True``
-    (episodes learned already are recognised, so this can be redone)."""
-    from memory_builder import learn
+    and the weights of ``OUT/memory`` (episodes learned already are recognised,
+    so this can be redone)."""
+    from memory_builder import Memory, learn
 
-    learn(sorted(p for p in (out / "training").iterdir() if p.is_dir()), out / PERFORM_MEMORY, keep_goal_perform=True)
+    weights = Memory.open(out / MEMORY).weight_mode
+    training = sorted(p for p in (out / "training").iterdir() if p.is_dir())
+    learn(training, out / PERFORM_MEMORY, keep_goal_perform=True, weights=weights)
     return out / PERFORM_MEMORY
 
 
@@ -84,6 +87,7 @@ def table_7_4(out: Path, timeout: float, progress: bool = False) -> list[dict[st
             {
                 "goal_perform": int(perform),
                 "formulas": Memory.open(directory).formula_count,
+                "weights": Memory.open(directory).weight_mode,
                 "method": method,
                 **measure(directory, method, designator, timeout),
                 "thesis_formulas": THESIS_FORMULAS[perform],

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import re
 import subprocess
 import sys
 import time
@@ -244,7 +245,7 @@ def test_budgets_skip_what_exceeds_them(goods, tmp_path, monkeypatch):
 
     monkeypatch.setattr(learn_module, "read_owl", read_slowly)
     summary = learn([episodes[0], slow, episodes[1]], tmp_path / "memory", jobs=1)
-    assert [s for s, _ in summary.failed] == [str(slow)] and "longer than 0.3 s" in summary.failed[0][1]
+    assert [s for s, _ in summary.failed] == [str(slow)] and re.search(r"longer than 0\.3\d* s", summary.failed[0][1])
     monkeypatch.setattr(learn_module, "read_owl", real)
     monkeypatch.setattr(xml_guard, "MAX_OWL_BYTES", 1000)
     summary = learn([slow], tmp_path / "memory")
@@ -439,9 +440,9 @@ def test_query_size_is_bounded(goods, tmp_path, capsys):
     many = Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")) + tuple((f"K{i}", f"v{i}") for i in range(400)))
     estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": many})
     assert estimate.experience and estimate.success == pytest.approx(1.0, abs=1e-6)
-    too_many = "(an object " + " ".join(f"(k{i} v)" for i in range(1001)) + ")"
+    too_many = "(an object " + " ".join(f"(k{i} v)" for i in range(65)) + ")"
     assert main(["success", "--memory", str(tmp_path / "memory"), *IN_HAND, "--parameter", f"?OBJ={too_many}"]) == 2
-    assert "more than the limit of 1000" in capsys.readouterr().err
+    assert "65 properties, more than the limit of 64" in capsys.readouterr().err
     deep = "(an object " + "(at (a location " * 40 + '(name "x")' + "))" * 40 + ")"
     with pytest.raises(DesignatorSyntaxError, match="nested deeper than 32"):
         parse_designator(deep)

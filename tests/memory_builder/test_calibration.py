@@ -145,7 +145,7 @@ def test_the_success_weights_differ_only_by_theta_and_the_intercepts(tmp_path):
     c = memory.constant
     for f, w in weights.items():
         if isinstance(f, GoalFormula):
-            assert w == memory.parameters[f]
+            assert w == c + memory.parameters[f]
         else:
             seen = sum(n for g, n in memory.task_counts.items() if g._replace(failure=f.failure) == f)
             assert w == pytest.approx(c + math.log(seen) + memory.parameters[f], abs=1e-12)
@@ -156,6 +156,7 @@ def test_the_success_weights_differ_only_by_theta_and_the_intercepts(tmp_path):
 
 def test_a_calibrated_memory_is_saved_reopened_and_switched_back(tmp_path):
     closed = Memory(tmp_path / "closed")
+    closed.set_weights(CLOSED_FORM)
     closed.add_episode(_record(0), counts_of_examples(_examples(HAND_MADE)))
     closed.save()
     memory = Memory(tmp_path / "m")
@@ -179,9 +180,10 @@ def test_a_memory_learned_before_examples_were_kept_cannot_be_calibrated(tmp_pat
     del data["task_examples"]
     memory.memory_path.write_text(json.dumps(data))
     old = Memory.open(tmp_path / "m")
-    with pytest.raises(ValueError, match="learned before task examples were kept"):
-        old.set_weights(CALIBRATED)
-    assert not old.set_weights(CLOSED_FORM)  # the closed form needs only the counts
+    for mode in ("calibrated", "backoff"):
+        with pytest.raises(ValueError, match="learned before task examples were kept"):
+            old.set_weights(mode)
+    assert old.set_weights(CLOSED_FORM)  # the closed form needs only the counts
 
 
 def test_a_calibration_row_of_an_unlearned_pair_is_a_damaged_memory(tmp_path):

@@ -32,7 +32,7 @@ LISTING_4_26 = (
 
 
 def test_raw_episode_gives_the_thesis_formulas(tmp_path):
-    summary = learn([write_raw_episode(tmp_path / "ep")], tmp_path / "mem")
+    summary = learn([write_raw_episode(tmp_path / "ep")], tmp_path / "mem", weights="closed-form")
     memory = Memory.open(tmp_path / "mem")
     weights = memory.weights()
     assert len(weights) == 3 and summary.learned and not summary.failed
@@ -51,7 +51,7 @@ def test_raw_episode_gives_the_thesis_formulas(tmp_path):
 
 def test_weights_are_constant_plus_log_count(tmp_path):
     episodes = [generated_episode(seed).write(tmp_path / f"ep{seed}") for seed in range(3)]
-    learn(episodes, tmp_path / "mem", constant=25)
+    learn(episodes, tmp_path / "mem", constant=25, weights="closed-form")
     memory = Memory.open(tmp_path / "mem")
     assert memory.constant == 25
     assert set(memory.task_counts.values()) == {3}  # three episodes with the same content

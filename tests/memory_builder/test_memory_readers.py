@@ -138,7 +138,7 @@ def test_parse_keeps_exactly_rdflibs_triples(tmp_path, text):
     else:
         path = tmp_path / "log.owl"
         path.write_text(text, encoding="utf-8")
-    graph, repaired = _parse(path)
+    graph, repaired, _ = _parse(path)
     try:
         expected = Graph().parse(str(path), format="xml")
     except Exception:

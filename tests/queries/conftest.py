@@ -11,12 +11,15 @@ from queries import RobotMemory
 
 @pytest.fixture
 def learn_memory(tmp_path):
-    """learn_memory(experiences, name) -> RobotMemory over a freshly learned memory."""
+    """learn_memory(experiences, name, weights) -> RobotMemory over a freshly learned memory
+    (``weights``: the weight mode, a new memory's default if None)."""
     counter = iter(range(1000))
 
-    def build(experiences: list[Experience], name: str = "memory", **options) -> RobotMemory:
+    def build(
+        experiences: list[Experience], name: str = "memory", weights: str | None = None, **options
+    ) -> RobotMemory:
         episode = write_episode(tmp_path / f"episode-{next(counter)}", experiences)
-        learn([episode], tmp_path / name)
+        learn([episode], tmp_path / name, weights=weights)
         return RobotMemory(tmp_path / name, **options)
 
     return build

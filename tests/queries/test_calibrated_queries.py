@@ -72,7 +72,7 @@ def test_the_success_estimate_is_the_fitted_logistic_regression(calibrated, kind
 
 
 def test_estimates_are_less_extreme_than_the_closed_form(calibrated, tmp_path):
-    learn([write_episode(tmp_path / "episode", EXPERIENCES)], tmp_path / "closed")
+    learn([write_episode(tmp_path / "episode", EXPERIENCES)], tmp_path / "closed", weights="closed-form")
     closed = RobotMemory(tmp_path / "closed")
     mug = {"?OBJ": parse_designator(text("mug", "Cupboard"))}
     thesis = closed.success_probability(TASK, GOAL, mug).success

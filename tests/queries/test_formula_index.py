@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from memory_builder.designator import Designator
-from memory_builder.memory import CALIBRATED, Memory
+from memory_builder.memory import CLOSED_FORM, WEIGHT_MODES, Memory
 from memory_builder.mln_design import (
     NO_FAILURE,
     NO_OTHER_PROPERTY,
@@ -83,21 +83,18 @@ def questions(draw, task_counts: dict):
     return task, parameter, properties, draw(st.sampled_from(KEYS))
 
 
-def _open_both(task_counts: dict, taskless_counts: dict, calibrated: bool = False):
-    """The memory of these counts (with calibrated weights: each count a task
-    with one feature), opened indexed and whole, and its scratch folder."""
+def _open_both(task_counts: dict, taskless_counts: dict, weights: str = CLOSED_FORM):
+    """The memory of these counts in a weight mode (fitted weights: each count a
+    task with one feature), opened indexed and whole, and its scratch folder."""
     scratch = tempfile.TemporaryDirectory()
     directory = Path(scratch.name) / "memory"
     memory = Memory(directory)
+    memory.set_weights(CLOSED_FORM)
     memory.task_counts, memory.taskless_counts = Counter(task_counts), Counter(taskless_counts)
-    if calibrated:
-        memory.examples = Counter(
-            {
-                Example(f.name, f.goal_pattern, f.failure, ((f.parameter, f.properties),)): n
-                for f, n in task_counts.items()
-            }
-        )
-        memory.set_weights(CALIBRATED)
+    memory.examples = Counter(
+        {Example(f.name, f.goal_pattern, f.failure, ((f.parameter, f.properties),)): n for f, n in task_counts.items()}
+    )
+    memory.set_weights(weights)
     with Memory.lock(directory):
         memory.save()
     return RobotMemory(directory), RobotMemory(directory, indexed=False), scratch
@@ -143,9 +140,9 @@ def _answers(memory: RobotMemory, question) -> dict:
 
 
 @settings(max_examples=40, deadline=None)
-@given(memories, st.booleans(), st.data())
-def test_indexed_answers_equal_the_whole_mln(memory_counts, calibrated, data):
-    indexed, whole, scratch = _open_both(*memory_counts, calibrated)
+@given(memories, st.sampled_from(WEIGHT_MODES), st.data())
+def test_indexed_answers_equal_the_whole_mln(memory_counts, weights, data):
+    indexed, whole, scratch = _open_both(*memory_counts, weights)
     with scratch:
         for question in data.draw(st.lists(questions(memory_counts[0]), min_size=1, max_size=3)):
             _assert_same(_answers(indexed, question), _answers(whole, question))

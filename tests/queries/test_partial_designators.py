@@ -55,14 +55,17 @@ def closed_form_success(memory: RobotMemory, named: tuple[str, str]) -> float:
 
 @pytest.fixture
 def posed(learn_memory):
-    """A mug picked up twice, failed once (every object with a pose), and a plate."""
+    """A mug picked up twice, failed once (every object with a pose), and a
+    plate; the thesis's closed form, whose partly known designators this file
+    is about (the back-off weights have a formula per property: tests/queries/test_backoff_queries.py)."""
     return learn_memory(
         [
             pick(obj("mug", "Cupboard", "kitchen_sink_block")),
             pick(obj("mug", "Cupboard", "pancake_table")),
             pick(obj("mug", "CounterTop", "kitchen_sink_block"), NOT_FOUND),
             pick(obj("plate", "Cupboard", "kitchen_sink_block")),
-        ]
+        ],
+        weights="closed-form",
     )
 
 
@@ -160,9 +163,9 @@ def test_python_answers_and_cli_json_agree(posed, ask_cli):
     candidates = list(posed.complete(parse_designator(mug), TASK, GOAL))[:2]
     out = ask_cli("complete", *asked, "--max", "2", "--parameter", f"?OBJ={mug}")
     assert out == json.loads(json.dumps({"experience": True, "candidates": [c.to_json() for c in candidates]}))
-    assert [c["designator"] for c in out["candidates"]] == [
-        '(an object (type mug) (at (a location (on "Cupboard") (name "kitchen_sink_block"))))',
-        '(an object (type mug) (at (a location (on "Cupboard") (name "pancake_table"))))',
+    assert [c["designator"] for c in out["candidates"]] == [  # the keys tie: by name
+        '(an object (type mug) (at (a location (name "kitchen_sink_block") (on "Cupboard"))))',
+        '(an object (type mug) (at (a location (name "pancake_table") (on "Cupboard"))))',
     ]
 
 

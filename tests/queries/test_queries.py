@@ -121,20 +121,26 @@ def test_cross_designator_influence_section_7_2(learn_memory):
     approx_ranking(dist, {"pancake_table": 2 / 3, "kitchen_sink_block": 1 / 3})
 
 
-def test_success_probability_listing_4_30(learn_memory):
+@pytest.mark.parametrize(
+    "weights, success",
+    # closed form: each of the three property pairs was seen twice with success, once failed: 2^3 / (2^3 + 1);
+    # back-off: the three properties are in every task, so only the goal's share is left: 2 / 3
+    [("closed-form", 8 / 9), ("backoff", 2 / 3)],
+)
+def test_success_probability_listing_4_30(learn_memory, weights, success):
     memory = learn_memory(
         [
             pick(obj("mug", "Cupboard", "kitchen_sink_block")),
             pick(obj("mug", "Cupboard", "kitchen_sink_block")),
             pick(obj("mug", "Cupboard", "kitchen_sink_block"), NOT_FOUND),
-        ]
+        ],
+        weights=weights,
     )
     mug = parse_designator(obj("mug", "Cupboard", "kitchen_sink_block"))
     estimate = memory.success_probability(TASK, GOAL, {"?OBJ": mug})
     assert estimate.experience
-    # each of the three property pairs was seen twice with success, once failed
-    assert estimate.success == pytest.approx(8 / 9, abs=TOL)
-    assert estimate.failures.probability(NOT_FOUND) == pytest.approx(1 / 9, abs=TOL)
+    assert estimate.success == pytest.approx(success, abs=TOL)
+    assert estimate.failures.probability(NOT_FOUND) == pytest.approx(1 - success, abs=TOL)
 
 
 def test_expected_objects_listing_4_29(learn_memory):

@@ -7,7 +7,6 @@ from __future__ import annotations
 import http.client
 import json
 import select
-import signal
 import subprocess
 import sys
 import threading
@@ -93,7 +92,7 @@ def serving(directory: Path, *extra: str):
     finally:
         process.terminate()
         _, stderr = process.communicate(timeout=30)
-    assert process.returncode in (0, -signal.SIGTERM), stderr  # uvicorn re-raises the signal once shut down
+    assert process.returncode == 0, stderr  # SIGTERM is a normal end (uvicorn itself re-raises it)
     assert "Traceback" not in stderr, stderr
 
 

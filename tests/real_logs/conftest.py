@@ -36,14 +36,13 @@ SEMREC_RUNS = (
     "kd-saphari-intrusion_2",
     "kd-saphari-intrusion_2-raw",
 )
-#: the look-alike files and what the refusal must say about each
+#: the look-alike files and what the refusal must say about each (the
+#: cram_cloud_logger files that were here are NEEMs, in neems/)
 OTHER_FORMATS = {
     "kd-sim-pizza0": "knowrob_sim (Gazebo)",
     "kd-tablesetting-sim_exp1": "knowrob_sim (Gazebo)",
     "kr-perceive-no-details": "no individual has a knowrob:taskContext",
-    "n2v-1551794276507338": "cram_cloud_logger",
     "robcog-u_0": "Unreal (RobCoG)",
-    "webtools-cooccurrence": "cram_cloud_logger",
 }
 
 

@@ -25,8 +25,9 @@ pytestmark = pytest.mark.slow  # learns all real runs
 
 @pytest.fixture(scope="module")
 def real_memory(reallogs, tmp_path_factory):
+    """The real runs learned with the thesis's closed form, whose answers the counts give."""
     directory = tmp_path_factory.mktemp("real") / "memory"
-    summary = learn([owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS], directory)
+    summary = learn([owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS], directory, weights="closed-form")
     # a run that is in the folder twice (-raw) is learned once
     assert len(summary.learned) == len({run.removesuffix("-raw") for run in SEMREC_RUNS})
     return RobotMemory(directory), summary.learned
@@ -118,3 +119,35 @@ def test_success_of_a_real_task_follows_the_owl_counts(real_memory):
         assert estimate.success == pytest.approx(expected, abs=1e-9), (pattern, object_type)
         successes = sum(f == NO_FAILURE for _, f in instances)
         assert estimate.success == pytest.approx(successes / len(instances), abs=0.05)
+
+
+def test_backoff_estimates_order_real_types_by_their_outcomes_and_bin_real_numbers(reallogs, real_memory, tmp_path):
+    """The default weights on the same runs: where a goal's object types both
+    succeeded and failed, the estimates are strictly between 0 and 1, with
+    experience, and rank the types as their shares of successes do; the
+    numeric annotations of kd-robohow-pnp0 (DISTANCE-2D, ANGLE-DIFFERENCE-2D)
+    are binned."""
+    _, learned = real_memory
+    learn([owl_of(reallogs / "semrec" / run) for run in SEMREC_RUNS], tmp_path / "memory")
+    memory = RobotMemory(tmp_path / "memory")
+    assert {"object.DISTANCE-2D", "object.ANGLE-DIFFERENCE-2D"} <= set(memory.memory.bins.cuts)
+    by_type: dict = {}
+    for pattern, found, failure in (o for owl in learned for o in goal_outcomes(owl)):
+        for key, value in found:
+            if key == "OBJECT-TYPE":
+                by_type.setdefault(pattern, {}).setdefault(value, []).append(failure == NO_FAILURE)
+    compared = 0
+    for pattern, types in sorted(by_type.items()):
+        shares, estimates = {}, {}
+        for object_type, oks in types.items():
+            estimate = memory.success_probability(
+                "ACHIEVE", pattern, {ANNOTATION_KEY: Designator("object", (("OBJECT-TYPE", object_type),))}
+            )
+            assert estimate.experience and 0 < estimate.success < 1, (pattern, object_type)
+            shares[object_type], estimates[object_type] = sum(oks) / len(oks), estimate.success
+        for a in shares:
+            for b in shares:
+                if shares[a] > shares[b]:
+                    assert estimates[a] > estimates[b], (pattern, a, b)
+                    compared += 1
+    assert compared >= 1

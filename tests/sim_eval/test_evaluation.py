@@ -8,7 +8,7 @@ from robot_memory_cli.main import main
 from sim_eval.csv_files import read_csv
 from sim_eval.report import format_statistics
 from sim_eval.sampling import SampledObject, location_designator
-from sim_eval.statistics import PREDICTION, THESIS_TABLE_7_3, Statistic, interval, summarise, table_7_3
+from sim_eval.statistics import PAIRED, POOLED, PREDICTION, THESIS_TABLE_7_3, Statistic, interval, summarise, table_7_3
 from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.tables import THESIS_TABLES
 from sim_eval.timing import measure
@@ -77,14 +77,30 @@ def test_statistics_csv_has_table_7_3_over_the_seeds(experiment):
     assert (first["seeds"], first["objects"]) == ("2", "6")
     assert float(first["ci_low"]) <= float(first["mean"]) <= float(first["ci_high"])
     assert table[-1]["mean"] == "" and table[-1]["thesis"] == ""  # naive in theory never fails
-    beyond = [r["metric"] for r in rows[len(THESIS_TABLE_7_3) :]]
-    assert all(r["section"] == PREDICTION for r in rows[len(THESIS_TABLE_7_3) :])
+    beyond = [r["metric"] for r in rows[len(THESIS_TABLE_7_3) :] if r["section"] == PREDICTION]
+    paired = [r for r in rows if r["section"] == PAIRED]
+    assert all(r["section"] in (PREDICTION, POOLED, PAIRED) for r in rows[len(THESIS_TABLE_7_3) :])
     assert "Brier score: memory" in beyond and "Designator-only ceiling, leave-one-out (%)" in beyond
     assert any("decision tree" in m for m in beyond) and any("majority class" in m for m in beyond)
     assert "Brier score: frequency per location" in beyond
     for r in rows:  # intervals stay within what the statistic can be
-        if r["ci_low"] != "":
+        if r["ci_low"] != "" and r["section"] != PAIRED:
             assert float(r["ci_low"]) >= 0 and ("(%)" not in r["metric"] or float(r["ci_high"]) <= 100), r
+    # memory - baseline on the same six objects, for every baseline and measure
+    assert {r["metric"] for r in paired} >= {
+        "Brier score: memory - frequency per location",
+        "Correctly guessed success at 0.5 (%): memory - majority class",
+        "Calibration error (10 bins): memory - decision tree",
+    }
+    brier = {r["metric"]: r for r in paired}["Brier score: memory - frequency per location"]
+    means = {r["metric"]: float(r["mean"]) for r in rows if r["section"] == PREDICTION and r["mean"] != ""}
+    pooled = {r["metric"]: float(r["mean"]) for r in rows if r["section"] == POOLED}
+    assert brier["objects"] == "6" and float(brier["ci_low"]) <= float(brier["mean"]) <= float(brier["ci_high"])
+    # three objects a seed: the pooled Brier scores are the seeds' means, and the difference is theirs
+    for name in ("memory", "frequency per location"):
+        assert pooled[f"Brier score: {name}"] == pytest.approx(means[f"Brier score: {name}"], abs=2e-4)
+    expected = means["Brier score: memory"] - means["Brier score: frequency per location"]
+    assert float(brier["mean"]) == pytest.approx(expected, abs=2e-4)
 
 
 def test_table_7_4(cli_run):
