@@ -15,6 +15,11 @@
 With ``--real`` it learns the public semrec runs instead (issue 12 item 6):
 per run the OWL tasks, the tasks learned, their formulas and unresolved
 designator links, then all runs together with one process and one per core.
+
+With ``--neems`` it learns the public NEEMs (issue 26 item 7): per NEEM its
+actions, the tasks learned, those dropped by reason, the failures and the
+seconds (target: the 2020 JSON-LD NEEM in <= 5 s), then tasks per second
+beside the same figure for the semrec runs, measured in the same run.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import random
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -34,6 +40,7 @@ from memory_builder.designator import Designator  # noqa: E402
 from memory_builder.learn import DocumentCache, EpisodeSource, default_jobs, learn, read_episode  # noqa: E402
 from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
 from memory_builder.memory import EpisodeRecord, Memory  # noqa: E402
+from memory_builder.mln_design import NO_FAILURE  # noqa: E402
 
 OBJECTS = ["MUG", "CUP", "PLATE", "BOWL", "SPOON", "FORK", "KNIFE", "PANCAKE-MAKER"]
 PLACES = ["Cupboard", "CounterTop", "Table", "Sink", "Fridge", "Drawer"]
@@ -126,15 +133,59 @@ def real_logs(folder: Path) -> None:
             )
 
 
+def _learned_per_second(paths: list[Path], memory: Path) -> tuple[float, int, float]:
+    start = time.perf_counter()
+    summary = learn(paths, memory, jobs=1)
+    elapsed = time.perf_counter() - start
+    return elapsed, summary.tasks, summary.tasks / elapsed
+
+
+def neems(folder: Path, semrec: Path) -> None:
+    """Issue 26 item 7: each public NEEM learned alone, then learned tasks per
+    second of all NEEMs and of all semrec runs (one process each)."""
+    warnings.simplefilter("ignore")  # the semrec runs have no designator dumps: one warning each
+    paths = sorted(p for p in folder.iterdir() if p.is_dir())
+    if not paths:
+        raise SystemExit(f"no NEEM folders under {folder}")
+    with tempfile.TemporaryDirectory() as tmp:
+        print(f"{'NEEM':34} {'actions':>7} {'learned':>7} {'failed':>6} {'seconds':>7}  dropped (reason: actions)")
+        for path in paths:
+            start = time.perf_counter()
+            summary = learn([path], Path(tmp) / path.name, jobs=1)
+            elapsed = time.perf_counter() - start
+            failed = sum(n for e, n in Memory.open(Path(tmp) / path.name).examples.items() if e.failure != NO_FAILURE)
+            reasons: dict[str, int] = {}
+            for d in summary.dropped_actions:
+                reasons[d["reason"]] = reasons.get(d["reason"], 0) + d["actions"]
+            actions = summary.tasks + sum(reasons.values())
+            print(
+                f"{path.name:34} {actions:7d} {summary.tasks:7d} {failed:6d} {elapsed:7.2f}  "
+                + ", ".join(f"{r}: {n}" for r, n in sorted(reasons.items()))
+            )
+            if path.name.startswith("soma-"):
+                print(f"{'':34} target <= 5 s for the 2020 JSON-LD NEEM: {'met' if elapsed <= 5 else 'MISSED'}")
+        neem_time, neem_tasks, neem_rate = _learned_per_second(paths, Path(tmp) / "all-neems")
+        print(f"all {len(paths)} NEEMs, one process: {neem_time:.2f} s, {neem_tasks} tasks = {neem_rate:,.0f} tasks/s")
+        owls = sorted(semrec.glob("*/*.owl"))
+        if owls:
+            cram_time, cram_tasks, cram_rate = _learned_per_second(owls, Path(tmp) / "all-semrec")
+            print(
+                f"all {len(owls)} semrec runs, one process: {cram_time:.2f} s, {cram_tasks} tasks = "
+                f"{cram_rate:,.0f} tasks/s; NEEMs {neem_rate / cram_rate:.2f}x the semrec rate"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--real",
-        nargs="?",
-        const=str(Path(__file__).resolve().parents[2] / "shared" / "reallogs" / "semrec"),
-        metavar="DIR",
-        help="learn the public real logs in DIR instead (default ../shared/reallogs/semrec)",
-    )
+    reallogs = Path(__file__).resolve().parents[2] / "shared" / "reallogs"
+    for flag, folder, what in (("--real", "semrec", "real logs"), ("--neems", "neems", "NEEMs")):
+        parser.add_argument(
+            flag,
+            nargs="?",
+            const=str(reallogs / folder),
+            metavar="DIR",
+            help=f"learn the public {what} in DIR instead (default ../shared/reallogs/{folder})",
+        )
     parser.add_argument("--tasks-per-episode", type=int, default=60)
     parser.add_argument(
         "--episodes",
@@ -147,6 +198,9 @@ def main() -> None:
     args = parser.parse_args()
     if args.real:
         real_logs(Path(args.real))
+        return
+    if args.neems:
+        neems(Path(args.neems), Path(args.neems).parent / "semrec")
         return
     sizes = [int(s) for s in args.sizes.split(",")]
     with tempfile.TemporaryDirectory() as tmp:

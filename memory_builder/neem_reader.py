@@ -32,8 +32,8 @@ same experience in another vocabulary; this module maps it onto the
   its ``FRAME``; ``NIL`` (Lisp's "none") is no value;
 * **sub-actions** (``knowrob:subAction``, ``dul:hasConstituent``) are the
   children; an action without outcome (a Prolog query, a ``Get...``
-  reasoning step) or of a dropped context is not learned, its sub-actions
-  take its place.
+  reasoning step, the copy the 2019 logger links by ``knowrob:equate``) or
+  of a dropped context is not learned, its sub-actions take its place.
 
 The run's identity is its actions' ``(name, start, end)``
 (:mod:`run_identity`), so the same NEEM in another form is learned once.
@@ -76,6 +76,8 @@ NIL = "NIL"
 CRAM_CLOUD_LOGGER, SOMA_NEEM = "cram_cloud_logger", "KnowRob 2 / SOMA"
 #: the goal-parameter keys of a NEEM task (module docstring)
 OBJECT_KEY, ACTION_KEY, LOCATION_KEY = "OBJECT", "ACTION", "LOCATION"
+#: why an action without outcome is not learned when an action with one links it by ``knowrob:equate``
+EQUATE_COPY = "a knowrob:equate copy of an action with an outcome"
 _CAMEL = re.compile(r"(?<=[a-z0-9])(?=[A-Z])")
 #: an action designator's keys, from the cram_cloud_logger's properties
 _ACTION_PROPERTIES = (("arm", "ARM"), ("bodyPartsUsed", "BODY-PART"), ("grasp", "GRASP"))
@@ -350,6 +352,11 @@ def actions_of(index: Index, neem: NeemTriples, warnings: list[str]) -> tuple[st
         actions[iri] = _soma_action(iri, index[iri], designators, neem, warnings)
     for iri in sorted(cram):
         actions[iri] = _cram_cloud_action(iri, index[iri], designators, neem, warnings)
+    for iri in sorted(cram):  # the logger writes a second individual for many actions
+        if actions[iri].outcome is not None:
+            for copy in index[iri].get(KNOWROB + "equate", []):
+                if copy in actions and actions[copy].outcome is None:
+                    actions[copy].missing = EQUATE_COPY
     return (SOMA_NEEM if soma else CRAM_CLOUD_LOGGER), actions
 
 

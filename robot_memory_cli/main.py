@@ -9,8 +9,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.metadata
+import os
 import sys
 from collections.abc import Sequence
+
+from memory_builder.escaping import lines_for_terminal
 
 #: Modules providing ``register(subparsers)``; one line per package.  Registering
 #: imports neither pracmln nor pybullet: a subcommand does when it runs.
@@ -48,11 +51,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the output went away (``| head``): nothing more to say
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that flushing stdout at exit does not raise again
+        return 141
     except ImportError as exc:  # pracmln (or pybullet for the simulation) is not installed
         missing = getattr(exc, "name", None) or ""
         if missing.split(".")[0] not in ("pracmln", "pybullet", "matplotlib") and "pracmln" not in str(exc):
             raise
-        print(f"robot-memory {args.command}: error: {exc}", file=sys.stderr)
+        print(f"robot-memory {args.command}: error: {lines_for_terminal(str(exc))}", file=sys.stderr)
         return 2
 
 

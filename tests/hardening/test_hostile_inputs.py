@@ -458,3 +458,118 @@ def test_every_refusal_names_the_file(tmp_path):
 
             read_episode(EpisodeSource(path, None))
         assert str(path) in str(info.value), name
+
+
+# -- NEEMs (issue 26 item 6) ---------------------------------------------------------------
+
+NEEM_PREFIXES = (
+    "@prefix dul: <http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#> .\n"
+    "@prefix soma: <http://www.ease-crc.org/ont/SOMA.owl#> .\n"
+    "@prefix knowrob: <http://knowrob.org/kb/knowrob.owl#> .\n"
+    "@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
+)
+
+
+def soma_turtle(*lines: str) -> str:
+    """A SOMA NEEM of one picking-up action (succeeded), plus ``lines``."""
+    return NEEM_PREFIXES + "\n".join(
+        (
+            "soma:Pick_1 a soma:PickingUp .",
+            "dul:Action_A a dul:Action ; dul:executesTask soma:Pick_1 ;",
+            "    soma:hasExecutionState soma:ExecutionState_Succeeded .",
+            *lines,
+        )
+    )
+
+
+def cram_turtle(*lines: str) -> str:
+    return NEEM_PREFIXES + "\n".join(("knowrob:Reaching_A a knowrob:Reaching ; knowrob:taskSuccess true .", *lines))
+
+
+def triples_dump(documents: list[dict]) -> bytes:
+    import bson
+
+    return b"".join(bson.encode(d) for d in documents)
+
+
+_TRIPLE = {"s": "http://x.org/a#Action_A", "p": "http://www.w3.org/1999/02/22-rdf-syntax-ns#type", "o": "x"}
+
+#: name -> (file name, content, what the skip message says)
+NEEM_CASES = {
+    "ontology only (JSON-LD)": (
+        "neem.jsonld",
+        json.dumps(
+            [
+                {
+                    "@id": "http://www.ease-crc.org/ont/SOMA.owl#PickingUp",
+                    "@type": ["http://www.w3.org/2002/07/owl#Class"],
+                }
+            ]
+        ),
+        "no action individual",
+    ),
+    "ontology only (Turtle)": (
+        "neem.ttl",
+        NEEM_PREFIXES + "soma:PickingUp a owl:Class .",
+        "an ontology without an episode",
+    ),
+    "two outcomes (SOMA)": (
+        "neem.ttl",
+        soma_turtle("dul:Action_A soma:hasExecutionState soma:ExecutionState_Failed ."),
+        "two conflicting outcomes",
+    ),
+    "two outcomes (cram_cloud_logger)": (
+        "neem.ttl",
+        cram_turtle("knowrob:Reaching_A knowrob:taskSuccess false ."),
+        "two conflicting outcomes",
+    ),
+    "subAction cycle": (
+        "neem.ttl",
+        cram_turtle(
+            "knowrob:Reaching_B a knowrob:Reaching ; knowrob:taskSuccess true ; knowrob:subAction knowrob:Reaching_A .",
+            "knowrob:Reaching_A knowrob:subAction knowrob:Reaching_B .",
+        ),
+        "sub-action cycle",
+    ),
+    "hasConstituent cycle": (
+        "neem.ttl",
+        soma_turtle(
+            "dul:Action_B a dul:Action ; dul:executesTask soma:Pick_1 ; dul:hasConstituent dul:Action_A .",
+            "dul:Action_A dul:hasConstituent dul:Action_B .",
+        ),
+        "sub-action cycle",
+    ),
+    "action its own sub-action": (
+        "neem.ttl",
+        soma_turtle("dul:Action_A dul:hasConstituent dul:Action_A ."),
+        "its own sub-action",
+    ),
+    "empty time scope": (
+        "triples.bson",
+        triples_dump([dict(_TRIPLE, scope={"time": {"since": 20.0, "until": 10.0}})]),
+        "time scope is empty",
+    ),
+    "cut-short triples.bson": ("triples.bson", triples_dump([_TRIPLE] * 5)[:-7], "not a whole mongodump"),
+    "not a triple": ("triples.bson", triples_dump([{"name": "x"}]), "not a triple"),
+    "remote @context": (
+        "neem.jsonld",
+        json.dumps({"@context": "https://example.org/context.jsonld", "@id": "x"}),
+        "which would be fetched; refused",
+    ),
+    "not JSON": ("neem.jsonld", "{not json", "not readable JSON"),
+    "broken Turtle": ("neem.ttl", NEEM_PREFIXES + "soma:x a", "not a readable Turtle file"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NEEM_CASES))
+def test_a_bad_neem_costs_only_its_episode(goods, tmp_path, case):
+    episodes, reference = goods
+    name, content, message = NEEM_CASES[case]
+    bad = bad_file(tmp_path / "bad" / "neem_1", name, content)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = learn([episodes[0], bad.parent, episodes[1]], tmp_path / "memory")
+    assert [s for s, _ in summary.failed] == [str(bad)], summary.failed
+    assert message in summary.failed[0][1] and str(bad) in summary.failed[0][1], summary.failed
+    assert summary.learned == [str(e) for e in episodes]
+    assert snapshot(tmp_path / "memory") == reference

@@ -244,25 +244,28 @@ def test_learning_while_serving(tmp_path):
                 except Exception as exc:  # noqa: BLE001 -- any failure is what the test looks for
                     errors.append(exc)
 
-        clients = [threading.Thread(target=ask, args=(mine,)) for mine in asked]
+        # daemon threads, stopped however the block ends: a failed learn must not leave them asking forever
+        clients = [threading.Thread(target=ask, args=(mine,), daemon=True) for mine in asked]
         for thread in clients:
             thread.start()
-        for episode in episodes[1:]:
-            done = subprocess.run(
-                [str(SCRIPT), "learn", str(episode), "--memory", str(tmp_path / "memory")],
-                capture_output=True,
-                text=True,
-                timeout=300,
-            )
-            assert done.returncode == 0, done.stderr
-            time.sleep(0.5)
-        deadline = time.monotonic() + 60
-        while client.info()["episodes"] != len(episodes) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.3)
-        stop.set()
-        for thread in clients:
-            thread.join()
+        try:
+            for episode in episodes[1:]:
+                done = subprocess.run(
+                    [str(SCRIPT), "learn", str(episode), "--memory", str(tmp_path / "memory")],
+                    capture_output=True,
+                    text=True,
+                    timeout=300,
+                )
+                assert done.returncode == 0, done.stderr
+                time.sleep(0.5)
+            deadline = time.monotonic() + 60
+            while client.info()["episodes"] != len(episodes) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(0.3)
+        finally:
+            stop.set()
+            for thread in clients:
+                thread.join()
         assert errors == []
         assert all(len(mine) > 10 for mine in asked)
         seen = {k for mine in asked for k in _generations_seen(mine, expected)}
