@@ -584,7 +584,8 @@ def learn_sources(
             memory.user_constant, changed = constant, True
         if weights is not None and memory.set_weights(weights, prior_variance):
             changed = True
-        chosen, seen, runs = [], set(memory.episodes), memory.learned_runs()
+        chosen, runs = [], memory.learned_runs()
+        seen = {h: r.source for h, r in memory.episodes.items()}
         for index, result in enumerate(results):
             summary.warnings += result.warnings
             record = result.record
@@ -592,8 +593,13 @@ def learn_sources(
                 summary.already_known.append(record.source)
                 if record.hash not in seen:
                     summary.notices.append(_same_run_notice(record, runs[record.run]))
+                elif seen[record.hash] != record.source:
+                    summary.notices.append(
+                        f"{record.source}: the same episode as {seen[record.hash]} (another copy, or another "
+                        "form of one NEEM), learned already: not learned again"
+                    )
                 continue
-            seen.add(record.hash)
+            seen[record.hash] = record.source
             if record.run:
                 runs[record.run] = record.source
             chosen.append(index)

@@ -203,6 +203,7 @@ def test_one_neem_in_every_form_is_one_memory_and_is_learned_once(reallogs, tmp_
     before = _files(tmp_path / "jsonld")
     summary = learn([original, *forms.values()], tmp_path / "jsonld")
     assert summary.learned == [] and len(summary.already_known) == 4
+    assert sum("the same episode as" in notice for notice in summary.notices) == 3  # the other forms
     assert _files(tmp_path / "jsonld") == before
 
 
