@@ -1,4 +1,4 @@
-"""Fleet learning speed (issue 19 item 3); run on demand:
+"""Fleet learning speed; run on demand:
 
     .venv/bin/python benchmarks/fleet.py [--episodes 10000] [--tasks-per-episode 60] [--workers 2]
 

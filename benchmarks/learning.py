@@ -1,4 +1,4 @@
-"""Learning speed of memory_builder (issue 4 item 10); run on demand:
+"""Learning speed of memory_builder; run on demand:
 
     .venv/bin/python benchmarks/learning.py [--episodes 100] [--tasks-per-episode 60] [--sizes 10,100,1000]
     .venv/bin/python benchmarks/learning.py --real [DIR]     # the public real logs (default ../shared/reallogs/semrec)
@@ -12,11 +12,11 @@
    split into the in-memory update (``Memory.add_episode``; target:
    independent of the memory size) and regenerating the files (``save``).
 
-With ``--real`` it learns the public semrec runs instead (issue 12 item 6):
+With ``--real`` it learns the public semrec runs instead:
 per run the OWL tasks, the tasks learned, their formulas and unresolved
 designator links, then all runs together with one process and one per core.
 
-With ``--neems`` it learns the public NEEMs (issue 26 item 7): per NEEM its
+With ``--neems`` it learns the public NEEMs: per NEEM its
 actions, the tasks learned, those dropped by reason, the failures and the
 seconds (target: the 2020 JSON-LD NEEM in <= 5 s), then tasks per second
 beside the same figure for the semrec runs, measured in the same run.
@@ -104,7 +104,7 @@ def make_episode(seed: int, tasks: int) -> Episode:
 
 
 def real_logs(folder: Path) -> None:
-    """Issue 12 item 6: what each real run gives, and tasks per second for all of them."""
+    """What each real run gives, and tasks per second for all of them."""
     owls = sorted(folder.glob("*/*.owl"))
     if not owls:
         raise SystemExit(f"no */*.owl under {folder}")
@@ -141,7 +141,7 @@ def _learned_per_second(paths: list[Path], memory: Path) -> tuple[float, int, fl
 
 
 def neems(folder: Path, semrec: Path) -> None:
-    """Issue 26 item 7: each public NEEM learned alone, then learned tasks per
+    """Each public NEEM learned alone, then learned tasks per
     second of all NEEMs and of all semrec runs (one process each)."""
     warnings.simplefilter("ignore")  # the semrec runs have no designator dumps: one warning each
     paths = sorted(p for p in folder.iterdir() if p.is_dir())

@@ -1,4 +1,4 @@
-"""Cost of a growing memory: open, success, completion (issue 16 item 5).
+"""Cost of a growing memory: open, success, completion.
 
     .venv/bin/python benchmarks/memory_scale.py [--sizes 1000,10000,100000] [--timeout 900]
 
@@ -7,7 +7,7 @@ the issue measured them (four tasks, goal patterns and parameters; 120
 object types, 30 places, 40 location names, five failure labels; every pair
 of a designator's four properties), written once per size into
 ``out/bench-scale``.  Each path runs in its own process: the *whole MLN*
-(``RobotMemory(indexed=False)``, the path before issue 16) and the *indexed*
+(``RobotMemory(indexed=False)``, the path before the formula index) and the *indexed*
 one (:mod:`queries.formula_index`).  Per process: opening the memory, the
 first success query (the whole path parses and materialises its MLN there),
 the median of 20 success queries about different designators, and one

@@ -1,4 +1,4 @@
-"""Cost of a success query against the number of properties it names (issue 18 item 5).
+"""Cost of a success query against the number of properties it names.
 
     .venv/bin/python benchmarks/query_size.py [--sizes 25,50,100,200,400,1000] [--timeout 120]
 

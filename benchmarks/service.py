@@ -1,4 +1,4 @@
-"""Latency and throughput of the query service (issue 16 item 5); run on demand:
+"""Latency and throughput of the query service; run on demand:
 
     .venv/bin/python benchmarks/service.py [--memory DIR] [--requests 200] [--clients 8] [--cli-repeat 5]
 

@@ -1,4 +1,4 @@
-"""Calibrated weights: the success query as a fitted logistic regression (issue 15).
+"""Calibrated weights: the success query as a fitted logistic regression.
 
 The thesis's weights ``c + ln(count)`` (section 4.3) make the success query
 (listing 4.30) overconfident: each of a designator's property pairs counts the

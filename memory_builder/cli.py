@@ -1,4 +1,4 @@
-"""``robot-memory learn`` and ``robot-memory info`` (issue 4 item 8)."""
+"""``robot-memory learn`` and ``robot-memory info``."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ class LogError(ValueError):
     """A plan log (OWL file or designator documents) that cannot be learned.
 
     The message names the file and the offending element (log format §6: the reader
-    reports per episode; issue 4 item 9).
+    reports per episode).
     """
 
     def __init__(self, path: str | Path, element: str, problem: str) -> None:

@@ -1,4 +1,4 @@
-"""Reading episodes on a Dask cluster and merging their counts there (issue 19).
+"""Reading episodes on a Dask cluster and merging their counts there.
 
 A fleet's episodes are read, normalised and counted where they are, by the
 cluster's workers: the episodes are cut into ``partitions`` contiguous

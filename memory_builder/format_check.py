@@ -1,4 +1,4 @@
-"""Is an OWL file a semrec CRAM log?  (issue 12 item 4; docs/real-logs.md)
+"""Is an OWL file a semrec CRAM log?  (docs/real-logs.md)
 
 Several knowrob formats share semrec's vocabulary (``knowrob:taskContext``,
 ``subAction``, time points) but not its meaning; learned as CRAM logs they

@@ -1,4 +1,4 @@
-"""Learning episodes into a memory (issue 4; thesis 6.2, figure 6.5).
+"""Learning episodes into a memory (thesis 6.2, figure 6.5).
 
 One episode = one OWL file plus its designator documents.  The pipeline per
 episode is read OWL -> task tree -> drop task contexts -> join designators ->
@@ -8,7 +8,7 @@ episode has been read (or skipped with a warning, ``on_error="skip"``), so
 bad input never changes a memory.  A designator link without a document (or
 with conflicting ones) costs only itself: the episode is learned with
 everything else and the unresolved links are counted, one warning per
-episode; ``strict=True`` skips such episodes instead (issue 12).  Many episodes are read by worker
+episode; ``strict=True`` skips such episodes instead.  Many episodes are read by worker
 processes, one per core (rdflib's RDF/XML parser is most of the time); the
 memory is updated in the order the episodes were given, so the result does
 not depend on the number of workers.  A new episode's counts are added to one
@@ -208,7 +208,7 @@ class DocumentCache:
 
 
 def _collapsed_warnings(where: str, docs: list[Pairs]) -> list[str]:
-    """One warning per document whose empty-key lists look collapsed (issue 19)."""
+    """One warning per document whose empty-key lists look collapsed."""
     out = []
     for doc in docs:
         paths = collapsed_lists(doc)
@@ -421,7 +421,7 @@ def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -
         return read_episode(source, cache=cache, **options)
     except LogError as exc:
         return LogError(exc.path, exc.element, exc.problem)
-    except Exception as exc:  # a reader bug must cost one episode, not the batch (issue 18 item 2)
+    except Exception as exc:  # a reader bug must cost one episode, not the batch
         return LogError(str(source.owl), "episode", f"cannot be read: {type(exc).__name__}: {exc}")
 
 

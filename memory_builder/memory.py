@@ -1,4 +1,4 @@
-"""The on-disk memory (issue 4 items 6, 7, 9).
+"""The on-disk memory.
 
 A memory is a directory::
 
@@ -83,7 +83,7 @@ class EpisodeRecord:
     designators: int
     databases: int
     warnings: int
-    #: designator links learned without their document (issue 12); 0 in memories before it
+    #: designator links learned without their document; 0 in memories before it
     unresolved: int = 0
     #: the robot run the log records (:mod:`run_identity`); "" in memories before it
     run: str = ""
@@ -130,7 +130,7 @@ class Memory:
         self.directory = Path(directory)
         #: where the files are read from: the current generation (:mod:`storage`)
         self.generation = storage.generation(self.directory)
-        #: SHA-256 of each derived file as memory.json records it (empty before issue 18)
+        #: SHA-256 of each derived file as memory.json records it (empty in older memories)
         self.digests: dict[str, str] = {}
         self.user_constant: float | None = None
         #: task contexts dropped by normalisation (log format §5.7); fixed per memory

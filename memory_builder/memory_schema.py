@@ -1,4 +1,4 @@
-"""The schema of ``memory.json`` (issue 18 item 4; docs/hardening.md).
+"""The schema of ``memory.json`` (docs/hardening.md).
 
 A damaged or hand-edited ``memory.json`` must give one clear error naming the
 field, never a traceback or a memory that silently counts wrong: every count

@@ -1,4 +1,4 @@
-"""A NEEM as a task tree of the thesis's final design (issue 26; docs/log-format.md, "NEEMs").
+"""A NEEM as a task tree of the thesis's final design (docs/log-format.md, "NEEMs").
 
 The thesis learns from semrec's task trees (section 6.2).  A NEEM holds the
 same experience in another vocabulary; this module maps it onto the

@@ -1,4 +1,4 @@
-"""A NEEM's triples, from any of the forms it comes in (issue 26; docs/log-format.md, "NEEMs").
+"""A NEEM's triples, from any of the forms it comes in (docs/log-format.md, "NEEMs").
 
 A NEEM (narrative-enabled episodic memory) is one episode as RDF triples.
 CRAM's ``cram_cloud_logger`` (2018-2019) wrote it as an RDF/XML file; KnowRob 2

@@ -7,7 +7,7 @@ and ``&`` in literals, Q6 undeclared entities and prefixes) and marked
 ``repaired``.
 
 Beyond the thesis, the reader keeps what the OWL itself knows about a task
-when no designator document is available (issue 12): the ``goalContext``
+when no designator document is available: the ``goalContext``
 literal, and semrec's *annotated parameters* -- plain literals on a task whose
 property names are listed by ``knowrob:annotatedParameterType`` (on the task
 or on the file's ``AnnotationInformation`` individual), e.g.

@@ -1,4 +1,4 @@
-"""Crash-safe storage of a memory's files (issue 18 item 6; docs/hardening.md).
+"""Crash-safe storage of a memory's files (docs/hardening.md).
 
 A save writes a whole new *generation* and then switches one pointer::
 

@@ -1,5 +1,5 @@
 """From the normalised task tree to training databases, one per formula key
-(thesis 4.6 and 6.2; issue 4 item 5 for the shapes beyond the thesis).
+(thesis 4.6 and 6.2; the rules for designators of fewer than two properties are ours).
 
 A goal-parameter designator with properties ``L`` (flattened, duplicates of
 the same ``(key, value)`` removed -- two equal properties would let both

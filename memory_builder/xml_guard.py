@@ -1,4 +1,4 @@
-"""Bounded, hardened reading of OWL files (issue 18 item 1; docs/hardening.md).
+"""Bounded, hardened reading of OWL files (docs/hardening.md).
 
 semrec files declare one XML entity per namespace prefix in their internal
 DTD (``<!ENTITY log "http://...#">``, log format §1.1) and use them in every IRI,

@@ -479,9 +479,11 @@ def _stdout_with_buffer():
     APPLIED.append("C12")
 
 
+@contextlib.contextmanager
 def _quiet_pracmln_import():
     """pracmln logs a toulbar2 error at import when the solver is missing; we
-    report that ourselves, on use, so keep the import silent."""
+    report that ourselves, on use, so keep the import silent.  The filter is on
+    the root logger and its handlers only while pracmln imports."""
     import logging
 
     class _DropToulbarNotice(logging.Filter):
@@ -489,10 +491,15 @@ def _quiet_pracmln_import():
             return "toulbar2 was expected" not in record.getMessage()
 
     notice = _DropToulbarNotice()
-    logging.getLogger().addFilter(notice)
-    for handler in logging.getLogger().handlers:
-        handler.addFilter(notice)
-    return notice
+    root = logging.getLogger()
+    filtered = [root, *root.handlers]
+    for target in filtered:
+        target.addFilter(notice)
+    try:
+        yield
+    finally:
+        for target in filtered:
+            target.removeFilter(notice)
 
 
 def apply() -> None:
@@ -503,9 +510,8 @@ def apply() -> None:
     _check_mpmath()
     import warnings
 
-    with warnings.catch_warnings(), _stdout_with_buffer():
+    with warnings.catch_warnings(), _stdout_with_buffer(), _quiet_pracmln_import():
         warnings.simplefilter("ignore", DeprecationWarning)
-        _quiet_pracmln_import()
         _lazy_package()
     for name in FRONT_ENDS:  # imported before us: patch them now
         if name in sys.modules:

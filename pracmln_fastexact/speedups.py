@@ -48,7 +48,7 @@ pracmln's copies it into a dict each time, and :func:`mutex_valuecount`
 counts a functional block's values without building them.
 
 For a large memory, whose every question has an MLN of its own few formulas
-(issue 16), :func:`conjunction_of_atoms` builds a final-design formula without
+(:mod:`queries.formula_index`), :func:`conjunction_of_atoms` builds a final-design formula without
 pracmln's per-literal validation, :func:`with_formulas` makes the
 materialised MLN of chosen formulas without copying them (each formula object
 is attached to the MLN of the query at hand), and :func:`copy_formula` ties a
@@ -205,7 +205,7 @@ def with_formulas(
     predicate objects, and each formula (made by :func:`conjunction_of_atoms`
     or another template-free formula) is *attached* to it -- its and its
     literals' ``mln`` and its ``idx`` set -- so one formula object serves the
-    MLNs of many queries (issue 16), one MLN at a time: the last made with it.
+    MLNs of many queries, one MLN at a time: the last made with it.
     Predicates no formula uses are left out, as ``materialize`` does."""
     mln = object.__new__(MLN)
     mln.__dict__ = dict(template.__dict__)

@@ -31,7 +31,7 @@ A value that would be a hard-coded pose (``<hard coded pose>``) is never
 added ("abort if the result would be a hard coded pose"): the walk goes on
 with the next value or key, and when nothing but poses remains the
 designator built so far is complete.  Real perception results carry a pose,
-so every learned object designator has one (issue 13).
+so every learned object designator has one.
 
 Each completion carries the probability of every key and value it chose and
 their product (:class:`~queries.answers.Completion`), and whether the memory

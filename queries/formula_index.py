@@ -1,4 +1,4 @@
-"""Which formulas a question can make true (issue 16; docs/queries.md, "Cost").
+"""Which formulas a question can make true (docs/queries.md, "Cost").
 
 pracmln grounds, and FastExact sums, every formula of an MLN; a lifelong
 memory has tens of thousands.  The evidence of a question, however, fixes the

@@ -1,5 +1,5 @@
-"""A memory kept open while ``robot-memory learn`` adds to it (issue 16;
-docs/service.md, "Learning while serving").
+"""A memory kept open while ``robot-memory learn`` adds to it
+(docs/service.md, "Learning while serving").
 
 A save makes a new generation of the memory's directory and switches the
 link ``current`` to it atomically (:mod:`memory_builder.storage`).

@@ -1,4 +1,4 @@
-"""Leaving out property objects no formula can use (issue 18 item 5; docs/hardening.md).
+"""Leaving out property objects no formula can use (docs/hardening.md).
 
 A named designator property is three evidence atoms on its own property
 object ``P``: ``designatorProperty(P,D)``, ``propertyKey(P,k)``,

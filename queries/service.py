@@ -1,4 +1,4 @@
-"""The query service: ``robot-memory serve`` (issue 16; docs/service.md).
+"""The query service: ``robot-memory serve`` (docs/service.md).
 
 A CRAM plan is Lisp; it asks its memory over HTTP, as the thesis's
 robot_memory answered plans from a long-running process.  The service keeps

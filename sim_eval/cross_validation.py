@@ -1,5 +1,5 @@
 """How well the memory's success estimates carry over to kitchens it has not
-seen, measured on the training kitchens alone (issue 15; thesis 7.1.2's
+seen, measured on the training kitchens alone (thesis 7.1.2's
 "correctly guessed success" without the test objects); run on demand:
 
     .venv/bin/python -m sim_eval.cross_validation OUT [--variances 0.1,0.3,1,3,10] [--folds 5]

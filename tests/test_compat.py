@@ -81,6 +81,24 @@ def test_the_import_repairs_hold():
     assert float(util.fsum([0.1] * 10)) == pytest.approx(1.0) and float(util.exp(util.log(2.0))) == pytest.approx(2.0)
 
 
+def test_the_import_leaves_no_filter_on_the_root_logger():
+    """pracmln's toulbar2 notice is held back while pracmln imports, and only then:
+    a fresh interpreter importing the plug-in and pracmln's solvers logs nothing
+    about toulbar2 and keeps its root logger unfiltered."""
+    code = (
+        "import logging; logging.basicConfig()\n"
+        "import pracmln_fastexact\n"
+        "from pracmln_fastexact import compat; compat.apply()\n"
+        "import pracmln.wcsp\n"
+        "root = logging.getLogger()\n"
+        "print(len(root.filters), sum(len(h.filters) for h in root.handlers))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "0"]
+    assert "toulbar2" not in done.stderr
+
+
 def test_enumeration_ask_is_exact(pizza):
     assert run(pizza, "EnumerationAsk")["Likes(Marc,Pizza)"] == pytest.approx(hand_probability(), abs=1e-6)
 

@@ -1,5 +1,5 @@
 """Every ``>>>`` example in the packages' docstrings runs and shows what it
-says (issue 17 item 5).  Examples marked ``# doctest: +SKIP`` need a learned
+says.  Examples marked ``# doctest: +SKIP`` need a learned
 memory or a display and are shown, not run."""
 
 from __future__ import annotations

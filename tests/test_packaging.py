@@ -1,4 +1,4 @@
-"""The package as a user without this repository gets it (issue 17 item 2):
+"""The package as a user without this repository gets it:
 the wheel holds the examples, the type markers and the licence, installs
 non-editable into a fresh virtual environment, and its commands work there
 without pracmln -- those that need it say in one line how to install it."""

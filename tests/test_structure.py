@@ -1,4 +1,4 @@
-"""The packages' structure (issue 17 item 4): no import cycles among the
+"""The packages' structure: no import cycles among the
 project's modules, and importing the libraries costs no pracmln, pybullet or
 Tk until they are needed."""
 
@@ -74,7 +74,7 @@ def test_the_libraries_import_without_pracmln_pybullet_or_tk():
 
 def test_help_imports_no_library_a_command_needs():
     """``robot-memory --help`` builds the parser of every subcommand without the
-    libraries the commands run on (issue 16 item 4: it starts at once)."""
+    libraries the commands run on (so that it starts at once)."""
     code = (
         "import sys\nfrom robot_memory_cli.main import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
         "print(sorted(m for m in ('numpy', 'scipy', 'rdflib', 'networkx', 'pracmln', 'pybullet', 'tkinter', 'dask') "
@@ -84,7 +84,7 @@ def test_help_imports_no_library_a_command_needs():
     assert "learn" in out.stdout and out.stderr.strip() == "[]"
 
 
-#: The subcommands a plan or a learning job runs, and what they must not import (issue 16).
+#: The subcommands a plan or a learning job runs, and what they must not import.
 HEAVY = ("tkinter", "pybullet", "matplotlib", "fastapi", "pracmln.mlnquery", "pracmln.mlnlearn")
 
 

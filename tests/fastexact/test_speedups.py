@@ -388,7 +388,7 @@ def test_mutex_valuecount_as_pracmln(pattern, form):
     assert count(fast.mutex_valuecount) == count(fast.ORIGINAL_MUTEX_VALUECOUNT)
 
 
-# --------------------------------------------------------------------------- MLNs of chosen formulas (issue 16)
+# --------------------------------------------------------------------------- MLNs of chosen formulas
 
 CONJUNCTIONS = st.lists(
     st.tuples(

@@ -1,4 +1,4 @@
-"""pracmln's GUIs on Python 3.11 with FastExact (issue 7), driven through their Tk
+"""pracmln's GUIs on Python 3.11 with FastExact, driven through their Tk
 widgets on a private Xvfb display (see conftest.py)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A save is one atomic step (issue 18 item 6): after ``kill -9`` of ``learn``
+"""A save is one atomic step: after ``kill -9`` of ``learn``
 at random moments, or a full disk, the memory opens and answers exactly as
 before an episode or as after it, never a mixture, and the next writer
 leaves no temporary file behind."""
@@ -170,7 +170,7 @@ def test_the_cli_reports_a_full_disk_without_a_traceback(prepared, tmp_path, mon
 
 
 def test_memories_of_the_layout_before_generations_are_read_and_moved(prepared, tmp_path):
-    """Files written straight into the directory (before issue 18) are read,
+    """Files written straight into the directory (the layout before generations) are read,
     and the next save moves the memory to generations."""
     root, episodes, states = prepared
     old = tmp_path / "old"

@@ -1,5 +1,5 @@
 """Memory files get the mode the umask gives, as an editor would write them,
-and every rename is followed by an fsync of its directory (issue 17 item 3)."""
+and every rename is followed by an fsync of its directory."""
 
 from __future__ import annotations
 

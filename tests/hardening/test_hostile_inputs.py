@@ -1,5 +1,5 @@
 """Hostile or broken input never hangs, crashes or silently skews a memory
-(issue 18 items 1-5, 7, 8).  Every bad input is generated here; each case
+(7, 8).  Every bad input is generated here; each case
 asserts its message and, where the input is refused, that the memory is
 byte-identical to the one learned without it."""
 
@@ -460,7 +460,7 @@ def test_every_refusal_names_the_file(tmp_path):
         assert str(path) in str(info.value), name
 
 
-# -- NEEMs (issue 26 item 6) ---------------------------------------------------------------
+# -- NEEMs ---------------------------------------------------------------
 
 NEEM_PREFIXES = (
     "@prefix dul: <http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#> .\n"

@@ -1,5 +1,5 @@
-"""Every designator printed in CRAM notation parses back to itself (issue 18
-item 7): keys and values with quotes, parentheses, bars, backslashes, ``::``,
+"""Every designator printed in CRAM notation parses back to itself
+(docs/hardening.md, "Output"): keys and values with quotes, parentheses, bars, backslashes, ``::``,
 lower case, blanks and control characters included; and flattened keys
 (thesis 4.6) keep a key's own ``::`` apart from the nesting."""
 

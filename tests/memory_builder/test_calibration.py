@@ -1,4 +1,4 @@
-"""Calibrated weights (issue 15): the fit is a logistic regression, incremental = batch."""
+"""Calibrated weights: the fit is a logistic regression, incremental = batch."""
 
 from __future__ import annotations
 

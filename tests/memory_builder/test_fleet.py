@@ -1,4 +1,4 @@
-"""Learning on a Dask cluster (issue 19 item 1): the memory, the warnings and
+"""Learning on a Dask cluster: the memory, the warnings and
 the skips are those of learning in one process, whatever the cluster."""
 
 from __future__ import annotations

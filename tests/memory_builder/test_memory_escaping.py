@@ -1,4 +1,4 @@
-"""The one escaping rule, through pracmln's own parser (issue 4 item 7)."""
+"""The one escaping rule, through pracmln's own parser."""
 
 from __future__ import annotations
 

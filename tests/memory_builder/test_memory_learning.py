@@ -1,5 +1,5 @@
 """Learning into a memory: formulas, weights, lifelong learning, files, errors,
-locking and the CLI (issue 4 items 4, 6-9)."""
+locking and the CLI."""
 
 from __future__ import annotations
 
@@ -271,7 +271,7 @@ def test_bad_episode_aborts_or_is_skipped_without_touching_the_memory(pool, tmp_
                 f'        <knowrob:subAction rdf:resource="&log;{root}"/>\n',
             )
         )
-    else:  # a missing document skips the episode only in strict mode (issue 12)
+    else:  # a missing document skips the episode only in strict mode
         (tmp_path / "bad" / "logged_designators.bson").unlink()
         lines = (tmp_path / "bad" / "logged_designators.json").read_text().splitlines()
         (tmp_path / "bad" / "logged_designators.json").write_text("\n".join(lines[1:]) + "\n")

@@ -52,7 +52,7 @@ def test_the_spec_example_tree(tmp_path, namespaces, element, link_ns):
 
 def test_uncaught_failure_goes_to_its_failed_emitter_only(tmp_path):
     """§5.6 gives an uncaught failure to no task; the emitter says taskSuccess
-    false, so it keeps its own failure (issue 12), its ancestors none."""
+    false, so it keeps its own failure, its ancestors none."""
     text = owl_1_9().replace('<knowrob:caughtFailure rdf:resource="&log;CRAMPerform_a1B2c3D4e5F6g7H8_failure_0"/>', "")
     _, roots = _tree(tmp_path, text)
     assert [t.failure for t in iter_tasks(roots)] == [None, None, "MANIPULATION-POSE-UNREACHABLE", None]

@@ -1,5 +1,5 @@
 """Closed-form weights against pracmln's own learner and world count
-(thesis 4.3 and appendix A; issue 4 item 5)."""
+(thesis 4.3 and appendix A)."""
 
 from __future__ import annotations
 

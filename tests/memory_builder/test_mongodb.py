@@ -1,4 +1,4 @@
-"""Designators from a live MongoDB (issue 19 item 2), against a MongoDB
+"""Designators from a live MongoDB, against a MongoDB
 wire-protocol server on a loopback port: mockupdb, driven by the real pymongo
 client (no ``mongod`` exists in the package registries here; docs/fleet.md).
 The server side of each test is the test's: it answers ``find`` by applying

@@ -1,4 +1,4 @@
-"""The NEEM mapping (issue 26 item 2; docs/log-format.md, "NEEMs") on small
+"""The NEEM mapping (docs/log-format.md, "NEEMs") on small
 NEEMs written here, one property at a time, and the forms a NEEM comes in:
 files found in folders, and a live KnowRob 2 triples collection."""
 

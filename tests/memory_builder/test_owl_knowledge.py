@@ -1,4 +1,4 @@
-"""What the OWL file itself knows is learned (issue 12 items 2-4): annotated
+"""What the OWL file itself knows is learned: annotated
 parameters, goalContext, taskSuccess false, and files that are not semrec
 CRAM logs refused clearly."""
 

@@ -1,4 +1,4 @@
-"""Episodes whose designator dump is partial or absent (issue 12 item 1): a
+"""Episodes whose designator dump is partial or absent: a
 missing document costs only itself; --strict restores skipping."""
 
 from __future__ import annotations

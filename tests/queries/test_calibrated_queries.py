@@ -1,4 +1,4 @@
-"""Queries on a memory with calibrated weights (issue 15): FastExact's success
+"""Queries on a memory with calibrated weights: FastExact's success
 estimate is the fitted logistic regression; the other queries keep working."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The formula index answers as the whole MLN does (issue 16; queries.formula_index).
+"""The formula index answers as the whole MLN does (queries.formula_index).
 
 Memories are generated directly as formula counts -- any set of formulas of
 the final design, not only what learning writes -- and every question of

@@ -1,4 +1,4 @@
-"""Queries on real-format memories (issue 13): completions when every learned
+"""Queries on real-format memories: completions when every learned
 object carries a hard-coded pose, designators that name fewer properties than
 the memory learned, parameterless tasks, and what the answers carry."""
 
@@ -170,7 +170,7 @@ def test_python_answers_and_cli_json_agree(posed, ask_cli):
 
 
 def test_cram_forms_of_designators_are_read():
-    """Issue 17 item 6: list values, comments, CRAM's print form; kinds by the variable's words."""
+    """CRAM notation as real plans print it: list values, comments, CRAM's print form; kinds by the variable's words."""
     from queries.json_api import kind_for
     from queries.notation import DesignatorSyntaxError
 

@@ -1,4 +1,4 @@
-"""The query service (issue 16): a real ``robot-memory serve`` (uvicorn on a
+"""The query service: a real ``robot-memory serve`` (uvicorn on a
 loopback port) driven by the thin client, concurrent clients and plain HTTP,
 while ``robot-memory learn`` adds to the memory it serves."""
 

@@ -1,4 +1,4 @@
-"""memory_builder on the public real robot logs (issue 12 item 5): every
+"""memory_builder on the public real robot logs: every
 semrec run learns as one episode, what the OWL holds reaches the formulas,
 and look-alike formats are refused with a message, the memory untouched."""
 

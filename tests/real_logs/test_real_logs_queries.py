@@ -1,5 +1,5 @@
-"""Queries on a memory learned from the public real robot logs (issue 12
-item 5, issue 13): a success question about a real task and parameter that
+"""Queries on a memory learned from the public real robot logs
+(docs/real-logs.md): a success question about a real task and parameter that
 the robots both did and failed answers with experience and a probability
 strictly between 0 and 1, equal to what the counts the test takes from the
 OWL files imply."""

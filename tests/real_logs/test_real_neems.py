@@ -1,4 +1,4 @@
-"""NEEMs that CRAM robots wrote after semrec (issue 26): every public NEEM
+"""NEEMs that CRAM robots wrote after semrec: every public NEEM
 learns as one episode; per action type its successes and failures are what a
 SPARQL query over the file itself counts; every form of one NEEM gives the
 same memory; the memory answers the queries of a plan."""

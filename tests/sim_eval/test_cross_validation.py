@@ -1,4 +1,4 @@
-"""Cross-validation over whole training kitchens (sim_eval.cross_validation, issue 15)."""
+"""Cross-validation over whole training kitchens (sim_eval.cross_validation)."""
 
 import pytest
 
