@@ -18,8 +18,6 @@ learning and memory modules are imported when one of their names is first used.
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from .designator import Designator
@@ -29,19 +27,19 @@ from .escaping import quote, unquote
 #: Names imported on first use, by module: reading logs (rdflib, bson) and the
 #: memory (numpy) cost a quarter second that ``robot-memory --help`` should not pay.
 _LAZY = {
-    "EpisodeSkipped": "learn",
-    "EpisodeSource": "learn",
-    "LearnSummary": "learn",
-    "UnresolvedDesignators": "learn",
-    "find_episodes": "learn",
-    "learn": "learn",
-    "learn_sources": "learn",
+    "EpisodeSkipped": "learning",
+    "EpisodeSource": "learning",
+    "LearnSummary": "learning",
+    "UnresolvedDesignators": "learning",
+    "find_episodes": "learning",
+    "learn": "learning",
+    "learn_sources": "learning",
     "Memory": "memory",
     "merge": "memory",
 }
 
 if TYPE_CHECKING:
-    from .learn import (
+    from .learning import (
         EpisodeSkipped,
         EpisodeSource,
         LearnSummary,
@@ -60,21 +58,6 @@ def __getattr__(name: str) -> Any:
     value = getattr(importlib.import_module(f".{module}", __name__), name)
     globals()[name] = value
     return value
-
-
-class _Package(types.ModuleType):
-    """This package, whose ``learn`` stays the function: importing the
-    submodule ``memory_builder.learn`` binds the module to the package's
-    attribute of that name, which the eager ``from .learn import learn`` used
-    to overwrite (Python's documented way to customise a module's attributes)."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "learn" and isinstance(value, types.ModuleType):
-            value = value.learn
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
 
 
 __all__ = [

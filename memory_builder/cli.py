@@ -24,7 +24,7 @@ def print_text(text: str, file=None) -> None:
 
 def _learn(args: argparse.Namespace) -> int:
     from . import fleet
-    from .learn import EpisodeSkipped, UnresolvedDesignators, learn
+    from .learning import EpisodeSkipped, UnresolvedDesignators, learn
 
     if args.neem_collection and not args.mongodb:
         print_text(

@@ -9,7 +9,7 @@ read -- and then asks for the counts of the chosen ones.  Those are summed on
 the workers, pairwise in a tree (:class:`~memory_builder.training.EpisodeCounts`
 addition is associative and commutative), and only the total travels to the
 client, which updates the memory under its lock as for local learning
-(:func:`memory_builder.learn.learn_sources`).  The memory is therefore the
+(:func:`memory_builder.learning.learn_sources`).  The memory is therefore the
 same, byte for byte, whatever the number of workers or partitions.
 
 The function that reads a chunk of episodes is the caller's, so that this

@@ -1,6 +1,6 @@
 """Summing episodes' counts while they are read (beyond the thesis).
 
-:func:`memory_builder.learn.learn_sources` reads every episode before it
+:func:`memory_builder.learning.learn_sources` reads every episode before it
 locks the memory, so that bad input never changes it.  Keeping each
 episode's counts until then made a call's memory grow with its episodes,
 while the memory learned from them may hold a few hundred formulas (with

@@ -2,14 +2,18 @@
 as a pracmln inference method, plus the compatibility layer that makes
 pracmln 1.2.4 work on Python 3.11 (:mod:`pracmln_fastexact.compat`).
 
-Importing this package registers the method id ``FastExact`` in
+Importing this package applies the compatibility layer
+(:func:`pracmln_fastexact.compat.apply`; ``PRACMLN_FASTEXACT_SPEEDUPS=off`` keeps
+pracmln's own hot spots) and registers the method id ``FastExact`` in
 ``pracmln.mln.methods.InferenceMethods``, so ``MLNQuery(method='FastExact')``
 and pracmln's query GUI offer it.
 """
 
-from . import compat  # noqa: F401  (must run before anything imports pracmln)
-from .grounding import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError
-from .inference import FastExact
+from . import compat
+
+compat.apply()  # before anything imports pracmln: it does not import on Python 3.11 without the repairs
+from .grounding import ConjunctionGrounder, FastExactGrounding, NotConjunctiveError  # noqa: E402
+from .inference import FastExact  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["FastExact", "ConjunctionGrounder", "FastExactGrounding", "NotConjunctiveError", "example_path", "register"]

@@ -40,7 +40,16 @@ and the first use of any other name the package exports (``MLNQuery``,
 imported (:class:`_FrontEndFinder`).  A query or learning from the command
 line so imports neither tkinter nor pracmln's GUI modules.
 
-Every patch is idempotent; :data:`APPLIED` lists the ones that ran.
+Every patch is idempotent; :data:`REPAIRS` lists them all, each with what it
+changes and the test that covers it (the table of the docs and the tests
+iterate over it), and :data:`APPLIED` the ones that ran.
+
+**Applied explicitly.**  Importing this module changes nothing; :func:`apply`
+does, and importing :mod:`pracmln_fastexact` calls it (pracmln does not
+import on Python 3.11 without C1-C12).  The speed-ups replace pracmln
+methods for everyone in the process; set the environment variable
+``PRACMLN_FASTEXACT_SPEEDUPS=off`` before the import to keep pracmln's own
+(:data:`SPEEDUPS_VARIABLE`; the answers are the same, only slower).
 """
 
 from __future__ import annotations
@@ -56,8 +65,52 @@ import os
 import sys
 import types
 from collections.abc import Callable
+from dataclasses import dataclass
 
 APPLIED: list[str] = []
+#: ``off`` (or ``0``, ``no``, ``false``) before importing pracmln_fastexact keeps pracmln's own hot spots
+SPEEDUPS_VARIABLE = "PRACMLN_FASTEXACT_SPEEDUPS"
+
+
+@dataclass(frozen=True)
+class Repair:
+    """One patch: its name, what it changes, and the test that shows it holds."""
+
+    name: str
+    target: str
+    test: str
+
+
+_COMPAT_TESTS = "tests/test_compat.py::"
+#: Every patch :func:`apply` makes (docs/pracmln-on-python311.md §3 lists C1-C12 in this order).
+REPAIRS: tuple[Repair, ...] = (
+    Repair("C1", "tkinter.filedialog.StringVar", _COMPAT_TESTS + "test_the_import_repairs_hold"),
+    Repair("C2", "pracmln.utils.project.collections", _COMPAT_TESTS + "test_gui_config_dump_creates_its_folder"),
+    Repair("C3", "__hash__ of the logic classes", _COMPAT_TESTS + "test_logic_objects_hash_by_identity"),
+    Repair("C4", "pracmln.mlnlearn.sys", _COMPAT_TESTS + "test_the_import_repairs_hold"),
+    Repair("C5", "pracmln.mln.database.parse_db", _COMPAT_TESTS + "test_db_parse_errors_are_readable"),
+    Repair("C6", "pracmln.utils.project.PRACMLNConfig.dump", _COMPAT_TESTS + "test_gui_config_dump_creates_its_folder"),
+    Repair(
+        "C7", "pracmln.mln.inference.mcsat.MCSAT._initkb", _COMPAT_TESTS + "test_mcsat_survives_constant_cnf_formulas"
+    ),
+    Repair("C8", "maxwalk.SAMaxWalkSAT.__init__", _COMPAT_TESTS + "test_maxwalksat_sees_positive_formulas"),
+    Repair("C9", "pracmln.mln.inference.gibbs.GibbsSampler.Chain", _COMPAT_TESTS + "test_gibbs_keeps_evidence_fixed"),
+    Repair("C10", "mpmath (checked)", _COMPAT_TESTS + "test_the_import_repairs_hold"),
+    Repair("C11", "pracmln.mln.util.colorize", _COMPAT_TESTS + "test_colorize_prints_no_set_braces"),
+    Repair(
+        "C12", "sys.stdout while pracmln imports", _COMPAT_TESTS + "test_pracmln_imports_where_stdout_has_no_buffer"
+    ),
+    Repair(
+        "wcsp",
+        "pracmln.mln.inference.wcspinfer.WCSPInference",
+        _COMPAT_TESTS + "test_wcsp_without_toulbar2_fails_clearly",
+    ),
+    Repair(
+        "speedups",
+        "MLN.materialize, MLN.ground, MRF hot spots",
+        "tests/fastexact/test_speedups.py::test_the_patch_is_installed",
+    ),
+)
 
 
 class PracmlnUnavailable(ImportError):
@@ -502,9 +555,16 @@ def _quiet_pracmln_import():
             target.removeFilter(notice)
 
 
-def apply() -> None:
-    """Apply every patch (idempotent); import pracmln's core on the way."""
-    if "speedups" in APPLIED:
+def speedups_wanted() -> bool:
+    """False when :data:`SPEEDUPS_VARIABLE` asks to keep pracmln's own hot spots."""
+    return os.environ.get(SPEEDUPS_VARIABLE, "on").strip().lower() not in ("off", "0", "no", "false")
+
+
+def apply(speedups: bool | None = None) -> None:
+    """Apply every repair of :data:`REPAIRS` (idempotent); import pracmln's core
+    on the way.  ``speedups`` (default: :func:`speedups_wanted`) installs the
+    speed-ups too."""
+    if "C2" in APPLIED:
         return
     APPLIED.clear()
     _check_mpmath()
@@ -525,7 +585,5 @@ def apply() -> None:
     _patch_gibbs()
     _patch_colorize()
     _patch_wcsp()
-    _install_speedups()
-
-
-apply()
+    if speedups_wanted() if speedups is None else speedups:
+        _install_speedups()

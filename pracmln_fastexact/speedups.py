@@ -47,12 +47,9 @@ instead, in constant time: every caller in pracmln only reads it (``[i]``,
 pracmln's copies it into a dict each time, and :func:`mutex_valuecount`
 counts a functional block's values without building them.
 
-For a large memory, whose every question has an MLN of its own few formulas
-(:mod:`queries.formula_index`), :func:`conjunction_of_atoms` builds a final-design formula without
-pracmln's per-literal validation, :func:`with_formulas` makes the
-materialised MLN of chosen formulas without copying them (each formula object
-is attached to the MLN of the query at hand), and :func:`copy_formula` ties a
-query parsed once to each of these MLNs.
+The formula copies it makes are :func:`~pracmln_fastexact.formula_builders.clone`'s;
+the builders of a question's MLN live in :mod:`pracmln_fastexact.formula_builders`,
+which patches nothing.
 
 Example::
 
@@ -72,10 +69,9 @@ import copy
 import gc
 import itertools
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
-from pracmln.logic.common import Logic
 from pracmln.logic.fuzzy import FuzzyLogic
 from pracmln.mln.base import MLN
 from pracmln.mln.constants import HARD
@@ -84,51 +80,22 @@ from pracmln.mln.mrf import MRF
 from pracmln.mln.mrfvars import BinaryVariable, MRFVariable, MutexVariable, SoftMutexVariable
 from pracmln.mln.util import mergedom
 
+from .formula_builders import Unsupported, clone
+
 ORIGINAL = MLN.materialize
-
-# node types whose whole state is _mln, _idx and _children (literals and equalities:
-# _negated, _args and the literals' _predname)
-_CONNECTIVES = (Logic.Conjunction, Logic.Disjunction, Logic.Negation, Logic.Implication, Logic.Biimplication)
-
-
-class _Unsupported(Exception):
-    """A formula template, or a formula type this module does not clone:
-    leave the MLN to pracmln's materialize."""
-
-
-def _clone(node: Any, mln: MLN, idx: int | None, used: set[str]) -> Any:
-    """What ``node.copy(mln=mln, idx=idx)`` returns, without re-validating each
-    literal; collects the predicate names into ``used``."""
-    state = node.__dict__.copy()
-    state["_mln"], state["_idx"] = mln, idx
-    if isinstance(node, (Logic.Lit, Logic.Equality)):
-        args = state["_args"] = list(state["_args"])
-        if state["_negated"] == 2:
-            raise _Unsupported("template")
-        for arg in args:
-            if arg[:1] == "+":
-                raise _Unsupported("template")
-        if "_predname" in state:
-            used.add(state["_predname"])
-    elif isinstance(node, _CONNECTIVES):
-        state["_children"] = [_clone(child, mln, None, used) for child in state["_children"]]
-    else:  # existentials, truth constants, literal groups
-        raise _Unsupported(type(node).__name__)
-    clone = object.__new__(type(node))
-    clone.__dict__ = state
-    return clone
 
 
 def copy_mln(self: MLN) -> tuple[MLN, set[str]]:
     """``MLN.copy`` for a template-free MLN, and the predicates its formulas use.
 
-    Raises ``_Unsupported`` for a template or a formula with other node types."""
+    Raises :class:`~pracmln_fastexact.formula_builders.Unsupported` for a
+    template or a formula with other node types."""
     mln_ = MLN(logic=self.logic.__class__.__name__, grammar=self.logic.grammar.__class__.__name__)
     for pred in self.iterpreds():
         mln_.predicate(copy.copy(pred))
     mln_.domain_decls = list(self.domain_decls)
     used: set[str] = set()
-    mln_._formulas = [_clone(f, mln_, i, used) for i, f in enumerate(self._formulas)]
+    mln_._formulas = [clone(f, mln_, i, used) for i, f in enumerate(self._formulas)]
     mln_.weights = list(self.weights)
     mln_.fixweights = list(self.fixweights)
     # pracmln's template expansion re-adds each formula without unique template variables
@@ -149,7 +116,7 @@ def materialize(self: MLN, *dbs: Any) -> MLN:
     gc.disable()  # the copy allocates a few objects per literal, none of them garbage
     try:
         mln_, used = copy_mln(self)
-    except _Unsupported:
+    except Unsupported:
         mln_ = None
     finally:
         if paused:
@@ -160,87 +127,6 @@ def materialize(self: MLN, *dbs: Any) -> MLN:
         del mln_._predicates[name]
     mln_._materialized = True
     return mln_
-
-
-def conjunction_of_atoms(mln: MLN, atoms: Sequence[tuple[str, Sequence[str]]]) -> Any:
-    """What ``logic.conjunction([logic.lit(False, p, list(args), mln=mln) ...],
-    mln=mln)`` builds for the positive atoms ``(p, args)``, at a fraction of
-    the cost: each predicate and its arity are checked once against ``mln``
-    instead of through pracmln's literal constructor."""
-    if len(atoms) < 2:
-        raise ValueError("a conjunction needs at least two atoms (as pracmln's)")
-    logic = type(mln.logic)
-    literals = []
-    for predname, args in atoms:
-        predicate = mln._predicates.get(predname)
-        if predicate is None or len(predicate.argdoms) != len(args):
-            raise ValueError(f"{predname}({', '.join(args)}) does not fit the MLN's predicates")
-        literal = object.__new__(logic.Lit)
-        literal.__dict__ = {"_mln": mln, "_idx": None, "_negated": False, "_predname": predname, "_args": list(args)}
-        literals.append(literal)
-    conjunction = object.__new__(logic.Conjunction)
-    conjunction.__dict__ = {"_mln": mln, "_idx": None, "_children": literals}
-    return conjunction
-
-
-def copy_formula(formula: Any, mln: MLN) -> Any:
-    """``formula.copy(mln=mln)``, without re-validating each literal when the
-    formula is made of literals and connectives (a query parsed once and used
-    on many MLNs of the same predicates)."""
-    try:
-        return _clone(formula, mln, None, set())
-    except _Unsupported:
-        return formula.copy(mln=mln, idx=None)
-
-
-def with_formulas(
-    template: MLN, formulas: Sequence[Any], weights: Sequence[float], domains: Mapping[str, Sequence[str]]
-) -> MLN:
-    """``template`` (predicates, no formulas) with ``formulas`` at ``weights``
-    and the template's domains replaced by ``domains`` (a superset of the
-    formulas' constants), materialised: what adding each formula with
-    ``MLN.formula``, replacing the domains and ``materialize()`` give.
-
-    Nothing is copied or parsed: the new MLN shares the template's logic and
-    predicate objects, and each formula (made by :func:`conjunction_of_atoms`
-    or another template-free formula) is *attached* to it -- its and its
-    literals' ``mln`` and its ``idx`` set -- so one formula object serves the
-    MLNs of many queries, one MLN at a time: the last made with it.
-    Predicates no formula uses are left out, as ``materialize`` does."""
-    mln = object.__new__(MLN)
-    mln.__dict__ = dict(template.__dict__)
-    used: set[str] = set()
-    for i, formula in enumerate(formulas):
-        _attach(formula, mln, i, used)
-    mln._predicates = {name: pred for name, pred in template._predicates.items() if name in used}
-    mln._formulas = list(formulas)
-    mln._weights = list(weights)
-    mln._fixweights = [False] * len(mln._formulas)
-    mln._unique_templvars = [[] for _ in mln._formulas]
-    mln.domains = {name: list(values) for name, values in template.domains.items()}
-    mln.domains.update((name, list(values)) for name, values in domains.items())
-    mln.domain_decls = list(template.domain_decls)
-    mln.vars = dict(template.vars)
-    mln._probreqs = list(template._probreqs)
-    mln.fuzzypreds = list(template.fuzzypreds)
-    mln._materialized = True
-    return mln
-
-
-def _attach(node: Any, mln: MLN, idx: int | None, used: set[str]) -> None:
-    """Tie ``node`` and its sub-formulas to ``mln`` (``idx`` on the root);
-    collect its predicate names into ``used``."""
-    node._mln, node._idx = mln, idx
-    if isinstance(node, (Logic.Lit, Logic.Equality)):
-        if node._negated == 2 or any(arg[:1] == "+" for arg in node._args):
-            raise ValueError(f"{node} is a formula template; with_formulas takes template-free formulas")
-        if isinstance(node, Logic.Lit):
-            used.add(node._predname)
-    elif isinstance(node, _CONNECTIVES):
-        for child in node._children:
-            _attach(child, mln, None, used)
-    else:
-        raise ValueError(f"with_formulas takes literals and connectives, not {type(node).__name__}")
 
 
 ORIGINAL_GROUND = MLN.ground

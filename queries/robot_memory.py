@@ -175,7 +175,7 @@ class RobotMemory:
         (:mod:`queries.formula_index`), made of formula objects built once
         (:meth:`_prototype`) and attached to it: valid until the next query's
         MLN takes them (queries run one at a time, under :attr:`lock`)."""
-        from pracmln_fastexact.speedups import with_formulas
+        from pracmln_fastexact.formula_builders import with_formulas
 
         weights = self.memory.formula_weights(taskless)  # computed on the first query, then kept
         chosen = sorted(weights if formulas is None else formulas, key=formula_order)
@@ -193,7 +193,7 @@ class RobotMemory:
         if prototype is not None:
             self._prototypes.move_to_end(formula)
             return prototype
-        from pracmln_fastexact.speedups import conjunction_of_atoms
+        from pracmln_fastexact.formula_builders import conjunction_of_atoms
 
         prototype = conjunction_of_atoms(self._template(taskless), formula_literals(formula))
         self._prototypes[formula] = prototype
@@ -263,7 +263,7 @@ class RobotMemory:
     @staticmethod
     def _ground_queries(parsed: list, mln, mrf) -> list:
         """The parsed queries' ground formulas in ``mrf``, as pracmln expands a query."""
-        from pracmln_fastexact.speedups import copy_formula
+        from pracmln_fastexact.formula_builders import copy_formula
 
         grounded = []
         for query in parsed:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import random
 import subprocess
 import sys
@@ -97,6 +98,51 @@ def test_the_import_leaves_no_filter_on_the_root_logger():
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["0", "0"]
     assert "toulbar2" not in done.stderr
+
+
+def test_every_repair_is_in_the_docs_table_and_has_its_test():
+    """compat.REPAIRS is the one list: the docs' table C1-C12 names the same
+    repairs in the same order, each names a test that exists, and after the
+    import every repair that applies in this interpreter has run."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    table = (root / "docs" / "pracmln-on-python311.md").read_text()
+    rows = [line.split("|")[1].strip() for line in table.splitlines() if line.startswith("| C")]
+    names = [r.name for r in compat.REPAIRS]
+    assert rows == [n for n in names if n.startswith("C")]
+    for repair in compat.REPAIRS:
+        path, _, test = repair.test.partition("::")
+        assert f"def {test}(" in (root / path).read_text(), repair
+    # C1/C4 run when pracmln's front ends are imported, C12 where stdout has no buffer
+    lazy = {"C1", "C4", "C12"}
+    assert set(names) - lazy <= set(compat.APPLIED) <= set(names)
+
+
+def test_speedups_can_be_left_out():
+    """PRACMLN_FASTEXACT_SPEEDUPS=off keeps pracmln's own methods; the repairs still apply."""
+    code = (
+        "import pracmln_fastexact\n"
+        "from pracmln_fastexact import compat, speedups\n"
+        "from pracmln import MLN\n"
+        "print(MLN.materialize is speedups.ORIGINAL, 'speedups' in compat.APPLIED, 'C2' in compat.APPLIED)\n"
+    )
+    env = {**os.environ, compat.SPEEDUPS_VARIABLE: "off"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "False", "True"]
+
+
+def test_importing_compat_alone_changes_nothing():
+    code = (
+        "import importlib.util, sys\n"
+        "spec = importlib.util.spec_from_file_location('c', sys.argv[1])\n"
+        "module = sys.modules['c'] = importlib.util.module_from_spec(spec); spec.loader.exec_module(module)\n"
+        "print(module.APPLIED, 'pracmln' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code, compat.__file__], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["[]", "False"]
 
 
 def test_enumeration_ask_is_exact(pizza):

@@ -8,6 +8,7 @@ import os
 import zipfile
 
 import pracmln_fastexact  # noqa: F401  (installs the patch)
+from pracmln_fastexact import formula_builders as builders
 from pracmln_fastexact import speedups as fast
 
 import pytest
@@ -388,7 +389,7 @@ def test_mutex_valuecount_as_pracmln(pattern, form):
     assert count(fast.mutex_valuecount) == count(fast.ORIGINAL_MUTEX_VALUECOUNT)
 
 
-# --------------------------------------------------------------------------- MLNs of chosen formulas
+# --------------------------------------------------------------------------- MLNs of chosen formulas (formula_builders)
 
 CONJUNCTIONS = st.lists(
     st.tuples(
@@ -428,29 +429,29 @@ def test_with_formulas_is_adding_them_and_materialising(chosen):
     domains = {'dom': ['A', 'B', 'C']}
     slow.domains.update((k, list(v)) for k, v in domains.items())
     expected = fast.ORIGINAL(slow, Database(slow))
-    prototypes = [fast.conjunction_of_atoms(template, atoms) for atoms, _ in chosen]
+    prototypes = [builders.conjunction_of_atoms(template, atoms) for atoms, _ in chosen]
     before = [str(f) for f in prototypes]
-    got = fast.with_formulas(template, prototypes, [w for _, w in chosen], domains)
+    got = builders.with_formulas(template, prototypes, [w for _, w in chosen], domains)
     assert describe(got) == describe(expected)
     assert [str(f) for f in prototypes] == before
     assert all(f.mln is got and f.idx == i for i, f in enumerate(prototypes))
     weights = [w for _, w in chosen]
-    again = fast.with_formulas(template, prototypes[::-1], weights[::-1], domains)
+    again = builders.with_formulas(template, prototypes[::-1], weights[::-1], domains)
     assert [(str(f), f.weight) for f in again.formulas] == [(str(f), w) for f, w in zip(prototypes, weights)][::-1]
 
 
 def test_conjunction_of_atoms_refuses_what_the_mln_does_not_declare():
     with pytest.raises(ValueError, match="does not fit"):
-        fast.conjunction_of_atoms(_template(), [('p', ['A', 'B']), ('r', ['A'])])
+        builders.conjunction_of_atoms(_template(), [('p', ['A', 'B']), ('r', ['A'])])
     with pytest.raises(ValueError, match="does not fit"):
-        fast.conjunction_of_atoms(_template(), [('s', ['A']), ('r', ['A'])])
+        builders.conjunction_of_atoms(_template(), [('s', ['A']), ('r', ['A'])])
     with pytest.raises(ValueError, match="at least two"):
-        fast.conjunction_of_atoms(_template(), [('r', ['A'])])
+        builders.conjunction_of_atoms(_template(), [('r', ['A'])])
 
 
 def test_copy_formula_ties_a_parsed_query_to_another_mln():
     template, other = _template(), _template()
     query = template.logic.parse_formula('q(A,?y) ^ !p(?y)')
-    copied = fast.copy_formula(query, other)
+    copied = builders.copy_formula(query, other)
     assert str(copied) == str(query) and copied.mln is other and query.mln is template
     assert all(child.mln is other for child in copied.children)
