@@ -24,7 +24,7 @@ import multiprocessing
 import os
 import warnings
 from collections import OrderedDict
-from collections.abc import Generator, Iterable
+from collections.abc import Callable, Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,11 +59,12 @@ from .neem_sources import (
     read_triples_collection,
 )
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts, filter_tasks, normalise_values
+from .novelty import Known
 from .owl_reader import OwlLog, read_owl
 from .run_identity import run_identity
 from .running_counts import EpisodeResult, RunningCounts
 from .task_tree import NO_DOCUMENT, Task, Unresolved, attach_designators, build_tree, iter_tasks
-from .training import MAX_DESIGNATOR_PROPERTIES, count_formulas, drop_oversized
+from .training import MAX_DESIGNATOR_PROPERTIES, EpisodeCounts, count_formulas, drop_oversized
 from .weights import check_constant
 from .xml_guard import time_limit
 
@@ -252,14 +253,6 @@ def _hash(log: OwlLog, index: dict[str, list[Pairs]], ids: set[str]) -> str:
     for ident in sorted(ids):
         digest.update(b"\0" + ident.encode() + b"\0" + _text([d["designator"] for d in index.get(ident, [])]).encode())
     return digest.hexdigest()
-
-
-def _same_run_notice(record: EpisodeRecord, learned_from: str) -> str:
-    return (
-        f"{record.source}: the same robot run as {learned_from} (the same task names and times; "
-        "other bytes, edits or designator documents), learned already: not learned again. "
-        "To learn the run with other documents, learn its episodes into a new memory"
-    )
 
 
 def _unresolved_notices(owl: Path, source: EpisodeSource, unresolved: list[Unresolved], links: int) -> list[str]:
@@ -484,10 +477,106 @@ def _read_again(
     return again
 
 
-def _check_weights(memory: Memory, weights: str | None, prior_variance: float | None) -> None:
-    """ValueError if ``memory`` cannot take the weight mode (it is not changed)."""
+def _opened(memory_dir: str | Path, weights: str | None, prior_variance: float | None, lock_timeout: float) -> Memory:
+    """The memory as it is, checked to take the weight mode before any episode
+    is read (ValueError; a damaged memory: MemoryFormatError)."""
+    try:
+        memory = Memory.open_or_create(memory_dir)
+    except MemoryFormatError:
+        with Memory.lock(memory_dir, lock_timeout):  # or another learner was saving it: look again after it
+            memory = Memory.open_or_create(memory_dir)
     if weights is not None:
-        memory.set_weights(weights, prior_variance)
+        memory.set_weights(weights, prior_variance)  # raises, changing nothing on disk, if it cannot
+    return memory
+
+
+def _read_all(
+    sources: list[EpisodeSource],
+    read: Iterable[EpisodeResult | LogError],
+    summary: LearnSummary,
+    on_error: str,
+    add: Callable[[int, EpisodeResult], EpisodeResult],
+    tick: Callable[[], None],
+) -> tuple[list[EpisodeResult], list[int]]:
+    """Every readable episode's result (passed through ``add``) and its position
+    among the sources; an unreadable one is skipped with a warning or, with
+    ``on_error="abort"``, raised."""
+    results: list[EpisodeResult] = []
+    positions: list[int] = []
+    for position, (source, result) in enumerate(zip(sources, read)):
+        tick()
+        if isinstance(result, LogError):
+            if on_error == "abort":
+                if isinstance(read, Generator):
+                    read.close()
+                raise result
+            summary.failed.append((str(source.owl), str(result)))
+            warnings.warn(f"skipped episode: {result}", EpisodeSkipped, stacklevel=3)
+        else:
+            results.append(add(position, result))
+            positions.append(position)
+    return results, positions
+
+
+def _settings_changed(
+    memory: Memory,
+    memory_dir: str | Path,
+    summary: LearnSummary,
+    dropped: tuple[str, ...],
+    constant: float | None,
+    weights: str | None,
+    prior_variance: float | None,
+) -> bool:
+    """Bring the locked memory's settings to this call's; whether that changed it
+    (a damaged derived file is regenerated; another task filter is refused)."""
+    changed = not memory.memory_path.exists()
+    damaged = memory.damaged()
+    if damaged:
+        summary.notices.append(
+            f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or edited); regenerated from it"
+        )
+        changed = True
+    if memory.dropped_contexts is None:
+        memory.dropped_contexts = dropped
+    elif memory.dropped_contexts != dropped:
+        raise ValueError(
+            f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
+            f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory"
+        )
+    if constant is not None and constant != memory.user_constant:
+        memory.user_constant, changed = constant, True
+    if weights is not None and memory.set_weights(weights, prior_variance):
+        changed = True
+    return changed
+
+
+def _chosen(results: list[EpisodeResult], known: Known, summary: LearnSummary) -> list[int]:
+    """The indices of the results that are new (:mod:`novelty`), each entered in
+    ``summary``; the others are noted as already known."""
+    chosen = []
+    for index, result in enumerate(results):
+        summary.warnings += result.warnings
+        record = result.record
+        if known.repeat_of(record) is not None:
+            summary.already_known.append(record.source)
+            notice = known.notice(record)
+            if notice:
+                summary.notices.append(notice)
+            continue
+        known.add(record)
+        chosen.append(index)
+        summary.learned.append(record.source)
+        summary.tasks += record.tasks
+        summary.databases += record.databases
+        summary.unresolved_designators += record.unresolved
+        summary.dropped_actions += [
+            {"episode": record.source, "action_type": kind, "reason": reason, "actions": n}
+            for kind, reason, n in result.dropped
+        ]
+        summary.notices += result.notices
+        if result.notices:
+            warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=4)
+    return chosen
 
 
 def learn_sources(
@@ -513,122 +602,58 @@ def learn_sources(
     the memory is the same either way); ``strict``
     treats an unresolved designator link as an unreadable episode; another
     writer's lock is waited for ``lock_timeout`` seconds.  ``weights``
-    (``"closed-form"`` or ``"calibrated"``, :mod:`memory_builder.calibration`)
-    and ``prior_variance`` change the memory's weight mode; None keeps it."""
+    (``"closed-form"``, ``"calibrated"`` or ``"backoff"``) and
+    ``prior_variance`` change the memory's weight mode; None keeps it."""
     if on_error not in ("skip", "abort"):
         raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
     if constant is not None:
         constant = check_constant(constant)
     if weights is None and prior_variance is not None:
         weights = CALIBRATED
-    try:  # a damaged memory, or one that cannot take the weights, fails before any episode is read
-        before = Memory.open_or_create(memory_dir)
-        _check_weights(before, weights, prior_variance)
-    except MemoryFormatError:
-        with Memory.lock(memory_dir, lock_timeout):  # or another learner was saving it: look again after it
-            before = Memory.open_or_create(memory_dir)
-            _check_weights(before, weights, prior_variance)
-    running = RunningCounts(before.episodes, before.learned_runs())
-    del before
+    running = RunningCounts(_opened(memory_dir, weights, prior_variance, lock_timeout).episodes.values())
     summary = LearnSummary(str(memory_dir))
     options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
     bar = tqdm(
-        total=len(sources),
-        desc="learning",
-        unit="episode",
-        disable=not progress or len(sources) < PROGRESS_THRESHOLD,
+        total=len(sources), desc="learning", unit="episode", disable=not progress or len(sources) < PROGRESS_THRESHOLD
     )
-    if client is None:
-        read: Iterable[EpisodeResult | LogError] = read_episodes(sources, options, jobs)
-        fetch = None
-    else:  # on a Dask cluster: counts stay on the workers until the chosen ones are summed there
-        read, fetch = fleet.read_on_cluster(
-            client, sources, functools.partial(_read_chunk, options=options), partitions, bar.update
-        )
-    results: list[EpisodeResult] = []
-    positions: list[int] = []  # of each result among the sources (fetch's indices)
+    fetch: Callable[[list[int]], EpisodeCounts]
     with bar:
-        for position, (source, result) in enumerate(zip(sources, read)):
-            if client is None:
-                bar.update()
-            if isinstance(result, LogError):
-                if on_error == "abort":
-                    if isinstance(read, Generator):
-                        read.close()
-                    raise result
-                summary.failed.append((str(source.owl), str(result)))
-                warnings.warn(f"skipped episode: {result}", EpisodeSkipped, stacklevel=2)
-            else:
-                results.append(result if client is not None else running.add(position, result))
-                positions.append(position)
+        if client is None:
+            read = read_episodes(sources, options, jobs)
+            results, positions = _read_all(sources, read, summary, on_error, running.add, bar.update)
+            fetch = functools.partial(_fetch_locally, running, sources, options, results, positions)
+        else:  # on a Dask cluster: counts stay on the workers until the chosen ones are summed there
+            found, fetch = fleet.read_on_cluster(
+                client, sources, functools.partial(_read_chunk, options=options), partitions, bar.update
+            )
+            results, positions = _read_all(sources, found, summary, on_error, lambda _, r: r, lambda: None)
     with Memory.lock(memory_dir, lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
-        changed = not memory.memory_path.exists()
-        damaged = memory.damaged()
-        if damaged:
-            summary.notices.append(
-                f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or "
-                "edited); regenerated from it"
-            )
-            changed = True
         dropped = tuple(sorted(dropped_contexts(keep_goal_perform, contexts)))
-        if memory.dropped_contexts is None:
-            memory.dropped_contexts = dropped
-        elif memory.dropped_contexts != dropped:
-            raise ValueError(
-                f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
-                f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory"
-            )
-        if constant is not None and constant != memory.user_constant:
-            memory.user_constant, changed = constant, True
-        if weights is not None and memory.set_weights(weights, prior_variance):
-            changed = True
-        chosen, runs = [], memory.learned_runs()
-        seen = {h: r.source for h, r in memory.episodes.items()}
-        for index, result in enumerate(results):
-            summary.warnings += result.warnings
-            record = result.record
-            if record.hash in seen or record.run in runs:
-                summary.already_known.append(record.source)
-                if record.hash not in seen:
-                    summary.notices.append(_same_run_notice(record, runs[record.run]))
-                elif seen[record.hash] != record.source:
-                    summary.notices.append(
-                        f"{record.source}: the same episode as {seen[record.hash]} (another copy, or another "
-                        "form of one NEEM), learned already: not learned again"
-                    )
-                continue
-            seen[record.hash] = record.source
-            if record.run:
-                runs[record.run] = record.source
-            chosen.append(index)
-            summary.learned.append(record.source)
-            summary.tasks += record.tasks
-            summary.databases += record.databases
-            summary.unresolved_designators += record.unresolved
-            summary.dropped_actions += [
-                {"episode": record.source, "action_type": kind, "reason": reason, "actions": n}
-                for kind, reason, n in result.dropped
-            ]
-            summary.notices += result.notices
-            if result.notices:
-                warnings.warn("; ".join(result.notices), UnresolvedDesignators, stacklevel=2)
+        changed = _settings_changed(memory, memory_dir, summary, dropped, constant, weights, prior_variance)
+        chosen = _chosen(results, memory.known(), summary)
         if chosen:
-            wanted = [positions[index] for index in chosen]
-            if fetch is None:
-                counts = running.fetch(wanted, functools.partial(_read_again, sources, results, positions, options))
-            else:
-                counts = fetch(wanted)
+            counts = fetch([positions[index] for index in chosen])
             memory.add_episodes([results[i].record for i in chosen], counts)
             changed = True
-        for check in memory.constant_checks():
-            if not check.ok:
-                summary.warnings.append(check.message())
+        summary.warnings += [check.message() for check in memory.constant_checks() if not check.ok]
         if changed:
             memory.save()
         summary.stats = memory.stats()
     return summary
+
+
+def _fetch_locally(
+    running: RunningCounts,
+    sources: list[EpisodeSource],
+    options: dict,
+    results: list[EpisodeResult],
+    positions: list[int],
+    wanted: list[int],
+) -> EpisodeCounts:
+    """The summed counts of the episodes at source positions ``wanted``, from the running total."""
+    return running.fetch(wanted, functools.partial(_read_again, sources, results, positions, options))
 
 
 def learn(

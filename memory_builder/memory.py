@@ -51,6 +51,7 @@ from .mln_design import (
     taskless_database,
     taskless_formula,
 )
+from .novelty import Known
 from .project import project_bytes
 from .training import EpisodeCounts, Example
 from .weights import ClosedFormWeights, ConstantCheck, choose_constant, log_world_count, log_world_count_taskless
@@ -296,23 +297,24 @@ class Memory:
 
     # -- learning ------------------------------------------------------------
     def add_episode(self, record: EpisodeRecord, counts: EpisodeCounts) -> bool:
-        """Add one episode's counts (O(size of the episode)); False if already learned."""
-        if record.hash in self.episodes:
+        """Add one episode's counts (O(size of the episode)); False if it repeats a learned one."""
+        if self.known().repeat_of(record) is not None:
             return False
         self.add_episodes([record], counts)
         return True
 
-    def learned_runs(self) -> dict[str, str]:
-        """The robot runs learned (:mod:`run_identity`) and the source each was learned from."""
-        return {r.run: r.source for r in self.episodes.values() if r.run}
+    def known(self) -> Known:
+        """The learned episodes, for :mod:`novelty`'s rule."""
+        return Known.of(self.episodes.values())
 
     def add_episodes(self, records: list[EpisodeRecord], counts: EpisodeCounts) -> None:
-        """Add new episodes and their summed counts (none of them, nor their runs, learned already)."""
-        runs = self.learned_runs()
-        known = [r.source for r in records if r.hash in self.episodes or r.run in runs]
-        new_runs = [r.run for r in records if r.run]
-        if known or len({r.hash for r in records}) != len(records) or len(set(new_runs)) != len(new_runs):
-            raise ValueError(f"episodes learned already or given twice: {known or 'a repeated hash or run'}")
+        """Add new episodes and their summed counts (none repeating a learned one or another)."""
+        known = self.known()
+        for record in records:
+            repeated = known.repeat_of(record)
+            if repeated is not None:
+                raise ValueError(f"episode {record.source} learned already or given twice (as {repeated})")
+            known.add(record)
         self.episodes.update((r.hash, r) for r in records)
         self.task_counts.update(counts.task)
         self.taskless_counts.update(counts.taskless)
@@ -593,7 +595,7 @@ class Memory:
 def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Path) -> Memory:
     """A memory with the episodes and summed counts of two memories (thesis 6.2:
     adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``).  Episodes or
-    robot runs (:mod:`run_identity`) in both are refused; a user-set constant
+    robot runs in both (:mod:`novelty`) are refused; a user-set constant
     is kept (the larger of two), and the first memory's weight mode (calibrated
     weights are refitted on all tasks)."""
     a, b = Memory.open(memory_a_dir), Memory.open(memory_b_dir)
@@ -601,8 +603,8 @@ def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Pat
         out = Memory(out_dir)
         if out.memory_path.exists() or (Path(out_dir) / storage.GENERATIONS).exists():
             raise FileExistsError(f"{out_dir}: already holds a memory; merge into a new directory")
-        runs_b = b.learned_runs()
-        shared = sorted(r.source for h, r in a.episodes.items() if h in b.episodes or r.run in runs_b)
+        known_b = b.known()
+        shared = sorted(r.source for r in a.episodes.values() if known_b.repeat_of(r) is not None)
         if shared:
             raise ValueError(
                 f"{memory_a_dir} and {memory_b_dir} share {len(shared)} episodes or robot runs "

@@ -330,12 +330,23 @@ def _check_single_values(path: Path, name: str, triples) -> None:
             )
 
 
-def read_owl(path: str | Path) -> OwlLog:
-    """Read one semrec OWL file (log format §1); raises :class:`LogError` if unreadable."""
-    path = Path(path)
-    graph, repaired, digest = _parse(path)
-    tasks: dict[str, RawTask] = {}
-    by_subject: dict[str, list[tuple[str | None, Node, Node]]] = {}
+#: link properties of a task -> the RawTask list their targets go to (§1.4)
+_TASK_LINKS = {
+    "subAction": "sub_actions",
+    "nextAction": "next_actions",
+    "previousAction": "previous_actions",
+    "eventFailure": "event_failures",
+    "caughtFailure": "caught_failures",
+}
+
+Triples = list[tuple[str | None, Node, Node]]
+
+
+def _by_subject(graph) -> tuple[dict[str, Triples], dict[str, set[str]], dict[str, int], set[str]]:
+    """The triples of each named subject (knowrob local name, predicate, object),
+    its classes, the individuals per class and the namespaces of classes and
+    typed individuals."""
+    by_subject: dict[str, Triples] = {}
     classes: dict[str, set[str]] = {}
     class_counts: dict[str, int] = {}
     namespaces: set[str] = set()
@@ -344,14 +355,47 @@ def read_owl(path: str | Path) -> OwlLog:
         if not isinstance(s, URIRef):
             continue
         name = local_name(str(s))
-        if p == rdf_type:
-            if isinstance(o, URIRef) and local_name(str(o)) not in IGNORED_CLASSES:
-                cls = local_name(str(o))
-                classes.setdefault(name, set()).add(cls)
-                class_counts[cls] = class_counts.get(cls, 0) + 1
-                namespaces.update((_namespace(str(o)), _namespace(str(s))))
+        if p != rdf_type:
+            by_subject.setdefault(name, []).append((_knowrob(p), p, o))
+        elif isinstance(o, URIRef) and local_name(str(o)) not in IGNORED_CLASSES:
+            cls = local_name(str(o))
+            classes.setdefault(name, set()).add(cls)
+            class_counts[cls] = class_counts.get(cls, 0) + 1
+            namespaces.update((_namespace(str(o)), _namespace(str(s))))
+    return by_subject, classes, class_counts, namespaces
+
+
+def _fill_task(
+    task: RawTask, triples: Triples, tasks: dict[str, RawTask], objects: dict[str, str], designators: set[str]
+) -> None:
+    """A task's literals, times, links and designator links from its triples (§1.4-1.7)."""
+    for prop, predicate, o in sorted(triples, key=lambda t: (str(t[1]), str(t[2]))):
+        if isinstance(o, Literal):
+            if prop == "goalContext":
+                task.goal_context = str(o)
+            elif prop == "taskSuccess":
+                task.success = str(o).strip().lower() == "true"
             continue
-        by_subject.setdefault(name, []).append((_knowrob(p), p, o))
+        target = local_name(str(o))
+        if prop in ("startTime", "endTime"):
+            if getattr(task, prop[:-4]) is None:
+                setattr(task, prop[:-4], parse_time(target))
+        elif prop in _TASK_LINKS:
+            getattr(task, _TASK_LINKS[prop]).append(target)
+        elif prop in STRUCTURE_PROPERTIES or target in tasks or (prop == ANNOTATION_LINK and task.annotations):
+            continue  # structure, links to tasks, and annotations (read from the task's literals)
+        elif target in objects:
+            task.designator_links.append((local_name(str(predicate)), objects[target]))
+        elif DESIGNATOR_ID.match(target) or target in designators:
+            task.designator_links.append((local_name(str(predicate)), target))
+
+
+def read_owl(path: str | Path) -> OwlLog:
+    """Read one semrec OWL file (log format §1); raises :class:`LogError` if unreadable."""
+    path = Path(path)
+    graph, repaired, digest = _parse(path)
+    by_subject, classes, class_counts, namespaces = _by_subject(graph)
+    tasks: dict[str, RawTask] = {}
     for name in sorted(by_subject):
         if any(prop == "taskContext" and isinstance(o, Literal) for prop, _, o in by_subject[name]):
             _check_single_values(path, name, by_subject[name])
@@ -387,35 +431,7 @@ def read_owl(path: str | Path) -> OwlLog:
         log.warnings.append(f"{path}: not well-formed; read after repair (Q4/Q6)")
     for name, task in tasks.items():
         task.annotations = _annotations(by_subject[name], listed)
-        for prop, predicate, o in sorted(by_subject[name], key=lambda t: (str(t[1]), str(t[2]))):
-            if isinstance(o, Literal):
-                if prop == "goalContext":
-                    task.goal_context = str(o)
-                elif prop == "taskSuccess":
-                    task.success = str(o).strip().lower() == "true"
-                continue
-            target = local_name(str(o))
-            if prop in ("startTime", "endTime"):
-                if getattr(task, prop[:-4]) is None:
-                    setattr(task, prop[:-4], parse_time(target))
-            elif prop == "subAction":
-                task.sub_actions.append(target)
-            elif prop == "nextAction":
-                task.next_actions.append(target)
-            elif prop == "previousAction":
-                task.previous_actions.append(target)
-            elif prop == "eventFailure":
-                task.event_failures.append(target)
-            elif prop == "caughtFailure":
-                task.caught_failures.append(target)
-            elif prop in STRUCTURE_PROPERTIES or target in tasks:
-                continue
-            elif prop == ANNOTATION_LINK and task.annotations:
-                continue  # the annotations are read from the task's literals
-            elif target in objects:
-                task.designator_links.append((local_name(str(predicate)), objects[target]))
-            elif DESIGNATOR_ID.match(target) or target in designators:
-                task.designator_links.append((local_name(str(predicate)), target))
+        _fill_task(task, by_subject[name], tasks, objects, designators)
     for name in sorted({f for t in tasks.values() for f in t.event_failures}):
         triples = by_subject.get(name, [])
         failures[name] = RawFailure(

@@ -7,7 +7,7 @@ while the memory learned from them may hold a few hundred formulas (with
 every designator file's documents, which the reader no longer keeps either:
 903 MB for 2,000 generated episodes, 188 MB now; docs/fleet.md).  Instead,
 each episode read is added at once to one total if it is new: neither its
-content hash nor its robot run (:mod:`memory_builder.run_identity`) is in the
+content hash nor its robot run (:mod:`memory_builder.novelty`) is in the
 memory as it was when learning began, nor earlier in the batch.  Only the
 total is kept.
 
@@ -21,7 +21,7 @@ differ are read again and added or taken away.
 >>> from memory_builder.training import EpisodeCounts
 >>> def episode(name, n):
 ...     return EpisodeResult(EpisodeRecord(name, name, 1, 1, 1, 0, run=name), EpisodeCounts(Counter({"f": n})), [])
->>> total = RunningCounts(hashes={"old"}, runs=set())
+>>> total = RunningCounts([EpisodeRecord("old", "old", 1, 1, 1, 0, run="old")])
 >>> [total.add(i, e).counts for i, e in enumerate([episode("a", 2), episode("old", 5), episode("b", 3)])]
 [None, None, None]
 >>> total.fetch([0, 2], reread=lambda positions: []).task
@@ -37,6 +37,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from .memory import EpisodeRecord
+from .novelty import Known
 from .training import EpisodeCounts
 
 
@@ -54,24 +55,21 @@ class EpisodeResult:
 
 
 class RunningCounts:
-    """The summed counts of a batch's new episodes, added as they are read."""
+    """The summed counts of a batch's new episodes (:mod:`novelty`), added as they are read."""
 
-    def __init__(self, hashes: Iterable[str], runs: Iterable[str]) -> None:
-        self._hashes = set(hashes)
-        self._runs = set(runs)
+    def __init__(self, learned: Iterable[EpisodeRecord]) -> None:
+        self._known = Known.of(learned)
         self._summed: set[int] = set()
         self._total = EpisodeCounts()
 
     def add(self, position: int, result: EpisodeResult) -> EpisodeResult:
         """Add the result at ``position`` if it is new; returns it without its counts."""
         record = result.record
-        if record.hash not in self._hashes and record.run not in self._runs:
+        if self._known.repeat_of(record) is None:
             assert result.counts is not None, "an episode's counts are added once"
             self._total.update(result.counts)
             self._summed.add(position)
-        self._hashes.add(record.hash)
-        if record.run:
-            self._runs.add(record.run)
+        self._known.add(record)
         return dataclasses.replace(result, counts=None)
 
     def fetch(self, positions: list[int], reread: Callable[[list[int]], list[EpisodeResult]]) -> EpisodeCounts:

@@ -123,13 +123,47 @@ def _set_once(record: dict, field_name: str, value: str) -> None:
         raise _Unknown
 
 
+def _task_literal(predname: str, a: str, b: str, task: dict[str, str], task_objects: set[str], keys: dict) -> None:
+    """One true literal about the task or its goal parameters (else _Unknown)."""
+    if predname in ("name", "goalPattern", "failure"):
+        task_objects.add(a)
+        _set_once(task, predname, _text(b))
+    elif predname == "goalParameter":
+        task_objects.add(b)
+        keys.setdefault(a, "")
+    elif predname == "goalParameterKey":
+        if keys.get(a) not in (None, "", _text(b)):
+            raise _Unknown
+        keys[a] = _text(b)
+    else:
+        raise _Unknown
+
+
+def _property_objects(attached: dict[str, str], facts: list[tuple[str, str, str, bool]]) -> dict[str, _PropertyObject]:
+    """The property objects of the designators, with what the evidence says of their key and value."""
+    objects = {obj: _PropertyObject(designator) for obj, designator in attached.items()}
+    for predname, obj, text, true in facts:
+        if obj not in objects:
+            raise _Unknown  # a property object of no designator
+        record = objects[obj]
+        if predname == "propertyKey" and not true:
+            record.excluded.add(text)
+            continue
+        if not true:
+            raise _Unknown
+        field_name = "key" if predname == "propertyKey" else "value"
+        if getattr(record, field_name) not in (None, text):
+            raise _Unknown
+        setattr(record, field_name, text)
+    return objects
+
+
 def _analyse(literals: Iterable[Literal], taskless: bool):
     """(task fields, designator keys, property objects by designator) or _Unknown."""
     task: dict[str, str] = {}
     task_objects: set[str] = set()
     keys: dict[str, str] = {}
     attached: dict[str, str] = {}
-    objects: dict[str, _PropertyObject] = {}
     facts: list[tuple[str, str, str, bool]] = []
     for true, predname, args in literals:
         if len(args) != 2:
@@ -140,20 +174,10 @@ def _analyse(literals: Iterable[Literal], taskless: bool):
                 raise _Unknown
         elif predname in ("propertyKey", "propertyValue"):
             facts.append((predname, a, _text(b), true))
-        elif taskless:
+        elif taskless or not true:
             raise _Unknown
-        elif predname in ("name", "goalPattern", "failure") and true:
-            task_objects.add(a)
-            _set_once(task, predname, _text(b))
-        elif predname == "goalParameter" and true:
-            task_objects.add(b)
-            keys.setdefault(a, "")
-        elif predname == "goalParameterKey" and true:
-            if keys.get(a) not in (None, "", _text(b)):
-                raise _Unknown
-            keys[a] = _text(b)
         else:
-            raise _Unknown
+            _task_literal(predname, a, b, task, task_objects, keys)
     if not taskless and (
         len(task_objects) != 1
         or "name" not in task
@@ -161,26 +185,8 @@ def _analyse(literals: Iterable[Literal], taskless: bool):
         or any(key == "" for key in keys.values())
     ):
         raise _Unknown
-    for obj, designator in attached.items():
-        objects[obj] = _PropertyObject(designator)
-    for predname, obj, text, true in facts:
-        if obj not in objects:
-            raise _Unknown  # a property object of no designator
-        record = objects[obj]
-        if predname == "propertyKey" and not true:
-            record.excluded.add(text)
-        elif not true:
-            raise _Unknown
-        elif predname == "propertyKey":
-            if record.key not in (None, text):
-                raise _Unknown
-            record.key = text
-        else:
-            if record.value not in (None, text):
-                raise _Unknown
-            record.value = text
     by_designator: dict[str, list[_PropertyObject]] = defaultdict(list)
-    for record in objects.values():
+    for record in _property_objects(attached, facts).values():
         by_designator[record.designator].append(record)
     if not taskless and not set(by_designator) <= set(keys):
         raise _Unknown

@@ -251,43 +251,54 @@ def _is_make_designator(items: list) -> bool:
     )
 
 
+def _kind(text: str, word: str, pos: int) -> str:
+    """A designator kind named by ``word`` (``OBJECT``, ``:location``, ...), or a syntax error."""
+    kind = word.lower()
+    if kind not in KINDS:
+        raise DesignatorSyntaxError(text, pos, f"unknown designator kind {kind!r}")
+    return kind
+
+
+def _one_list(items: list) -> list:
+    """The items of ``((:type :mug) ...)`` written as one list, or the items as they are."""
+    return items[0][0] if len(items) == 1 and isinstance(items[0][0], list) else items
+
+
+def _printed_designator(text: str, items: list, pos: int, default_kind: str | None) -> Designator:
+    """``#<OBJECT-DESIGNATOR ((:TYPE :MUG)) {...}>`` or ``#<A LOCATION (ON "x")>``: the items after ``#<``."""
+    if items and type(items[0][0]) is str and _symbol(items[0][0]).endswith("-DESIGNATOR"):
+        kind = _kind(text, _symbol(items[0][0])[: -len("-DESIGNATOR")], items[0][1])
+        return _properties(text, _one_list(items[1:]), kind)
+    return _designator_from(text, items, pos, default_kind)
+
+
+def _symbol_designator(text: str, items: list, default_kind: str | None) -> Designator:
+    """A designator whose list starts with a symbol: ``make-designator``, ``a``/``an`` or ``:kind``."""
+    head, head_pos = items[0]
+    word = _symbol(head)
+    if word == "MAKE-DESIGNATOR":
+        return _designator_from(text, items[1:], head_pos, default_kind)
+    if word in ("A", "AN"):
+        if len(items) < 2 or not isinstance(items[1][0], str):
+            raise DesignatorSyntaxError(text, head_pos, "expected a kind after 'a'/'an'")
+        return _properties(text, items[2:], _kind(text, _symbol(items[1][0]), items[1][1]))
+    if head.startswith(":") and word.lower() in KINDS:
+        return _properties(text, _one_list(items[1:]), word.lower())
+    raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
+
+
 def _designator_from(text: str, items: list, pos: int, default_kind: str | None) -> Designator:
     """A designator from the items of one list (or of the whole text)."""
     if not items:
         raise DesignatorSyntaxError(text, pos, "empty designator")
     head, head_pos = items[0]
-    if head is PRINTED:  # #<OBJECT-DESIGNATOR ((:TYPE :MUG)) {...}> or #<A LOCATION (ON "x")>
-        rest = items[1:]
-        if rest and type(rest[0][0]) is str and _symbol(rest[0][0]).endswith("-DESIGNATOR"):
-            kind = _symbol(rest[0][0])[: -len("-DESIGNATOR")].lower()
-            if kind not in KINDS:
-                raise DesignatorSyntaxError(text, rest[0][1], f"unknown designator kind {kind!r}")
-            props = rest[1:]
-            if len(props) == 1 and isinstance(props[0][0], list):
-                props = props[0][0]
-            return _properties(text, props, kind)
-        return _designator_from(text, rest, head_pos, default_kind)
+    if head is PRINTED:
+        return _printed_designator(text, items[1:], head_pos, default_kind)
     if isinstance(head, (_Str, _Bars)):
         raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
     if not isinstance(head, list):
-        word = _symbol(head)
-        if word == "MAKE-DESIGNATOR":
-            return _designator_from(text, items[1:], head_pos, default_kind)
-        if word in ("A", "AN"):
-            if len(items) < 2 or not isinstance(items[1][0], str):
-                raise DesignatorSyntaxError(text, head_pos, "expected a kind after 'a'/'an'")
-            kind = _symbol(items[1][0]).lower()
-            if kind not in KINDS:
-                raise DesignatorSyntaxError(text, items[1][1], f"unknown designator kind {kind!r}")
-            return _properties(text, items[2:], kind)
-        kind = word.lower()
-        if head.startswith(":") and kind in KINDS:
-            rest = items[1:]
-            if len(rest) == 1 and isinstance(rest[0][0], list):
-                rest = rest[0][0]
-            return _properties(text, rest, kind)
-        raise DesignatorSyntaxError(text, head_pos, f"unexpected {head!r}")
-    if len(items) == 1 and isinstance(head, list) and head and isinstance(head[0][0], list):
+        return _symbol_designator(text, items, default_kind)
+    if len(items) == 1 and head and isinstance(head[0][0], list):
         items = head  # ((:on "x") (:name "y")): one list of properties
     if default_kind is None:
         raise DesignatorSyntaxError(

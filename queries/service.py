@@ -285,6 +285,14 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
         responses={400: {"model": ErrorAnswer}, 404: {"model": ErrorAnswer}, 422: {"model": ErrorAnswer}},
     )
     app.add_middleware(_BodyLimit, limit=MAX_BODY)
+    _add_error_handlers(app)
+    _add_questions(app, live)
+    _add_sessions(app, live, sessions)
+    return app
+
+
+def _add_error_handlers(app: FastAPI) -> None:
+    """Every refusal as the JSON error shape, with its status."""
 
     @app.exception_handler(HTTPException)
     async def http_error(request: Request, exc: HTTPException) -> JSONResponse:  # unknown path, wrong method
@@ -319,6 +327,10 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
     async def unexpected(request: Request, exc: Exception) -> JSONResponse:
         _log.exception("%s %s failed", request.method, request.url.path)
         return _error(500, f"internal error ({type(exc).__name__}: {exc}); the service goes on")
+
+
+def _add_questions(app: FastAPI, live: LiveMemory) -> None:
+    """The memory's description and the questions answered in one request."""
 
     @app.get("/memory", response_model=MemoryAnswer)
     def memory_info() -> dict:
@@ -374,6 +386,10 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
                 memory, question.parameter, question.designator, question.task, question.goal, question.count
             )
 
+
+def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions) -> None:
+    """Completion sessions: one candidate per request, the next after a failed attempt."""
+
     @app.post("/completions", response_model=SessionAnswer)
     def start_completion(question: CompletionRequest) -> dict:
         """Start a completion session: its best candidate, and the session's id."""
@@ -398,8 +414,6 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
     def end_completion(session: str) -> None:
         """Forget a session (sessions idle for SESSION_IDLE seconds are forgotten anyway)."""
         sessions.remove(session)
-
-    return app
 
 
 def _bind(host: str, port: int) -> socket.socket:
