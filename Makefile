@@ -23,7 +23,7 @@ demo: $(STAMP)
 # style first (seconds), then the whole suite, doctests included
 test: $(STAMP) lint
 	bash tools/ensure_xvfb.sh
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
