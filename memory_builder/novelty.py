@@ -21,10 +21,18 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
-if TYPE_CHECKING:
-    from .memory import EpisodeRecord
+
+class EpisodeRecord(Protocol):
+    """What the rule reads of an episode record (:class:`memory_builder.memory.EpisodeRecord`)."""
+
+    @property
+    def hash(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def run(self) -> str: ...
 
 
 @dataclass
