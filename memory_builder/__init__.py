@@ -4,7 +4,7 @@ Public API::
 
     learn(paths, memory_dir, *, constant=None, keep_goal_perform=False,
           on_error="skip", progress=False, jobs=None, strict=False) -> LearnSummary
-    learn_sources([EpisodeSource(owl, designators_or_uri)], memory_dir, ...) -> LearnSummary
+    learn_sources([EpisodeSource(owl, designators_or_uri)], memory_dir, LearnOptions(...)) -> LearnSummary
     Memory.open(memory_dir) -> Memory      # NotAMemoryError if there is none
     merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
     quote(text) / unquote(constant)        # the one escaping rule for pracmln constants
@@ -29,6 +29,7 @@ from .escaping import quote, unquote
 _LAZY = {
     "EpisodeSkipped": "learning",
     "EpisodeSource": "learning",
+    "LearnOptions": "learning",
     "LearnSummary": "learning",
     "UnresolvedDesignators": "learning",
     "find_episodes": "learning",
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
     from .learning import (
         EpisodeSkipped,
         EpisodeSource,
+        LearnOptions,
         LearnSummary,
         UnresolvedDesignators,
         find_episodes,
@@ -64,6 +66,7 @@ __all__ = [
     "Designator",
     "EpisodeSkipped",
     "EpisodeSource",
+    "LearnOptions",
     "LearnSummary",
     "LogError",
     "Memory",

@@ -579,59 +579,84 @@ def _chosen(results: list[EpisodeResult], known: Known, summary: LearnSummary) -
     return chosen
 
 
+@dataclass(frozen=True)
+class LearnOptions:
+    """How :func:`learn_sources` learns (checked when made).
+
+    ``constant``: the ``c`` of ``w = c + ln(count)`` (None: chosen);
+    ``weights`` (``"backoff"``, ``"closed-form"``, ``"calibrated"``) and
+    ``prior_variance`` change the memory's weight mode (None keeps it; a
+    prior variance alone means calibrated); ``keep_goal_perform`` and
+    ``contexts``: the task contexts dropped (thesis 6.2); ``on_error``:
+    ``"skip"`` an unreadable episode or ``"abort"``; ``progress``: a progress
+    bar; ``jobs`` worker processes read the episodes (default: one per core),
+    or the workers of ``client``'s Dask cluster in ``partitions`` chunks
+    (:mod:`memory_builder.fleet`; the memory is the same either way);
+    ``strict`` treats an unresolved designator link as an unreadable
+    episode; another writer's lock is waited for ``lock_timeout`` seconds."""
+
+    constant: float | None = None
+    weights: str | None = None
+    prior_variance: float | None = None
+    keep_goal_perform: bool = False
+    on_error: str = "skip"
+    progress: bool = False
+    contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS
+    jobs: int | None = None
+    strict: bool = False
+    lock_timeout: float = storage.LOCK_TIMEOUT
+    client: Any = None
+    partitions: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.on_error not in ("skip", "abort"):
+            raise ValueError(f"on_error must be 'skip' or 'abort', not {self.on_error!r}")
+        if self.constant is not None:
+            object.__setattr__(self, "constant", check_constant(self.constant))
+        if self.weights is None and self.prior_variance is not None:
+            object.__setattr__(self, "weights", CALIBRATED)
+
+    def reading(self) -> dict:
+        """The options of :func:`read_episode`."""
+        return {"keep_goal_perform": self.keep_goal_perform, "contexts": self.contexts, "strict": self.strict}
+
+    def dropped(self) -> tuple[str, ...]:
+        return tuple(sorted(dropped_contexts(self.keep_goal_perform, self.contexts)))
+
+
 def learn_sources(
-    sources: list[EpisodeSource],
-    memory_dir: str | Path,
-    *,
-    constant: float | None = None,
-    weights: str | None = None,
-    prior_variance: float | None = None,
-    keep_goal_perform: bool = False,
-    on_error: str = "skip",
-    progress: bool = False,
-    contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS,
-    jobs: int | None = None,
-    strict: bool = False,
-    lock_timeout: float = storage.LOCK_TIMEOUT,
-    client: Any = None,
-    partitions: int | None = None,
+    sources: list[EpisodeSource], memory_dir: str | Path, options: LearnOptions | None = None, **changes: Any
 ) -> LearnSummary:
-    """Learn explicit sources (designators given per episode, or a MongoDB collection);
-    ``jobs`` worker processes read them (default: one per core), or the workers
-    of ``client``'s Dask cluster in ``partitions`` chunks (:mod:`memory_builder.fleet`;
-    the memory is the same either way); ``strict``
-    treats an unresolved designator link as an unreadable episode; another
-    writer's lock is waited for ``lock_timeout`` seconds.  ``weights``
-    (``"closed-form"``, ``"calibrated"`` or ``"backoff"``) and
-    ``prior_variance`` change the memory's weight mode; None keeps it."""
-    if on_error not in ("skip", "abort"):
-        raise ValueError(f"on_error must be 'skip' or 'abort', not {on_error!r}")
-    if constant is not None:
-        constant = check_constant(constant)
-    if weights is None and prior_variance is not None:
-        weights = CALIBRATED
+    """Learn explicit sources (designators given per episode, or a MongoDB
+    collection) with ``options`` (:class:`LearnOptions`; ``changes`` are
+    fields of it, e.g. ``strict=True``)."""
+    options = dataclasses.replace(options or LearnOptions(), **changes)
+    constant, weights, prior_variance = options.constant, options.weights, options.prior_variance
+    lock_timeout, client, on_error = options.lock_timeout, options.client, options.on_error
     running = RunningCounts(_opened(memory_dir, weights, prior_variance, lock_timeout).episodes.values())
     summary = LearnSummary(str(memory_dir))
-    options = {"keep_goal_perform": keep_goal_perform, "contexts": contexts, "strict": strict}
+    reading = options.reading()
     bar = tqdm(
-        total=len(sources), desc="learning", unit="episode", disable=not progress or len(sources) < PROGRESS_THRESHOLD
+        total=len(sources),
+        desc="learning",
+        unit="episode",
+        disable=not options.progress or len(sources) < PROGRESS_THRESHOLD,
     )
     fetch: Callable[[list[int]], EpisodeCounts]
     with bar:
         if client is None:
-            read = read_episodes(sources, options, jobs)
+            read = read_episodes(sources, reading, options.jobs)
             results, positions = _read_all(sources, read, summary, on_error, running.add, bar.update)
-            fetch = functools.partial(_fetch_locally, running, sources, options, results, positions)
+            fetch = functools.partial(_fetch_locally, running, sources, reading, results, positions)
         else:  # on a Dask cluster: counts stay on the workers until the chosen ones are summed there
             found, fetch = fleet.read_on_cluster(
-                client, sources, functools.partial(_read_chunk, options=options), partitions, bar.update
+                client, sources, functools.partial(_read_chunk, options=reading), options.partitions, bar.update
             )
             results, positions = _read_all(sources, found, summary, on_error, lambda _, r: r, lambda: None)
     with Memory.lock(memory_dir, lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
-        dropped = tuple(sorted(dropped_contexts(keep_goal_perform, contexts)))
-        changed = _settings_changed(memory, memory_dir, summary, dropped, constant, weights, prior_variance)
+        changed = _settings_changed(memory, memory_dir, summary, options.dropped(), constant, weights, prior_variance)
         chosen = _chosen(results, memory.known(), summary)
         if chosen:
             counts = fetch([positions[index] for index in chosen])
@@ -674,7 +699,7 @@ def learn(
     episode without them is learned from its OWL alone (unless ``strict``).
     With ``neem_collection``, ``mongodb`` names a KnowRob 2 NEEM database
     instead, whose triples collection of that name is learned as one episode
-    (besides ``paths``).  ``options`` are those of :func:`learn_sources`."""
+    (besides ``paths``).  ``options`` are fields of :class:`LearnOptions`."""
     paths = list(paths)
     if neem_collection is not None:
         if mongodb is None:
