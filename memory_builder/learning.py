@@ -28,7 +28,7 @@ from collections.abc import Callable, Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from tqdm import tqdm
 
@@ -633,33 +633,26 @@ def learn_sources(
     options = dataclasses.replace(options or LearnOptions(), **changes)
     constant, weights, prior_variance = options.constant, options.weights, options.prior_variance
     lock_timeout, client, on_error = options.lock_timeout, options.client, options.on_error
-    running = RunningCounts(_opened(memory_dir, weights, prior_variance, lock_timeout).episodes.values())
+    learned = _opened(memory_dir, weights, prior_variance, lock_timeout).episodes.values()
+    reader: EpisodeReader = (
+        LocalReader(learned, options.jobs) if client is None else ClusterReader(client, options.partitions)
+    )
     summary = LearnSummary(str(memory_dir))
-    reading = options.reading()
     bar = tqdm(
         total=len(sources),
         desc="learning",
         unit="episode",
         disable=not options.progress or len(sources) < PROGRESS_THRESHOLD,
     )
-    fetch: Callable[[list[int]], EpisodeCounts]
     with bar:
-        if client is None:
-            read = read_episodes(sources, reading, options.jobs)
-            results, positions = _read_all(sources, read, summary, on_error, running.add, bar.update)
-            fetch = functools.partial(_fetch_locally, running, sources, reading, results, positions)
-        else:  # on a Dask cluster: counts stay on the workers until the chosen ones are summed there
-            found, fetch = fleet.read_on_cluster(
-                client, sources, functools.partial(_read_chunk, options=reading), options.partitions, bar.update
-            )
-            results, positions = _read_all(sources, found, summary, on_error, lambda _, r: r, lambda: None)
+        results, positions = reader.read(sources, options.reading(), summary, on_error, bar.update)
     with Memory.lock(memory_dir, lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
         changed = _settings_changed(memory, memory_dir, summary, options.dropped(), constant, weights, prior_variance)
         chosen = _chosen(results, memory.known(), summary)
         if chosen:
-            counts = fetch([positions[index] for index in chosen])
+            counts = reader.counts([positions[index] for index in chosen])
             memory.add_episodes([results[i].record for i in chosen], counts)
             changed = True
         summary.warnings += [check.message() for check in memory.constant_checks() if not check.ok]
@@ -669,16 +662,53 @@ def learn_sources(
     return summary
 
 
-def _fetch_locally(
-    running: RunningCounts,
-    sources: list[EpisodeSource],
-    options: dict,
-    results: list[EpisodeResult],
-    positions: list[int],
-    wanted: list[int],
-) -> EpisodeCounts:
-    """The summed counts of the episodes at source positions ``wanted``, from the running total."""
-    return running.fetch(wanted, functools.partial(_read_again, sources, results, positions, options))
+class EpisodeReader(Protocol):
+    """Reads a batch's episodes and then sums the counts of those the memory chose."""
+
+    def read(
+        self, sources: list[EpisodeSource], reading: dict, summary: LearnSummary, on_error: str, tick: Callable
+    ) -> tuple[list[EpisodeResult], list[int]]:
+        """Every readable episode's result (without its counts once summed) and its source position."""
+        ...
+
+    def counts(self, wanted: list[int]) -> EpisodeCounts:
+        """The summed counts of the episodes at source positions ``wanted``."""
+        ...
+
+
+class LocalReader:
+    """Worker processes of this machine (or this process); the counts of new
+    episodes are summed as they are read (:mod:`running_counts`)."""
+
+    def __init__(self, learned: Iterable[EpisodeRecord], jobs: int | None) -> None:
+        self.running, self.jobs = RunningCounts(learned), jobs
+        self._again: Callable[[list[int]], list[EpisodeResult]] = lambda positions: []
+
+    def read(self, sources, reading, summary, on_error, tick):
+        found = read_episodes(sources, reading, self.jobs)
+        results, positions = _read_all(sources, found, summary, on_error, self.running.add, tick)
+        self._again = functools.partial(_read_again, sources, results, positions, reading)
+        return results, positions
+
+    def counts(self, wanted: list[int]) -> EpisodeCounts:
+        return self.running.fetch(wanted, self._again)
+
+
+class ClusterReader:
+    """A Dask cluster's workers (:mod:`fleet`): the counts stay on the workers
+    until the chosen ones are summed there."""
+
+    def __init__(self, client: Any, partitions: int | None) -> None:
+        self.client, self.partitions = client, partitions
+        self._fetch: Callable[[list[int]], EpisodeCounts] = lambda wanted: EpisodeCounts()
+
+    def read(self, sources, reading, summary, on_error, tick):
+        chunk = functools.partial(_read_chunk, options=reading)
+        found, self._fetch = fleet.read_on_cluster(self.client, sources, chunk, self.partitions, tick)
+        return _read_all(sources, found, summary, on_error, lambda _, result: result, lambda: None)
+
+    def counts(self, wanted: list[int]) -> EpisodeCounts:
+        return self._fetch(wanted)
 
 
 def learn(
