@@ -20,10 +20,10 @@ demo: $(STAMP)
 	$(BIN)/python -m robot_memory_cli.demo
 	$(BIN)/robot-memory sim run --out out/sim-demo --train 3 --test 1 --seeds 2 --quiet
 
-# style first (seconds), then the whole suite, doctests included
+# style first (seconds), then the whole suite, doctests included, on every core (pytest-xdist)
 test: $(STAMP) lint
 	bash tools/ensure_xvfb.sh
-	$(BIN)/python -m pytest -q --durations=15
+	$(BIN)/python -m pytest -q -n auto --durations=15
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -32,7 +32,7 @@ lint: $(STAMP)
 
 # what a developer runs between changes: everything but the tests marked slow
 fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n auto -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fastexact_vs_enumeration.py
