@@ -38,6 +38,7 @@ steps instead.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -328,10 +329,8 @@ def worker(method, casefile):
                 if sum(times) >= REPEAT_FOR or len(times) >= REPEATS:
                     break
         out['time'], out['runs'] = min(times), len(times)
-        try:  # Inference.run() alone, without pracmln's materialize/ground in MLNQuery.run()
+        with contextlib.suppress(Exception):  # Inference.run() alone, without pracmln's materialize/ground
             out['infer'] = float(inf._watch['inference'].elapsedtime)
-        except Exception:
-            pass
         out['results'] = {k: float(v) for k, v in inf.results.items()}
         stats = getattr(inf, 'stats', None) or {}
         out['stats'] = {

@@ -305,20 +305,20 @@ def relative(goal: Goal, fit: GoalFit) -> Parameters:
     name, pattern = goal
     reference = NO_FAILURE if NO_FAILURE in fit.classes else None
     out = Parameters()
-    for F in fit.classes:
-        out.intercepts[GoalFormula(name, F, pattern)] = fit.intercepts[F] - (
+    for outcome in fit.classes:
+        out.intercepts[GoalFormula(name, outcome, pattern)] = fit.intercepts[outcome] - (
             fit.intercepts[reference] if reference is not None else 0.0
         )
-    for (F, j), value in fit.slopes.items():
-        if F == reference:
+    for (outcome, j), value in fit.slopes.items():
+        if outcome == reference:
             continue
         theta = value - (fit.slopes[(reference, j)] if reference is not None else 0.0)
         if theta != 0.0:
             parameter, what = j
             if isinstance(what, TasklessFormula):
-                out.slopes[TaskFormula(name, F, pattern, parameter, what)] = theta
+                out.slopes[TaskFormula(name, outcome, pattern, parameter, what)] = theta
             else:
-                out.slopes[SingleFormula(name, F, pattern, parameter, what)] = theta
+                out.slopes[SingleFormula(name, outcome, pattern, parameter, what)] = theta
     out.variances = {(goal, g): v for g, v in fit.variances.items()}
     return out
 
@@ -378,13 +378,13 @@ def formulas(
     for goal, parameter, pair in pairs:
         n = success.get((goal, parameter, pair), 0)
         base = constant + math.log(n) if n else 0.0
-        for F in classes[goal]:
-            f = TaskFormula(goal[0], F, goal[1], parameter, pair)
+        for outcome in classes[goal]:
+            f = TaskFormula(goal[0], outcome, goal[1], parameter, pair)
             out[f] = base + parameters.slopes.get(f, 0.0)
     for goal, parameter, prop in singles:
         base = constant if (goal, parameter, prop) in singles_ok else 0.0
-        for F in classes[goal]:
-            s = SingleFormula(goal[0], F, goal[1], parameter, prop)
+        for outcome in classes[goal]:
+            s = SingleFormula(goal[0], outcome, goal[1], parameter, prop)
             out[s] = base + parameters.slopes.get(s, 0.0)
     for g, b in parameters.intercepts.items():
         out[g] = constant + b

@@ -240,7 +240,7 @@ def _lazy_package() -> None:
     loader = spec.loader
     loaded: list[str] = []
 
-    def __getattr__(name: str):
+    def __getattr__(name: str):  # noqa: N807 -- the module-level __getattr__ of the stand-in package
         if name.startswith("__") or loaded:
             raise AttributeError(f"module 'pracmln' has no attribute {name!r}")
         loaded.append(name)
@@ -354,7 +354,7 @@ def _patch_maxwalksat() -> None:
         return
 
     @functools.wraps(original)
-    def __init__(self, mrf, queries=maxwalk.ALL, state=None, **params):
+    def __init__(self, mrf, queries=maxwalk.ALL, state=None, **params):  # noqa: N807 -- replaces the method
         grounder_cls = maxwalk.FastConjunctionGrounding
 
         def grounder(mrf_, formulas, **kwargs):
@@ -490,7 +490,7 @@ def _patch_wcsp() -> None:
         return
 
     @functools.wraps(original)
-    def __init__(self, *args, **kwargs):
+    def __init__(self, *args, **kwargs):  # noqa: N807 -- replaces the method
         if not toulbar2_available():
             raise RuntimeError(
                 "WCSPInference needs the toulbar2 solver, which was not found "

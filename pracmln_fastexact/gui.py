@@ -187,7 +187,7 @@ def _query_gui_class():
             original_query, original_tb = mlnquery.MLNQuery, mlnquery.traceback
 
             class RecordingQuery(original_query):
-                def run(self_):
+                def run(self):
                     result = super().run()
                     captured["result"] = result
                     return result

@@ -13,6 +13,7 @@ Answers are the service's JSON, as dictionaries (:mod:`queries.json_api`).
 
 from __future__ import annotations
 
+import contextlib
 import http.client
 import json
 import threading
@@ -131,7 +132,5 @@ class MemoryClient:
                 yield answer["candidate"]
                 answer = self.request("POST", f"{path}/next")
         finally:
-            try:
+            with contextlib.suppress(ServiceError):  # forgotten already (idle): nothing to end
                 self.request("DELETE", path)
-            except ServiceError:  # forgotten already (idle): nothing to end
-                pass

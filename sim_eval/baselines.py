@@ -146,9 +146,6 @@ def ceiling_leave_one_out(objects: Sequence[Example]) -> float:
     successes = sum(s for _, _, s in objects)
     for i, (t, loc, s) in enumerate(objects):
         others = [o for j, o in enumerate(objects) if j != i and o[:2] == (t, loc)]
-        if others:
-            share = sum(o[2] for o in others) / len(others)
-        else:
-            share = (successes - s) / (len(objects) - 1)
+        share = sum(o[2] for o in others) / len(others) if others else (successes - s) / (len(objects) - 1)
         right += (share >= THRESHOLD) == s
     return right / len(objects)

@@ -191,13 +191,15 @@ class Plans:
 
     def perform(self, action: Designator, execute: Callable[[], str | None], duration: float) -> None:
         """``perform`` an action designator; ``execute`` returns a failure label or None."""
-        with self.task("GOAL-PERFORM", ["?ACTION-DESIGNATOR"], {"?ACTION-DESIGNATOR": action}):
-            with self.task("PERFORM-ACTION-DESIGNATOR", designator=action):
-                label = execute()
-                if label is not None:
-                    self.clock.advance(ARM_PLANNING_TIME)
-                    raise self.fail(label)
-                self.clock.advance(duration)
+        with (
+            self.task("GOAL-PERFORM", ["?ACTION-DESIGNATOR"], {"?ACTION-DESIGNATOR": action}),
+            self.task("PERFORM-ACTION-DESIGNATOR", designator=action),
+        ):
+            label = execute()
+            if label is not None:
+                self.clock.advance(ARM_PLANNING_TIME)
+                raise self.fail(label)
+            self.clock.advance(duration)
 
     # -- the evaluation's top level -------------------------------------
     def displace(self, obj: Designator, target: Designator) -> Outcome:
@@ -289,20 +291,22 @@ class Plans:
 
     def drive_to(self, where: Designator, pose: BasePose | None) -> None:
         """``achieve (loc robot ?loc)`` to ``pose``; None: no collision-free pose was found."""
-        with self.task("GOAL-ACHIEVE", [["LOC", "ROBOT", "?LOC"]], {"?LOC": where}):
-            with self.task("REPLACEABLE-FUNCTION-NAVIGATE", goalLocation=where):
-                start = self.robot.pose
-                action = Designator("action", (("TYPE", "NAVIGATION"), ("GOAL", where)))
+        with (
+            self.task("GOAL-ACHIEVE", [["LOC", "ROBOT", "?LOC"]], {"?LOC": where}),
+            self.task("REPLACEABLE-FUNCTION-NAVIGATE", goalLocation=where),
+        ):
+            start = self.robot.pose
+            action = Designator("action", (("TYPE", "NAVIGATION"), ("GOAL", where)))
 
-                def drive() -> str | None:
-                    if pose is None:
-                        self.robot.move_base(start)
-                        return LOCATION_NOT_REACHED
-                    self.robot.move_base(pose)
-                    return None
+            def drive() -> str | None:
+                if pose is None:
+                    self.robot.move_base(start)
+                    return LOCATION_NOT_REACHED
+                self.robot.move_base(pose)
+                return None
 
-                distance = 0.0 if pose is None else math.hypot(pose.x - start.x, pose.y - start.y)
-                self.perform(action, drive, NAVIGATION_OVERHEAD + distance / BASE_SPEED)
+            distance = 0.0 if pose is None else math.hypot(pose.x - start.x, pose.y - start.y)
+            self.perform(action, drive, NAVIGATION_OVERHEAD + distance / BASE_SPEED)
 
     # -- manipulation -----------------------------------------------------
     def object_in_hand(self, sim: SimObject, obj: Designator) -> None:

@@ -45,9 +45,7 @@ def close(p: float, q: float, tol: float = TOL) -> bool:
         return False
     if abs(p - q) > tol:
         return False
-    if p > 1e-300 and q > 1e-300 and abs(math.log(p) - math.log(q)) > tol:
-        return False
-    return True
+    return not (p > 1e-300 and q > 1e-300 and abs(math.log(p) - math.log(q)) > tol)
 
 
 def assert_same(got: dict, expected: dict, tol: float = TOL, what: str = '') -> None:

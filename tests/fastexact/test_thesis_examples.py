@@ -26,7 +26,7 @@ STATS_KEYS = {'route', 'components', 'ground_formulas', 'combinations', 'log_par
 
 def check_stats(inf, expected_log_partition=None):
     stats = inf.stats
-    assert STATS_KEYS <= set(stats), 'missing stats keys: %s' % (STATS_KEYS - set(stats))
+    assert set(stats) >= STATS_KEYS, 'missing stats keys: %s' % (STATS_KEYS - set(stats))
     assert stats['route'] in ('combinations', 'enumeration', 'mixed')
     for key in ('components', 'ground_formulas', 'combinations'):
         assert isinstance(stats[key], (int, np.integer)) and stats[key] >= 0, (key, stats[key])

@@ -3,6 +3,7 @@ it, and a memory learned with memory_builder from synthetic episodes."""
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
@@ -45,10 +46,8 @@ def root(xvfb):
 
     tk = tkinter.Tk()
     yield tk
-    try:
+    with contextlib.suppress(tkinter.TclError):  # the test closed it already
         tk.destroy()
-    except tkinter.TclError:
-        pass  # the test closed it already
 
 
 @pytest.fixture(scope="session")

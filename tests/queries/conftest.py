@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from query_episodes import Experience, write_episode  # noqa: F401
+from query_episodes import experience, write_episode  # noqa: F401
 
 from memory_builder import learn
 from queries import RobotMemory
@@ -16,7 +16,7 @@ def learn_memory(tmp_path):
     counter = iter(range(1000))
 
     def build(
-        experiences: list[Experience], name: str = "memory", weights: str | None = None, **options
+        experiences: list[experience], name: str = "memory", weights: str | None = None, **options
     ) -> RobotMemory:
         episode = write_episode(tmp_path / f"episode-{next(counter)}", experiences)
         learn([episode], tmp_path / name, weights=weights)

@@ -8,7 +8,7 @@ from memory_builder.log_writer import Goal, PoseStamped, write_goals
 from queries.notation import parse_designator
 
 
-def Experience(
+def experience(
     pattern: list, parameters: dict, failure: str | None = None, context: str = "GOAL-ACHIEVE", posed: bool = False
 ) -> Goal:
     """A goal whose parameters are given in CRAM notation; ``posed`` gives every

@@ -9,12 +9,13 @@ import json
 import math
 
 import pytest
-from query_episodes import Experience, write_episode
+from query_episodes import experience, write_episode
 from test_calibrated_queries import EXPERIENCES as CALIBRATED
 from test_calibrated_queries import FAILED, UNREACHABLE
 
 from memory_builder import learn
 from memory_builder.designator import Designator
+from memory_builder.log_writer import Goal
 from memory_builder.mln_design import NO_FAILURE
 from queries import RobotMemory, parse_designator
 
@@ -28,12 +29,12 @@ def text(kind: str, on: str, distance: str | None = None) -> str:
     return f'(an object (type {kind}){extra} (at (a location (on "{on}") (name "{on.lower()}_1"))))'
 
 
-def pick(kind: str, on: str, failure: str | None = None, distance: str | None = None) -> Experience:
-    return Experience(OIH, {"?OBJ": text(kind, on, distance)}, failure=failure)
+def pick(kind: str, on: str, failure: str | None = None, distance: str | None = None) -> Goal:
+    return experience(OIH, {"?OBJ": text(kind, on, distance)}, failure=failure)
 
 
 #: the calibrated weights' tests' grasps, and a failure of another goal
-EXPERIENCES = [*CALIBRATED, Experience([["OBJECT-PLACED"]], {"?OBJ": text("mug", "Cupboard")}, failure=LOST)]
+EXPERIENCES = [*CALIBRATED, experience([["OBJECT-PLACED"]], {"?OBJ": text("mug", "Cupboard")}, failure=LOST)]
 
 
 @pytest.fixture(scope="module")

@@ -6,9 +6,10 @@ from __future__ import annotations
 import math
 
 import pytest
-from query_episodes import Experience, write_episode
+from query_episodes import experience, write_episode
 
 from memory_builder import learn
+from memory_builder.log_writer import Goal
 from memory_builder.memory import Memory
 from memory_builder.mln_design import GoalFormula
 from memory_builder.training import property_pairs
@@ -25,8 +26,8 @@ def text(kind: str, on: str) -> str:
     return f'(an object (type {kind}) (at (a location (on "{on}") (name "{on.lower()}_1"))))'
 
 
-def pick(kind: str, on: str, failure: str | None = None) -> Experience:
-    return Experience(OIH, {"?OBJ": text(kind, on)}, failure=failure)
+def pick(kind: str, on: str, failure: str | None = None) -> Goal:
+    return experience(OIH, {"?OBJ": text(kind, on)}, failure=failure)
 
 
 EXPERIENCES = (

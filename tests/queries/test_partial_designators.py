@@ -7,8 +7,9 @@ from __future__ import annotations
 import math
 
 import pytest
-from query_episodes import Experience
+from query_episodes import experience
 
+from memory_builder.log_writer import Goal
 from memory_builder.mln_design import HARD_CODED_POSE, NO_FAILURE
 from queries import RobotMemory, parse_designator, to_cram
 
@@ -23,8 +24,8 @@ def obj(kind: str, on: str, name: str | None = None) -> str:
     return f"(an object (type {kind}) (at (a location {at})))"
 
 
-def pick(designator: str, failure: str | None = None, posed: bool = True) -> Experience:
-    return Experience(OIH, {"?OBJ": designator}, failure=failure, posed=posed)
+def pick(designator: str, failure: str | None = None, posed: bool = True) -> Goal:
+    return experience(OIH, {"?OBJ": designator}, failure=failure, posed=posed)
 
 
 def closed_form_success(memory: RobotMemory, named: tuple[str, str]) -> float:
@@ -143,7 +144,7 @@ def test_expected_objects_and_general_queries_with_one_property(posed):
 
 def test_parameterless_tasks_are_asked_with_their_placeholder(learn_memory):
     park = [["ARMS-PARKED"]]
-    memory = learn_memory([Experience(park, {}), Experience(park, {}), Experience(park, {}, failure="STUCK")])
+    memory = learn_memory([experience(park, {}), experience(park, {}), experience(park, {}, failure="STUCK")])
     estimate = memory.success_probability("ACHIEVE", "ARMS-PARKED")
     assert estimate.experience and estimate.success == pytest.approx(2 / 3, abs=1e-6)
     assert memory.success_probability("ACHIEVE", "NOTHING-LEARNED").experience is False

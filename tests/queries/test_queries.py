@@ -4,9 +4,10 @@ memories learned from episodes written by the tests."""
 from __future__ import annotations
 
 import pytest
-from query_episodes import Experience
+from query_episodes import experience
 
 from memory_builder import NotAMemoryError
+from memory_builder.log_writer import Goal
 from queries import QueryError, RobotMemory, parse_designator, to_cram, with_completed_designator
 from queries.completion import NoCompletionLeft
 
@@ -22,8 +23,8 @@ def obj(kind: str, on: str = None, name: str = None, extra: str = "") -> str:
     return f"(an object (type {kind}){extra}{at})"
 
 
-def pick(designator: str, failure: str = None) -> Experience:
-    return Experience(OIH, {"?OBJ": designator}, failure=failure)
+def pick(designator: str, failure: str = None) -> Goal:
+    return experience(OIH, {"?OBJ": designator}, failure=failure)
 
 
 #: Section 6.3's walk-through, with training data built so that its
@@ -147,16 +148,16 @@ def test_expected_objects_listing_4_29(learn_memory):
     perceive = [["A", "?OBJ-DESIG"]]
     memory = learn_memory(
         [
-            Experience(
+            experience(
                 perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
             ),
-            Experience(
+            experience(
                 perceive, {"?OBJ-DESIG": obj("mug", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
             ),
-            Experience(
+            experience(
                 perceive, {"?OBJ-DESIG": obj("bowl", "Cupboard", "kitchen_sink_block")}, context="GOAL-PERCEIVE-OBJECT"
             ),
-            Experience(
+            experience(
                 perceive,
                 {"?OBJ-DESIG": obj("fork", "Drawer", "drawer_island_left_upper")},
                 context="GOAL-PERCEIVE-OBJECT",

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from query_episodes import Experience
+from query_episodes import experience
 
 from memory_builder.designator import Designator
 from queries import RobotMemory
@@ -26,9 +26,9 @@ def memories(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("reduction")
     experiences = [
-        Experience(OIH, {"?OBJ": '(an object (type mug) (color red) (size big))'}),
-        Experience(OIH, {"?OBJ": '(an object (type mug) (color red))'}, failure="DROPPED"),
-        Experience(OIH, {"?OBJ": '(an object (type cup) (size big))'}),
+        experience(OIH, {"?OBJ": '(an object (type mug) (color red) (size big))'}),
+        experience(OIH, {"?OBJ": '(an object (type mug) (color red))'}, failure="DROPPED"),
+        experience(OIH, {"?OBJ": '(an object (type cup) (size big))'}),
     ]
     learn([write_episode(root / "ep", experiences)], root / "memory")
     return RobotMemory(root / "memory"), RobotMemory(root / "memory", reduce=False)

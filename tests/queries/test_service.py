@@ -15,9 +15,10 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-from query_episodes import Experience, write_episode
+from query_episodes import experience, write_episode
 
 from memory_builder import learn, storage
+from memory_builder.log_writer import Goal
 from queries import RobotMemory, json_api
 from queries.client import MemoryClient, ServiceError
 from queries.live_memory import LiveMemory
@@ -29,9 +30,9 @@ MUG = "(an object (type mug))"
 MUG_ON_CUPBOARD = '(an object (type mug) (at (a location (on "Cupboard"))))'
 
 
-def pick(kind: str, on: str, failure: str | None = None) -> Experience:
+def pick(kind: str, on: str, failure: str | None = None) -> Goal:
     designator = f'(an object (type {kind}) (color red) (at (a location (on "{on}"))))'
-    return Experience([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator}, failure=failure)
+    return experience([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator}, failure=failure)
 
 
 #: Episodes that change the answers: each shifts P(success) of a mug and what is on the cupboard.

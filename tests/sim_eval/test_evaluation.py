@@ -52,7 +52,7 @@ def test_two_kitchen_run_writes_every_csv(cli_run, experiment):
     assert [r["object"] for r in theory] == [r["object"] for r in informed]
     for row in mln:
         assert int(row["tries"]) >= 1 and row["success"] in ("0", "1")
-        assert any(k.startswith("DUMMY-KEY") for k in parse_designator(row["designator"]).keys())
+        assert any(k.startswith("DUMMY-KEY") for k in parse_designator(row["designator"]).keys())  # noqa: SIM118 -- a designator, not a dict
     for row in theory:
         assert 0.0 <= float(row["estimated_success"]) <= 1.0
         assert row["naive_success"] == "1"

@@ -30,7 +30,8 @@ def test_two_kitchen_run_writes_every_csv_and_learns(small_run):
     assert all(1 <= int(r["tries"]) <= 7 for r in naive)
     assert all(int(r["success"]) or int(r["tries"]) == 7 for r in naive)
     assert any(
-        k.startswith("DUMMY-KEY") for k in parse_designator(read_csv(out / "informed.csv")[0]["designator"]).keys()
+        k.startswith("DUMMY-KEY")
+        for k in parse_designator(read_csv(out / "informed.csv")[0]["designator"]).keys()  # noqa: SIM118 -- a designator, not a dict
     )
     assert (out / "memory" / "memory.mln").exists()
     assert "LOC ?OBJ ?LOC" in (out / "memory" / "memory.mln").read_text()
