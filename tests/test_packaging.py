@@ -25,6 +25,7 @@ def wheel(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_the_wheel_holds_what_the_package_needs(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     assert {

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import networkx as nx
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("pracmln_fastexact", "memory_builder", "queries", "sim_eval", "robot_memory_cli")
@@ -88,6 +89,7 @@ def test_help_imports_no_library_a_command_needs():
 HEAVY = ("tkinter", "pybullet", "matplotlib", "fastapi", "pracmln.mlnquery", "pracmln.mlnlearn")
 
 
+@pytest.mark.slow
 def test_the_query_and_learning_commands_import_only_what_they_use(tmp_path):
     from memory_builder import learn
     from memory_builder.log_writer import Goal, write_goals

@@ -139,6 +139,7 @@ def _answers(memory: RobotMemory, question) -> dict:
     return answers
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(memories, st.sampled_from(WEIGHT_MODES), st.data())
 def test_indexed_answers_equal_the_whole_mln(memory_counts, weights, data):

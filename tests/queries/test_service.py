@@ -221,6 +221,7 @@ def _generations_seen(asked: list[tuple[str, dict]], expected: list[dict]) -> li
     return seen
 
 
+@pytest.mark.slow
 def test_learning_while_serving(tmp_path):
     """Eight clients ask while four ``robot-memory learn`` runs add episodes: no
     request fails, every answer is that of one whole memory (before or after a
@@ -296,6 +297,7 @@ def test_a_generation_that_cannot_be_opened_leaves_the_memory_answering(tmp_path
     assert live.check() is True and live.memory is not before and len(live.memory.memory.episodes) == 2
 
 
+@pytest.mark.slow
 def test_serve_binds_loopback_by_default_and_reports_a_busy_port(tmp_path):
     learn(episode_dirs(tmp_path)[:1], tmp_path / "memory")
     with serving(tmp_path / "memory") as (client, url, _):

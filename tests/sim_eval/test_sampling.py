@@ -2,6 +2,8 @@
 
 from collections import Counter
 
+import pytest
+
 from memory_builder.designator import Designator
 from sim_eval.sampling import DUMMY_KEYS, DUMMY_VALUES, ORIENTATION, location_designator, sample_kitchens
 from sim_eval.tables import THESIS_TABLES as T
@@ -28,6 +30,7 @@ def test_objects_obey_tables_7_1_and_7_2():
                 assert obj.dummy[0] in DUMMY_KEYS and obj.dummy[1] in DUMMY_VALUES
 
 
+@pytest.mark.slow
 def test_distributions_are_uniform_where_the_thesis_says_so():
     objects = [o for k in sample_kitchens(n_train=400, n_test=0) for o in k.objects]  # 4000 objects
     types = Counter(o.type for o in objects)
