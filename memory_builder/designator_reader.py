@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import io
 import json
-from collections.abc import Iterable, Iterator, MutableMapping
+from collections.abc import Callable, Iterable, Iterator, MutableMapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import bson
 from bson import json_util
@@ -20,6 +20,8 @@ from bson.raw_bson import RawBSONDocument
 
 from .errors import LogError
 from .files import NotRegularFile, TooLarge, read_regular
+
+T = TypeVar("T")
 
 
 class Pairs(MutableMapping):
@@ -150,38 +152,50 @@ def read_collection(collection: Any, ids: Iterable[str] | None = None) -> list[P
     return [bson.decode(doc.raw, codec_options=CODEC_OPTIONS) for doc in raw.find(query)]
 
 
-def read_mongodb(source: MongoSource | str, ids: Iterable[str] | None = None) -> list[Pairs]:
-    """Documents from a live MongoDB; :class:`LogError` naming the server if it
-    cannot be reached within the source's timeout, refuses the query or sends
-    what is not BSON."""
+def query_mongodb(uri: str, timeout: float, default_database: str | None, fetch: Callable[[Any], T]) -> T:
+    """``fetch(database)`` on the database the ``mongodb://`` URI names (or
+    ``default_database``); :class:`LogError` naming the server if the URI is
+    unusable or names no database, no server answers within ``timeout``
+    seconds, it refuses the query or sends what is not BSON."""
     import pymongo
     from pymongo.errors import ConfigurationError, InvalidURI, PyMongoError
     from pymongo.uri_parser import parse_uri
 
-    if isinstance(source, str):
-        source = MongoSource(source)
-    milliseconds = max(1, int(source.timeout * 1000))
+    milliseconds = max(1, int(timeout * 1000))
     try:
-        database = parse_uri(source.uri).get("database") or DESIGNATOR_DATABASE
+        database = parse_uri(uri).get("database") or default_database
+        if not database:
+            raise LogError(uri, "MongoDB URI", "names no database: the NEEM's database, e.g. mongodb://host/neem_1")
         client: pymongo.MongoClient[dict[str, Any]]  # the default document class
         with pymongo.MongoClient(
-            source.uri,
+            uri,
             serverSelectionTimeoutMS=milliseconds,
             connectTimeoutMS=milliseconds,
             socketTimeoutMS=10 * milliseconds,  # a server that stops answering mid-query
             appname="robot-memory",
         ) as client:
-            return read_collection(client[database][source.collection], ids)
+            return fetch(client[database])
+    except LogError:
+        raise
     except (InvalidURI, ConfigurationError, ValueError) as exc:
-        raise LogError(source.uri, "MongoDB URI", f"not usable ({exc})") from exc
+        raise LogError(uri, "MongoDB URI", f"not usable ({exc})") from exc
     except pymongo.errors.ServerSelectionTimeoutError as exc:
-        raise LogError(
-            source.uri, "MongoDB", f"no server answered within {source.timeout:g} s ({_first_line(exc)})"
-        ) from exc
+        raise LogError(uri, "MongoDB", f"no server answered within {timeout:g} s ({_first_line(exc)})") from exc
     except PyMongoError as exc:
-        raise LogError(source.uri, "MongoDB", f"{type(exc).__name__}: {_first_line(exc)}") from exc
+        raise LogError(uri, "MongoDB", f"{type(exc).__name__}: {_first_line(exc)}") from exc
     except (BSONError, RecursionError) as exc:
-        raise LogError(source.uri, "BSON data", f"a document is not readable ({type(exc).__name__}: {exc})") from exc
+        raise LogError(uri, "BSON data", f"a document is not readable ({type(exc).__name__}: {exc})") from exc
+
+
+def read_mongodb(source: MongoSource | str, ids: Iterable[str] | None = None) -> list[Pairs]:
+    """Documents from a live MongoDB (:func:`query_mongodb`; database
+    :data:`DESIGNATOR_DATABASE` unless the URI names one)."""
+    if isinstance(source, str):
+        source = MongoSource(source)
+    collection = source.collection
+    return query_mongodb(
+        source.uri, source.timeout, DESIGNATOR_DATABASE, lambda database: read_collection(database[collection], ids)
+    )
 
 
 def _first_line(exc: Exception) -> str:

@@ -70,7 +70,7 @@ from .xml_guard import time_limit
 
 DESIGNATOR_FILES = ("logged_designators.bson", "logged_designators.json")
 EPISODE_SUFFIXES = (".owl", ".jsonld", ".ttl")
-EPISODE_KINDS = (".owl", ".jsonld", ".ttl", TRIPLES_DUMP)
+EPISODE_KINDS = (*EPISODE_SUFFIXES, TRIPLES_DUMP)
 PROGRESS_THRESHOLD = 10
 PARALLEL_THRESHOLD = 8  # episodes; fewer are read in this process
 CACHED_FILES = 8  # designator files whose documents DocumentCache keeps
@@ -518,15 +518,7 @@ def _read_all(
     return results, positions
 
 
-def _settings_changed(
-    memory: Memory,
-    memory_dir: str | Path,
-    summary: LearnSummary,
-    dropped: tuple[str, ...],
-    constant: float | None,
-    weights: str | None,
-    prior_variance: float | None,
-) -> bool:
+def _settings_changed(memory: Memory, memory_dir: str | Path, summary: LearnSummary, options: LearnOptions) -> bool:
     """Bring the locked memory's settings to this call's; whether that changed it
     (a damaged derived file is regenerated; another task filter is refused)."""
     changed = not memory.memory_path.exists()
@@ -536,6 +528,7 @@ def _settings_changed(
             f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or edited); regenerated from it"
         )
         changed = True
+    dropped = options.dropped()
     if memory.dropped_contexts is None:
         memory.dropped_contexts = dropped
     elif memory.dropped_contexts != dropped:
@@ -543,9 +536,9 @@ def _settings_changed(
             f"{memory_dir}: the memory drops the task contexts {list(memory.dropped_contexts)}, "
             f"this call {list(dropped)} (e.g. --keep-goal-perform); learn into a new memory"
         )
-    if constant is not None and constant != memory.user_constant:
-        memory.user_constant, changed = constant, True
-    if weights is not None and memory.set_weights(weights, prior_variance):
+    if options.constant is not None and options.constant != memory.user_constant:
+        memory.user_constant, changed = options.constant, True
+    if options.weights is not None and memory.set_weights(options.weights, options.prior_variance):
         changed = True
     return changed
 
@@ -631,12 +624,12 @@ def learn_sources(
     collection) with ``options`` (:class:`LearnOptions`; ``changes`` are
     fields of it, e.g. ``strict=True``)."""
     options = dataclasses.replace(options or LearnOptions(), **changes)
-    constant, weights, prior_variance = options.constant, options.weights, options.prior_variance
-    lock_timeout, client, on_error = options.lock_timeout, options.client, options.on_error
-    learned = _opened(memory_dir, weights, prior_variance, lock_timeout).episodes.values()
-    reader: EpisodeReader = (
-        LocalReader(learned, options.jobs) if client is None else ClusterReader(client, options.partitions)
-    )
+    learned = _opened(memory_dir, options.weights, options.prior_variance, options.lock_timeout).episodes.values()
+    reader: EpisodeReader
+    if options.client is None:
+        reader = LocalReader(learned, options.jobs)
+    else:
+        reader = ClusterReader(options.client, options.partitions)
     summary = LearnSummary(str(memory_dir))
     bar = tqdm(
         total=len(sources),
@@ -645,11 +638,11 @@ def learn_sources(
         disable=not options.progress or len(sources) < PROGRESS_THRESHOLD,
     )
     with bar:
-        results, positions = reader.read(sources, options.reading(), summary, on_error, bar.update)
-    with Memory.lock(memory_dir, lock_timeout):
+        results, positions = reader.read(sources, options.reading(), summary, options.on_error, bar.update)
+    with Memory.lock(memory_dir, options.lock_timeout):
         storage.clean(Path(memory_dir))  # what a killed save may have left
         memory = Memory.open_or_create(memory_dir)
-        changed = _settings_changed(memory, memory_dir, summary, options.dropped(), constant, weights, prior_variance)
+        changed = _settings_changed(memory, memory_dir, summary, options)
         chosen = _chosen(results, memory.known(), summary)
         if chosen:
             counts = reader.counts([positions[index] for index in chosen])

@@ -298,18 +298,20 @@ class Memory:
     # -- learning ------------------------------------------------------------
     def add_episode(self, record: EpisodeRecord, counts: EpisodeCounts) -> bool:
         """Add one episode's counts (O(size of the episode)); False if it repeats a learned one."""
-        if self.known().repeat_of(record) is not None:
+        known = self.known()
+        if known.repeat_of(record) is not None:
             return False
-        self.add_episodes([record], counts)
+        self.add_episodes([record], counts, known)
         return True
 
     def known(self) -> Known:
         """The learned episodes, for :mod:`novelty`'s rule."""
         return Known.of(self.episodes.values())
 
-    def add_episodes(self, records: list[EpisodeRecord], counts: EpisodeCounts) -> None:
-        """Add new episodes and their summed counts (none repeating a learned one or another)."""
-        known = self.known()
+    def add_episodes(self, records: list[EpisodeRecord], counts: EpisodeCounts, known: Known | None = None) -> None:
+        """Add new episodes and their summed counts (none repeating a learned one or
+        another); ``known``: :meth:`known`, if the caller has it already."""
+        known = self.known() if known is None else known
         for record in records:
             repeated = known.repeat_of(record)
             if repeated is not None:

@@ -64,7 +64,7 @@ from .mln_design import HARD_CODED_POSE
 from .neem_sources import NeemTriples
 from .owl_reader import RawTask, local_name, parse_time
 from .run_identity import run_identity
-from .task_tree import UNNAMED_FAILURE, Task
+from .task_tree import UNNAMED_FAILURE, Task, find_cycle
 
 KNOWROB = "http://knowrob.org/kb/knowrob.owl#"
 DUL = "http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#"
@@ -378,17 +378,9 @@ def _parents(actions: dict[str, Action], source: str, warnings: list[str]) -> di
                 f"learned under {value_text(names[0])}"
             )
         parents[child] = names[0]
-    done: set[str] = set()
-    for start in sorted(parents):
-        path: list[str] = []
-        node = start
-        while node in parents and node not in done:
-            if node in path:
-                cycle = [value_text(n) for n in path[path.index(node) :] + [node]]
-                raise LogError(source, f"action {cycle[0]}", f"sub-action cycle {' -> '.join(cycle)}; refused")
-            path.append(node)
-            node = parents[node]
-        done.update(path)
+    cycle = [value_text(n) for n in find_cycle(parents) or ()]
+    if cycle:
+        raise LogError(source, f"action {cycle[0]}", f"sub-action cycle {' -> '.join(cycle)}; refused")
     return parents
 
 

@@ -41,13 +41,13 @@ from bson.errors import BSONError
 from rdflib import Graph, URIRef
 from rdflib.parser import create_input_source
 
-from . import xml_guard
+from .designator_reader import query_mongodb
 from .errors import LogError
-from .files import NotRegularFile, TooLarge, read_regular
-from .owl_reader import quiet_rdflib
+from .owl_reader import episode_bytes, quiet_rdflib
 
-#: file suffixes of NEEM files (``.owl`` may also be a semrec log: :mod:`neem_reader` tells them apart)
-RDF_FORMATS = {".jsonld": "json-ld", ".ttl": "turtle", ".owl": "xml", ".rdf": "xml"}
+#: rdflib's formats of the NEEM files read here (an RDF/XML ``.owl`` NEEM is read by
+#: :mod:`owl_reader`, which parses semrec logs too, and told apart by :mod:`memory_builder.learning`)
+RDF_FORMATS = {".jsonld": "json-ld", ".ttl": "turtle"}
 #: the file of a ``mongodump`` of KnowRob 2's triples collection
 TRIPLES_DUMP = "triples.bson"
 NEEM_COLLECTION = "triples"
@@ -92,17 +92,6 @@ def from_graph(source: str, graph: Iterable[tuple], base: str) -> NeemTriples:
     return NeemTriples(source, [(_text(s, base), _text(p, base), _text(o, base)) for s, p, o in graph])
 
 
-def _bytes(path: Path) -> bytes:
-    try:
-        return read_regular(path, xml_guard.MAX_OWL_BYTES)
-    except TooLarge as exc:
-        raise LogError(
-            path, "file", f"more than the limit of {xml_guard.MAX_OWL_BYTES:,} bytes for one episode"
-        ) from exc
-    except NotRegularFile as exc:
-        raise LogError(path, "file", str(exc).removeprefix(f"{path}: ")) from exc
-
-
 def _remote_contexts(node: Any) -> Iterator[str]:
     """Every ``@context`` or ``@import`` in a JSON-LD document that names another document."""
     stack = [node]
@@ -128,9 +117,9 @@ def read_rdf_file(path: str | Path) -> NeemTriples:
     by :func:`memory_builder.owl_reader.read_owl` and passed to :func:`from_graph`."""
     path = Path(path)
     form = RDF_FORMATS.get(path.suffix.lower())
-    if form not in ("json-ld", "turtle"):
+    if form is None:
         raise LogError(path, "file", "not a JSON-LD (.jsonld) or Turtle (.ttl) NEEM")
-    data = _bytes(path)
+    data = episode_bytes(path)
     what = "JSON-LD" if form == "json-ld" else "Turtle"
     if form == "json-ld":
         try:
@@ -201,7 +190,7 @@ def triples_of_documents(documents: Iterable[Any], where: str) -> NeemTriples:
 def read_triples_dump(path: str | Path) -> NeemTriples:
     """A mongodump ``triples.bson`` (no server needed)."""
     path = Path(path)
-    data = _bytes(path)
+    data = episode_bytes(path)
     try:
         documents = list(bson.decode_iter(data))
     except (BSONError, ValueError, RecursionError) as exc:
@@ -210,45 +199,17 @@ def read_triples_dump(path: str | Path) -> NeemTriples:
 
 
 def read_triples_collection(source: NeemCollection) -> NeemTriples:
-    """A live KnowRob 2 triples collection (the database named by the URI)."""
-    import pymongo
-    from pymongo.errors import ConfigurationError, InvalidURI, PyMongoError
-    from pymongo.uri_parser import parse_uri
-
-    milliseconds = max(1, int(source.timeout * 1000))
-    try:
-        database = parse_uri(source.uri).get("database")
-        if not database:
-            raise LogError(
-                source.uri, "MongoDB URI", "names no database: the NEEM's database, e.g. mongodb://host/neem_1"
-            )
-        client: pymongo.MongoClient[dict[str, Any]]
-        with pymongo.MongoClient(
-            source.uri,
-            serverSelectionTimeoutMS=milliseconds,
-            connectTimeoutMS=milliseconds,
-            socketTimeoutMS=10 * milliseconds,
-            appname="robot-memory",
-        ) as client:
-            documents: list[Any] = list(
-                client[database][source.collection].find({}, {"_id": 0, "s": 1, "p": 1, "o": 1, "scope": 1})
-            )
-    except LogError:
-        raise
-    except (InvalidURI, ConfigurationError, ValueError) as exc:
-        raise LogError(source.uri, "MongoDB URI", f"not usable ({exc})") from exc
-    except pymongo.errors.ServerSelectionTimeoutError as exc:
-        raise LogError(source.uri, "MongoDB", f"no server answered within {source.timeout:g} s") from exc
-    except PyMongoError as exc:
-        raise LogError(source.uri, "MongoDB", f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}") from exc
-    except (BSONError, RecursionError) as exc:
-        raise LogError(source.uri, "BSON data", f"a document is not readable ({type(exc).__name__})") from exc
+    """A live KnowRob 2 triples collection (the database named by the URI; :func:`query_mongodb`)."""
+    wanted = {"_id": 0, "s": 1, "p": 1, "o": 1, "scope": 1}
+    documents = query_mongodb(
+        source.uri, source.timeout, None, lambda database: list(database[source.collection].find({}, wanted))
+    )
     return triples_of_documents(documents, str(source))
 
 
 def is_neem_file(path: Path) -> bool:
     """A file that can only be a NEEM (``.owl`` files are told apart after parsing)."""
-    return path.name == TRIPLES_DUMP or path.suffix.lower() in (".jsonld", ".ttl")
+    return path.name == TRIPLES_DUMP or path.suffix.lower() in RDF_FORMATS
 
 
 def read_neem_file(path: str | Path) -> NeemTriples:

@@ -254,14 +254,12 @@ def _rdf_xml(source: InputSource) -> _Triples:
     return graph
 
 
-def _parse(path: Path) -> tuple[Graph, bool, Any]:
-    """The file's graph, whether it had to be repaired, and the SHA-256 of its
-    bytes.  The file is read once, as a regular file of at most
+def episode_bytes(path: Path) -> bytes:
+    """The bytes of an episode file: a regular file of at most
     :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes read
-    (:mod:`memory_builder.files`), and parsed from those bytes with the
-    file's own URI as base, as rdflib would give it."""
+    (:mod:`memory_builder.files`); :class:`LogError` for anything else."""
     try:
-        data = read_regular(path, xml_guard.MAX_OWL_BYTES)
+        return read_regular(path, xml_guard.MAX_OWL_BYTES)
     except TooLarge as exc:
         raise LogError(
             path, "file", f"more than the limit of {xml_guard.MAX_OWL_BYTES:,} bytes for one episode"
@@ -270,6 +268,15 @@ def _parse(path: Path) -> tuple[Graph, bool, Any]:
         raise LogError(path, "file", str(exc).removeprefix(f"{path}: ")) from exc
     except OSError as exc:
         raise LogError(path, "file", f"cannot read ({exc})") from exc
+
+
+def _parse(path: Path) -> tuple[Graph, bool, Any]:
+    """The file's graph, whether it had to be repaired, and the SHA-256 of its
+    bytes.  The file is read once, as a regular file of at most
+    :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes read
+    (:mod:`memory_builder.files`), and parsed from those bytes with the
+    file's own URI as base, as rdflib would give it."""
+    data = episode_bytes(path)
     check_entities(data, path)
     digest = hashlib.sha256(data)
     try:

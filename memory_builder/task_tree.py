@@ -16,7 +16,7 @@ and the task's annotated parameters (:mod:`owl_reader`).  A task whose
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
 from .designator import Designator
@@ -94,18 +94,30 @@ def _parents(log: OwlLog) -> dict[str, str]:
             log.warnings.append(f"{log.path}: {child}: subAction of several tasks {names} (Q7)")
             names = fitting or names
         parents[child] = names[0]
+    cycle = find_cycle(parents)
+    if cycle:
+        raise LogError(log.path, f"task {cycle[0]}", f"subAction cycle {' -> '.join(cycle)}")
+    return parents
+
+
+def find_cycle(parents: Mapping[str, str]) -> list[str] | None:
+    """The first cycle of a child -> parent map, its first node repeated at its
+    end (``[a, b, a]``); None if there is none.
+
+    >>> find_cycle({"a": "b", "b": "a", "c": "a"}), find_cycle({"a": "b"})
+    (['a', 'b', 'a'], None)
+    """
     done: set[str] = set()
     for start in sorted(parents):
-        seen: list[str] = []
+        path: list[str] = []
         node = start
         while node in parents and node not in done:
-            if node in seen:
-                cycle = seen[seen.index(node) :]
-                raise LogError(log.path, f"task {node}", f"subAction cycle {' -> '.join(cycle + [node])}")
-            seen.append(node)
+            if node in path:
+                return path[path.index(node) :] + [node]
+            path.append(node)
             node = parents[node]
-        done.update(seen)
-    return parents
+        done.update(path)
+    return None
 
 
 def _ordered(names: list[str], log: OwlLog, where: str) -> list[str]:

@@ -64,6 +64,13 @@ def run(pizza, method, queries="Likes", **params):
     )
 
 
+def python(code: str, *args: str, env: dict | None = None) -> list[str]:
+    """The words a fresh interpreter running ``code`` prints (it must succeed)."""
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.split()
+
+
 def test_hand_value_matches_thesis():
     assert hand_probability() == pytest.approx(0.89998, abs=1e-5)
 
@@ -127,10 +134,7 @@ def test_speedups_can_be_left_out():
         "from pracmln import MLN\n"
         "print(MLN.materialize is speedups.ORIGINAL, 'speedups' in compat.APPLIED, 'C2' in compat.APPLIED)\n"
     )
-    env = {**os.environ, compat.SPEEDUPS_VARIABLE: "off"}
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["True", "False", "True"]
+    assert python(code, env={**os.environ, compat.SPEEDUPS_VARIABLE: "off"}) == ["True", "False", "True"]
 
 
 def test_importing_compat_alone_changes_nothing():
@@ -140,9 +144,7 @@ def test_importing_compat_alone_changes_nothing():
         "module = sys.modules['c'] = importlib.util.module_from_spec(spec); spec.loader.exec_module(module)\n"
         "print(module.APPLIED, 'pracmln' in sys.modules)\n"
     )
-    done = subprocess.run([sys.executable, "-c", code, compat.__file__], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["[]", "False"]
+    assert python(code, compat.__file__) == ["[]", "False"]
 
 
 def test_enumeration_ask_is_exact(pizza):
@@ -256,9 +258,7 @@ def test_pracmln_imports_where_stdout_has_no_buffer(stdout):
         "sys.stdout = sys.__stdout__\n"
         "print(kept, MLNQuery.__name__, 'C12' in pracmln_fastexact.compat.APPLIED)\n"
     )
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["True", "MLNQuery", "True"]
+    assert python(script) == ["True", "MLNQuery", "True"]
 
 
 def test_wcsp_without_toulbar2_fails_clearly(pizza, monkeypatch):
