@@ -109,7 +109,7 @@ def main() -> None:
                     start = time.perf_counter()
                     batch = grown(Path(tmp) / f"batch-{weights}-{size}", weights, episodes + extra)
                     seconds = (time.perf_counter() - start) * 1e3
-                    a, b = memory.formula_weights(), batch.formula_weights()
+                    a, b = memory.task_mln.formula_weights(), batch.task_mln.formula_weights()
                     difference = max(abs(a[f] - b[f]) for f in a) if a.keys() == b.keys() else float("inf")
                     line += (
                         f"\n      baseline, all {size + len(extra)} episodes fitted at once: {seconds:9.1f} ms "

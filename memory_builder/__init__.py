@@ -9,9 +9,30 @@ Public API::
     merge(memory_a_dir, memory_b_dir, out_dir) -> Memory
     quote(text) / unquote(constant)        # the one escaping rule for pracmln constants
 
+Its modules, in the order data flows through them (ARCHITECTURE.md draws it):
+
+* reading -- :mod:`~memory_builder.owl_reader`, :mod:`~memory_builder.xml_guard`,
+  :mod:`~memory_builder.files`, :mod:`~memory_builder.format_check`,
+  :mod:`~memory_builder.designator_reader`, :mod:`~memory_builder.documents`,
+  :mod:`~memory_builder.neem_sources`, :mod:`~memory_builder.neem_reader`;
+* the task tree -- :mod:`~memory_builder.designator`, :mod:`~memory_builder.task_tree`,
+  :mod:`~memory_builder.normalise`;
+* counting -- :mod:`~memory_builder.training`, :mod:`~memory_builder.running_counts`,
+  :mod:`~memory_builder.run_identity`, :mod:`~memory_builder.novelty`;
+* weights -- :mod:`~memory_builder.mln_design`, :mod:`~memory_builder.weights`,
+  :mod:`~memory_builder.logistic`, :mod:`~memory_builder.calibration`,
+  :mod:`~memory_builder.binning`, :mod:`~memory_builder.backoff`,
+  :mod:`~memory_builder.weight_modes` (one strategy per mode);
+* the memory -- :mod:`~memory_builder.memory` (its state), :mod:`~memory_builder.memory_codec`
+  (memory.json), :mod:`~memory_builder.mln_views` (the task and the task-less MLN),
+  :mod:`~memory_builder.memory_schema`, :mod:`~memory_builder.storage`,
+  :mod:`~memory_builder.project`, :mod:`~memory_builder.escaping`;
+* driving -- :mod:`~memory_builder.learning`, :mod:`~memory_builder.fleet`,
+  :mod:`~memory_builder.cli`; writing logs -- :mod:`~memory_builder.log_writer`.
+
 "log format §N" and "Q1"-"Q19" in its docstrings are the sections and
-quirks of docs/log-format.md.  Importing it does not import pracmln: only :meth:`Memory.load_mln` and
-:meth:`Memory.load_databases` need it (and apply the compatibility layer); the
+quirks of docs/log-format.md.  Importing it does not import pracmln: only the MLN views' ``load_mln`` and
+``load_databases`` (:mod:`memory_builder.mln_views`) need it (and apply the compatibility layer); the
 learning and memory modules are imported when one of their names is first used.
 """
 

@@ -30,98 +30,41 @@ from __future__ import annotations
 import hashlib
 import json
 from collections import Counter
-from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from . import backoff, binning, calibration, memory_schema, storage
+from . import backoff, binning, calibration, memory_codec, memory_schema, storage
 from .errors import MemoryFormatError, NotAMemoryError
 from .files import read_regular
-from .mln_design import (
-    PREDICATES,
-    TASKLESS_PREDICATES,
-    GoalFormula,
-    SingleFormula,
-    TaskFormula,
-    TasklessFormula,
-    formula_order,
-    task_database,
-    task_formula,
-    taskless_database,
-    taskless_formula,
+from .memory_codec import FORMAT, FORMAT_VERSION, EpisodeRecord
+from .mln_design import GoalFormula, TaskFormula
+from .mln_views import (
+    DB_FILE,
+    MEMORY_FILE,
+    MLN_FILE,
+    TASKLESS_DB_FILE,
+    TASKLESS_MLN_FILE,
+    MLNView,
+    TasklessMLN,
+    TaskMLN,
 )
 from .novelty import Known
 from .project import project_bytes
-from .training import EpisodeCounts, Example
-from .weights import ClosedFormWeights, ConstantCheck, choose_constant, log_world_count, log_world_count_taskless
+from .training import EpisodeCounts
+from .weight_modes import STRATEGIES
+from .weights import ConstantCheck, choose_constant, log_world_count, log_world_count_taskless
 
-FORMAT = "robot-memory"
-FORMAT_VERSION = 1
 #: The weight modes: the thesis's closed form, :mod:`calibration`'s and
-#: :mod:`backoff`'s (a new memory's default).
+#: :mod:`backoff`'s (a new memory's default); :mod:`weight_modes` has their strategies.
 WEIGHT_MODES = memory_schema.WEIGHT_MODES
 CLOSED_FORM, CALIBRATED, BACKOFF = WEIGHT_MODES
 #: the modes whose weights are fitted to the task examples
-FITTED = (CALIBRATED, BACKOFF)
-MEMORY_FILE = "memory.json"
-MLN_FILE, TASKLESS_MLN_FILE = "memory.mln", "memory-taskless.mln"
-DB_FILE, TASKLESS_DB_FILE = "training.db", "training-taskless.db"
+FITTED = tuple(mode for mode in WEIGHT_MODES if STRATEGIES[mode].fitted)
 PROJECT_FILE = "memory.pracmln"
 #: the largest memory.json read (a memory of a million formulas writes about 300 MB)
 MAX_MEMORY_BYTES = 4 * 2**30
 #: the files derived from memory.json, in the order a save writes them (memory.json last)
 DERIVED_FILES = (MLN_FILE, TASKLESS_MLN_FILE, DB_FILE, TASKLESS_DB_FILE, PROJECT_FILE)
-
-
-@dataclass(frozen=True)
-class EpisodeRecord:
-    """What the memory keeps about one learned episode."""
-
-    hash: str
-    source: str
-    tasks: int
-    designators: int
-    databases: int
-    warnings: int
-    #: designator links learned without their document; 0 in memories before it
-    unresolved: int = 0
-    #: the robot run the log records (:mod:`run_identity`); "" in memories before it
-    run: str = ""
-
-
-def _task_key(row: list) -> TaskFormula:
-    name, failure, pattern, parameter, k0, v0, k1, v1 = row
-    # _make: a memory of 100,000 formulas opens 0.15 s faster than with the keyword constructor
-    return TaskFormula._make((name, failure, pattern, parameter, TasklessFormula._make(((k0, v0), (k1, v1)))))
-
-
-def _row_key(row: list) -> tuple:
-    """A stored row without its count or value: what makes it unique."""
-    return tuple(row[:-1])
-
-
-def _task_row(f: TaskFormula) -> list[str]:
-    return [f.name, f.failure, f.goal_pattern, f.parameter, *f.properties.first, *f.properties.second]
-
-
-def _pair_row(f: TasklessFormula) -> list[str]:
-    return [*f.first, *f.second]
-
-
-def _single_row(f: SingleFormula) -> list[str]:
-    return [f.name, f.failure, f.goal_pattern, f.parameter, *f.property]
-
-
-def _example_row(e: Example, n: int) -> list:
-    return [e.name, e.goal_pattern, e.failure, [[key, *_pair_row(pair)] for key, pair in e.features], n]
-
-
-def _example_key(row: list) -> Example:
-    name, pattern, failure, features, _ = row
-    return Example(
-        name, pattern, failure, tuple((k, TasklessFormula((k0, v0), (k1, v1))) for k, k0, v0, k1, v1 in features)
-    )
 
 
 class Memory:
@@ -150,17 +93,25 @@ class Memory:
         #: the back-off weights' parameters and numeric bins (:mod:`backoff`, :mod:`binning`), fitted on save
         self.backoff = backoff.Parameters()
         self.bins = binning.Bins()
-        self._stale: set[calibration.Goal] | None = None  # goals to refit; None: all
-        self._weights: dict[bool, tuple[float, Mapping]] = {}  # (c, weights) by taskless
-        self._counts: dict[bool, Mapping] = {}  # binned counts by taskless
+        #: the goals to refit on the next fit; None: all
+        self.stale: set[calibration.Goal] | None = None
         self._ln_worlds: tuple[tuple, float, float] = ((), 0.0, 0.0)  # (what they were counted of, ln |X| twice)
+        #: the memory's two MLNs (:mod:`mln_views`)
+        self.task_mln: MLNView = TaskMLN(self)
+        self.taskless_mln: MLNView = TasklessMLN(self)
+
+    @property
+    def views(self) -> tuple[MLNView, MLNView]:
+        """The task MLN and the task-less MLN."""
+        return (self.task_mln, self.taskless_mln)
+
+    def forget_derived(self) -> None:
+        """Drop what the views computed: the counts, the bins or the weights changed."""
+        for view in self.views:
+            view.forget()
 
     # -- paths (in the current generation) -------------------------------------
     memory_path = property(lambda self: self.generation / MEMORY_FILE)
-    mln_path = property(lambda self: self.generation / MLN_FILE)
-    taskless_mln_path = property(lambda self: self.generation / TASKLESS_MLN_FILE)
-    db_path = property(lambda self: self.generation / DB_FILE)
-    taskless_db_path = property(lambda self: self.generation / TASKLESS_DB_FILE)
     project_path = property(lambda self: self.generation / PROJECT_FILE)
 
     @staticmethod
@@ -192,88 +143,8 @@ class Memory:
         if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != FORMAT_VERSION:
             raise MemoryFormatError(f"{path}: not a {FORMAT} file of version {FORMAT_VERSION}")
         memory_schema.validate(data, str(path))
-        memory.digests = dict(data.get("files", {}))
-        memory.user_constant = data["constant"] if data["constant_user_set"] else None
-        memory.dropped_contexts = tuple(data["dropped_contexts"])
-        where = str(path)
-        memory.episodes = {e["hash"]: EpisodeRecord(**e) for e in data["episodes"]}
-        memory_schema.refuse_duplicates(where, "episodes", data["episodes"], memory.episodes, lambda e: e["hash"])
-        memory.task_counts = Counter({_task_key(r[:-1]): r[-1] for r in data["task_formulas"]})
-        memory_schema.refuse_duplicates(where, "task_formulas", data["task_formulas"], memory.task_counts, _row_key)
-        memory.taskless_counts = Counter(
-            {TasklessFormula((r[0], r[1]), (r[2], r[3])): r[4] for r in data["taskless_formulas"]}
-        )
-        memory_schema.refuse_duplicates(
-            where, "taskless_formulas", data["taskless_formulas"], memory.taskless_counts, _row_key
-        )
-        if "task_examples" in data:
-            memory.examples = Counter({_example_key(r): r[-1] for r in data["task_examples"]})
-            memory_schema.refuse_duplicates(
-                where, "task_examples", data["task_examples"], memory.examples, _example_key
-            )
-        else:  # learned before examples were kept
-            memory.examples_complete = not memory.episodes
-        memory.weight_mode = data.get("weights", CLOSED_FORM)
-        memory.prior_variance = data.get("prior_variance", memory_schema.DEFAULT_PRIOR_VARIANCE)
-        memory.parameters = {_task_key(r[:-1]): r[-1] for r in data.get("calibration", ())}
-        memory_schema.refuse_duplicates(where, "calibration", data.get("calibration", ()), memory.parameters, _row_key)
-        goals: dict[TaskFormula | GoalFormula, float] = {
-            GoalFormula(*r[:3]): r[3] for r in data.get("calibration_goals", ())
-        }
-        memory_schema.refuse_duplicates(where, "calibration_goals", data.get("calibration_goals", ()), goals, _row_key)
-        memory.parameters.update(goals)
-        memory._open_backoff(data, where)
-        memory._stale = set() if memory.weight_mode in FITTED else None
-        known = calibration.feature_counts(memory.task_counts) if memory.parameters else {}
-        for i, f in enumerate(k for k in memory.parameters if isinstance(k, TaskFormula)):
-            if (f.name, f.goal_pattern, f.parameter, f.properties) not in known:
-                raise MemoryFormatError(
-                    f"{path}: field $.calibration[{i}]: a parameter of a property pair the memory never "
-                    "learned; the memory is damaged"
-                )
+        memory_codec.decode(memory, data, str(path))
         return memory
-
-    def _open_backoff(self, data: dict, where: str) -> None:
-        """The back-off parameters and bins of ``memory.json`` (none in other modes)."""
-        try:
-            self.bins = binning.Bins.from_rows(data.get("bins", ()))
-        except ValueError as exc:
-            raise MemoryFormatError(f"{where}: field $.bins: {exc}; the memory is damaged") from None
-        found = backoff.Parameters()
-        pairs: dict[TaskFormula | SingleFormula, float] = {
-            _task_key(r[:-1]): r[-1] for r in data.get("backoff_pairs", ())
-        }
-        memory_schema.refuse_duplicates(where, "backoff_pairs", data.get("backoff_pairs", ()), pairs, _row_key)
-        found.slopes.update(pairs)
-        singles: dict[TaskFormula | SingleFormula, float] = {
-            SingleFormula(r[0], r[1], r[2], r[3], (r[4], r[5])): r[6] for r in data.get("backoff_singles", ())
-        }
-        memory_schema.refuse_duplicates(where, "backoff_singles", data.get("backoff_singles", ()), singles, _row_key)
-        found.slopes.update(singles)
-        found.intercepts = {GoalFormula(*r[:3]): r[3] for r in data.get("backoff_goals", ())}
-        memory_schema.refuse_duplicates(
-            where, "backoff_goals", data.get("backoff_goals", ()), found.intercepts, _row_key
-        )
-        found.variances = {((r[0], r[1]), (r[2], r[3], *r[4])): r[5] for r in data.get("backoff_variances", ())}
-        self.backoff = found
-        if not (found.slopes or found.intercepts):
-            return
-        learned_pairs = {
-            (f.name, f.goal_pattern, f.parameter, f.properties) for f in self.bins.counts(self.task_counts)
-        }
-        learned_singles = {(k[0], k[1], k[2], p) for k in learned_pairs for p in k[3]}
-        for i, pair in enumerate(f for f in found.slopes if isinstance(f, TaskFormula)):
-            if (pair.name, pair.goal_pattern, pair.parameter, pair.properties) not in learned_pairs:
-                raise MemoryFormatError(
-                    f"{where}: field $.backoff_pairs[{i}]: a parameter of a property pair the memory never learned; "
-                    "the memory is damaged"
-                )
-        for i, single in enumerate(f for f in found.slopes if isinstance(f, SingleFormula)):
-            if (single.name, single.goal_pattern, single.parameter, single.property) not in learned_singles:
-                raise MemoryFormatError(
-                    f"{where}: field $.backoff_singles[{i}]: a parameter of a property the memory never learned; "
-                    "the memory is damaged"
-                )
 
     @classmethod
     def open_or_create(cls, directory: str | Path) -> Memory:
@@ -321,10 +192,9 @@ class Memory:
         self.task_counts.update(counts.task)
         self.taskless_counts.update(counts.taskless)
         self.examples.update(counts.examples)
-        if self._stale is not None:
-            self._stale.update(map(calibration.goal_of, counts.examples))
-        self._counts.clear()
-        self._weights.clear()
+        if self.stale is not None:
+            self.stale.update(map(calibration.goal_of, counts.examples))
+        self.forget_derived()
 
     def set_weights(self, mode: str, prior_variance: float | None = None) -> bool:
         """Use the weight mode ``mode`` (:data:`WEIGHT_MODES`) from now on; True
@@ -340,13 +210,9 @@ class Memory:
         if (mode, variance) == (self.weight_mode, self.prior_variance):
             return False
         self.weight_mode, self.prior_variance = mode, variance
-        self._stale = None  # refit every goal (warm-started from the current parameters)
-        if mode != CALIBRATED:
-            self.parameters = {}
-        if mode != BACKOFF:
-            self.backoff, self.bins = backoff.Parameters(), binning.Bins()
-        self._weights.clear()
-        self._counts.clear()
+        self.stale = None  # refit every goal (warm-started from the current parameters)
+        STRATEGIES[mode].forget(self)
+        self.forget_derived()
         return True
 
     # -- derived values --------------------------------------------------------
@@ -369,79 +235,28 @@ class Memory:
     def formula_count(self) -> int:
         """The formulas of the task MLN (with calibrated weights also those of
         outcomes never seen with a feature, :mod:`calibration`)."""
-        return len(self.formula_weights())
+        return len(self.task_mln.formula_weights())
 
     @property
     def taskless_formula_count(self) -> int:
         return len(self.taskless_counts)
 
     def fit(self) -> None:
-        """Fit the calibrated or back-off parameters of the goals with new tasks
-        (no-op with closed-form weights or when nothing changed).  Back-off
-        weights first re-derive the numeric bins from all task examples; goals
-        with a key whose bins moved are refitted too."""
-        if self.weight_mode not in FITTED or self._stale == set():
+        """Fit the parameters of the weight mode for the goals with new tasks
+        (no-op with closed-form weights or when nothing changed;
+        :mod:`weight_modes`)."""
+        strategy = STRATEGIES[self.weight_mode]
+        if not strategy.fitted or self.stale == set():
             return
-        if self.weight_mode == CALIBRATED:
-            self.parameters = calibration.fit(self.examples, self.prior_variance, self.parameters, self._stale)
-        else:
-            bins = binning.derive(backoff.observations(self.examples))
-            stale = self._stale
-            if bins != self.bins:
-                moved = {k for k in {*bins.cuts, *self.bins.cuts} if bins.cuts.get(k) != self.bins.cuts.get(k)}
-                stale = None if stale is None else stale | backoff.goals_with_keys(self.examples, moved)
-                self.bins = bins
-                self._counts.clear()
-            self.backoff = backoff.fit(self.examples, self.bins, self.backoff, stale)
-        self._stale = set()
-        self._weights.clear()
-
-    def counts(self, taskless: bool = False) -> Mapping:
-        """The counts of the task (or task-less) MLN's pair formulas as the
-        files show them: numbers binned under back-off weights (:mod:`binning`)."""
-        if self.weight_mode == BACKOFF:
-            self.fit()
-        raw = self.taskless_counts if taskless else self.task_counts
-        if not self.bins:
-            return raw
-        if taskless not in self._counts:
-            self._counts[taskless] = self.bins.counts(raw)
-        return self._counts[taskless]
-
-    def formulas(self, taskless: bool = False) -> Iterable:
-        """The formula keys of the task (or task-less) MLN, without computing weights."""
-        if self.weight_mode == CALIBRATED and not taskless:
-            self.fit()
-            return self.parameters.keys()
-        if self.weight_mode == BACKOFF and not taskless:
-            return self.formula_weights().keys()
-        return self.counts(taskless).keys()
-
-    def formula_weights(self, taskless: bool = False) -> Mapping:
-        """Formula key -> weight: ``c + ln(count)`` (thesis 4.3), or the
-        calibrated (:mod:`calibration`) or back-off (:mod:`backoff`) weights
-        of the task MLN."""
-        c = self.constant
-        if self._weights.get(taskless, (None,))[0] != c:
-            if self.weight_mode == CALIBRATED and not taskless:
-                self.fit()
-                self._weights[taskless] = (c, calibration.weights(self.parameters, self.task_counts, c))
-            elif self.weight_mode == BACKOFF and not taskless:
-                counts = self.counts()
-                self._weights[taskless] = (c, backoff.formulas(self.backoff, counts, c))
-            else:
-                self._weights[taskless] = (c, ClosedFormWeights(self.counts(taskless), c))
-        return self._weights[taskless][1]
-
-    def weights(self, taskless: bool = False) -> dict[str, float]:
-        """Formula text -> weight."""
-        render = taskless_formula if taskless else task_formula
-        return {render(k): w for k, w in self.formula_weights(taskless).items()}
+        strategy.fit(self, self.stale)
+        self.stale = set()
+        for view in self.views:
+            view.forget_weights()
 
     def stats(self) -> dict[str, Any]:
         """The summary kept in memory.json and printed by ``robot-memory info``."""
         task_check, taskless_check = self.constant_checks()
-        weights = self.formula_weights()
+        weights = self.task_mln.formula_weights()
         calibrated = self.weight_mode == CALIBRATED
         return {
             "episodes": len(self.episodes),
@@ -463,85 +278,6 @@ class Memory:
         }
 
     # -- files -----------------------------------------------------------------
-    def mln_text(self, taskless: bool = False) -> str:
-        self.fit()  # the bins, which the header names, come with the fit
-        c = self.constant
-        kind = "task-less MLN (thesis 6.2, footnote 4)" if taskless else "task MLN (thesis 4.6)"
-        rule = f"c + ln(count) with c = {c:g}"
-        if self.weight_mode == CALIBRATED and not taskless:
-            rule = (
-                f"calibrated, c + ln(count of the property pair) + theta with c = {c:g}, "
-                f"prior variance {self.prior_variance:g} (docs/calibrated-weights.md)"
-            )
-        elif self.weight_mode == BACKOFF and not taskless:
-            rule = (
-                f"back-off, the closed form's success weight (c = {c:g}) + theta relative to success "
-                "(docs/success-estimates.md)"
-            )
-        if self.bins:
-            rule += f"; numbers binned ({', '.join(self.bins.cuts)})"
-        lines = [
-            f"// robot memory: {kind}; generated from {MEMORY_FILE}, do not edit",
-            f"// weights: {rule}",
-            "",
-            "// predicate declarations",
-        ]
-        lines += TASKLESS_PREDICATES if taskless else PREDICATES
-        lines += ["", "// formulas"]
-        # full precision (shortest round-trip repr): probabilities follow the counts to 1e-9
-        render = taskless_formula if taskless else task_formula
-        lines += [
-            f"{w!r} {render(k)}"
-            for k, w in sorted(self.formula_weights(taskless).items(), key=lambda item: formula_order(item[0]))
-        ]
-        return "\n".join(lines) + "\n"
-
-    def db_text(self, taskless: bool = False) -> str:
-        """One training database per formula key, preceded by its count."""
-        counts = self.counts(taskless)
-        render = taskless_database if taskless else task_database
-        blocks = [f"// count: {n}\n" + "\n".join(render(k)) for k, n in sorted(counts.items())]
-        return "\n---\n".join(blocks) + "\n"
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "format": FORMAT,
-            "version": FORMAT_VERSION,
-            "constant": self.constant,
-            "constant_user_set": self.user_constant is not None,
-            "dropped_contexts": sorted(self.dropped_contexts or ()),
-            "episodes": [asdict(e) for _, e in sorted(self.episodes.items())],
-            "task_formulas": [_task_row(k) + [n] for k, n in sorted(self.task_counts.items())],
-            "taskless_formulas": [_pair_row(k) + [n] for k, n in sorted(self.taskless_counts.items())],
-            "task_examples": [_example_row(e, n) for e, n in sorted(self.examples.items())],
-            "weights": self.weight_mode,
-            "prior_variance": self.prior_variance,
-            "calibration": [
-                _task_row(k) + [theta] for k, theta in sorted(self.parameters.items()) if isinstance(k, TaskFormula)
-            ],
-            "calibration_goals": [
-                [*k, theta] for k, theta in sorted(self.parameters.items()) if isinstance(k, GoalFormula)
-            ],
-            **self._backoff_json(),
-            "stats": self.stats(),
-        }
-
-    def _backoff_json(self) -> dict[str, Any]:
-        if self.weight_mode != BACKOFF:
-            return {}
-        self.fit()
-        slopes = sorted(self.backoff.slopes.items(), key=lambda item: formula_order(item[0]))
-        return {
-            "bins": self.bins.rows(),
-            "backoff_pairs": [_task_row(k) + [v] for k, v in slopes if isinstance(k, TaskFormula)],
-            "backoff_singles": [_single_row(k) + [v] for k, v in slopes if isinstance(k, SingleFormula)],
-            "backoff_goals": [[*k, v] for k, v in sorted(self.backoff.intercepts.items())],
-            "backoff_variances": [
-                [*goal, group[0], group[1], list(group[2:]), v]
-                for (goal, group), v in sorted(self.backoff.variances.items())
-            ],
-        }
-
     def damaged(self, names: tuple[str, ...] = DERIVED_FILES) -> list[str]:
         """The derived files (of ``names``) that are missing or do not match the
         digest memory.json holds (memories saved before digests: none)."""
@@ -562,36 +298,16 @@ class Memory:
         atomic step (the caller holds :meth:`lock`); raises
         :class:`~memory_builder.storage.StorageError` with the memory unchanged."""
         texts = {
-            MLN_FILE: self.mln_text(),
-            TASKLESS_MLN_FILE: self.mln_text(taskless=True),
-            DB_FILE: self.db_text(),
-            TASKLESS_DB_FILE: self.db_text(taskless=True),
+            **{view.mln_file: view.mln_text() for view in self.views},
+            **{view.db_file: view.db_text() for view in self.views},
         }
         files = {name: text.encode("utf-8") for name, text in texts.items()}
         files[PROJECT_FILE] = project_bytes(self, texts, MLN_FILE, DB_FILE)
         digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
-        manifest = dict(self.to_json(), files=digests)
+        manifest = dict(memory_codec.encode(self), files=digests)
         files[MEMORY_FILE] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode("utf-8")
         self.generation = storage.write_generation(self.directory, files)
         self.digests = digests
-
-    def load_mln(self, taskless: bool = False):
-        """The memory's MLN as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
-        import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
-
-        from pracmln import MLN
-
-        return MLN.load(
-            str(self.taskless_mln_path if taskless else self.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar"
-        )
-
-    def load_databases(self, taskless: bool = False) -> list:
-        """The distinct training databases as pracmln ``Database`` objects."""
-        import pracmln_fastexact  # noqa: F401
-
-        from pracmln import Database
-
-        return Database.load(self.load_mln(taskless), str(self.taskless_db_path if taskless else self.db_path))
 
 
 def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Path) -> Memory:

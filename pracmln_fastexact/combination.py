@@ -36,7 +36,7 @@ whole of table 5.4)::
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -119,7 +119,7 @@ def combination_estimate(graph: nx.Graph, cap: float = 1e12) -> float:
     return total
 
 
-def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables) -> int:
+def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables: Iterable[int]) -> int:
     """Worlds of ``merged`` given the ``count`` of ``term`` it refines on ``variables``
     (exact: each variable's factor divides the product)."""
     for v in variables:
@@ -129,7 +129,7 @@ def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables)
 
 def consistent_combinations(
     space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int], graph: nx.Graph | None = None
-):
+) -> dict[tuple[int, ...], tuple[Term, int]]:
     """Every consistent combination with its merged term and world count.
 
     Returns a dict ``{formula indices (sorted tuple): (term, count)}``; the
@@ -204,7 +204,7 @@ def log_sums(
     variables: Sequence[int],
     queries: Sequence[Sequence[Term]],
     graph: nx.Graph | None = None,
-):
+) -> tuple[float, list[float], int]:
     """ln of equation 5.3's sum over the component, and of each query's numerator.
 
     Returns ``(log_z, [log_numerator...], number_of_combinations)``; a

@@ -64,8 +64,15 @@ import io
 import os
 import sys
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
+
+#: pracmln objects (pracmln has no type stubs): a grounded MRF, one of its variables
+#: (ground atom or functional block); a formula or ground formula
+MRF = Any
+MRFVariable = Any
+Formula = Any
 
 APPLIED: list[str] = []
 #: ``off`` (or ``0``, ``no``, ``false``) before importing pracmln_fastexact keeps pracmln's own hot spots
@@ -195,13 +202,13 @@ FRONT_ENDS = ("pracmln.mlnlearn", "pracmln.mlnquery")
 class _FrontEndLoader(importlib.abc.Loader):
     """Runs a front-end module between C1 and C4 (delegates the rest)."""
 
-    def __init__(self, loader) -> None:
+    def __init__(self, loader: importlib.abc.Loader) -> None:
         self.loader = loader
 
-    def create_module(self, spec):
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType | None:
         return self.loader.create_module(spec)
 
-    def exec_module(self, module) -> None:
+    def exec_module(self, module: types.ModuleType) -> None:
         import warnings
 
         _patch_tkinter_stringvar()
@@ -210,7 +217,7 @@ class _FrontEndLoader(importlib.abc.Loader):
             self.loader.exec_module(module)
         _patch_front_end_sys(module)
 
-    def __getattr__(self, name):  # get_source, get_filename, ... for tracebacks and inspect
+    def __getattr__(self, name: str) -> Any:  # get_source, get_filename, ... for tracebacks and inspect
         return getattr(self.loader, name)
 
 
@@ -218,7 +225,9 @@ class _FrontEndFinder(importlib.abc.MetaPathFinder):
     """Finds ``pracmln.mlnlearn`` and ``pracmln.mlnquery`` as usual, loading
     them with :class:`_FrontEndLoader`."""
 
-    def find_spec(self, fullname, path, target=None):
+    def find_spec(
+        self, fullname: str, path: Sequence[str] | None, target: types.ModuleType | None = None
+    ) -> importlib.machinery.ModuleSpec | None:
         if fullname not in FRONT_ENDS:
             return None
         spec = importlib.machinery.PathFinder.find_spec(fullname, path)
@@ -240,7 +249,7 @@ def _lazy_package() -> None:
     loader = spec.loader
     loaded: list[str] = []
 
-    def __getattr__(name: str):  # noqa: N807 -- the module-level __getattr__ of the stand-in package
+    def __getattr__(name: str) -> Any:  # noqa: N807 -- the module-level __getattr__ of the stand-in package
         if name.startswith("__") or loaded:
             raise AttributeError(f"module 'pracmln' has no attribute {name!r}")
         loaded.append(name)
@@ -272,7 +281,7 @@ def _patch_parse_db() -> None:
         return
 
     @functools.wraps(original)
-    def parse_db(*args, **kwargs):
+    def parse_db(*args: Any, **kwargs: Any) -> list:
         try:
             return original(*args, **kwargs)
         except AttributeError as exc:
@@ -297,7 +306,7 @@ def _patch_config_dump() -> None:
         return
 
     @functools.wraps(original)
-    def dump(self):
+    def dump(self: PRACMLNConfig) -> None:
         if self.config_file is not None and self.config_file.project is None:
             os.makedirs(self.config_file.resolve_path(), exist_ok=True)
         return original(self)
@@ -324,7 +333,7 @@ def _patch_mcsat() -> None:
         return
 
     @functools.wraps(original)
-    def _initkb(self, *args, **kwargs):
+    def _initkb(self: MCSAT, *args: Any, **kwargs: Any) -> None:
         original(self, *args, **kwargs)
         keep = []
         for i, gf in enumerate(self.gndformulas):
@@ -354,10 +363,16 @@ def _patch_maxwalksat() -> None:
         return
 
     @functools.wraps(original)
-    def __init__(self, mrf, queries=maxwalk.ALL, state=None, **params):  # noqa: N807 -- replaces the method
+    def __init__(  # noqa: N807 -- replaces the method
+        self: maxwalk.SAMaxWalkSAT,
+        mrf: MRF,
+        queries: str | Formula | list[str | Formula] = maxwalk.ALL,
+        state: list[float | None] | None = None,
+        **params: Any,
+    ) -> None:
         grounder_cls = maxwalk.FastConjunctionGrounding
 
-        def grounder(mrf_, formulas, **kwargs):
+        def grounder(mrf_: MRF, formulas: list[Formula], **kwargs: Any) -> maxwalk.FastConjunctionGrounding:
             fixed = []
             for f in mrf.formulas:
                 if f.weight < 0:
@@ -394,7 +409,7 @@ def _patch_gibbs() -> None:
     if getattr(chain.step, "_robot_memory_patched", False):
         return
 
-    def _valueprobs(self, var, world):
+    def _valueprobs(self: GibbsSampler.Chain, var: MRFVariable, world: list[float | None]) -> numpy.ndarray:
         evidence = self.infer.mrf.evidence
         possible = {i for i, _ in var.itervalues(evidence)}
         sums = [0.0 if i in possible else None for i in range(var.valuecount())]
@@ -413,7 +428,7 @@ def _patch_gibbs() -> None:
         expsums = numpy.array([numpy.exp(s - top) if s is not None else 0.0 for s in sums])
         return expsums / expsums.sum()
 
-    def step(self):
+    def step(self: GibbsSampler.Chain) -> None:
         import random
 
         mrf = self.infer.mrf
@@ -446,7 +461,7 @@ def _patch_colorize() -> None:
         return
 
     @functools.wraps(original)
-    def colorize(message, format, color=False):
+    def colorize(message: str, format: tuple[str | None, str | None, bool], color: bool = False) -> str:
         if color is False:
             return message
         bg, fg, bold = format
@@ -490,7 +505,7 @@ def _patch_wcsp() -> None:
         return
 
     @functools.wraps(original)
-    def __init__(self, *args, **kwargs):  # noqa: N807 -- replaces the method
+    def __init__(self: WCSPInference, *args: Any, **kwargs: Any) -> None:  # noqa: N807 -- replaces the method
         if not toulbar2_available():
             raise RuntimeError(
                 "WCSPInference needs the toulbar2 solver, which was not found "
@@ -513,7 +528,7 @@ def _install_speedups() -> None:
 
 
 @contextlib.contextmanager
-def _stdout_with_buffer():
+def _stdout_with_buffer() -> Iterator[None]:
     """C12: ``pracmln.wcsp`` binds ``sys.stdout.buffer`` as a default argument
     when it is imported, so importing pracmln fails where ``sys.stdout`` is a
     text stream without one (``io.StringIO``, an IDE's or a notebook's
@@ -533,14 +548,14 @@ def _stdout_with_buffer():
 
 
 @contextlib.contextmanager
-def _quiet_pracmln_import():
+def _quiet_pracmln_import() -> Iterator[None]:
     """pracmln logs a toulbar2 error at import when the solver is missing; we
     report that ourselves, on use, so keep the import silent.  The filter is on
     the root logger and its handlers only while pracmln imports."""
     import logging
 
     class _DropToulbarNotice(logging.Filter):
-        def filter(self, record):
+        def filter(self, record: logging.LogRecord) -> bool:
             return "toulbar2 was expected" not in record.getMessage()
 
     notice = _DropToulbarNotice()

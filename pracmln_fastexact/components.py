@@ -31,10 +31,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from . import combination, enumeration
+from .combination import WeightedTerm
 from .logspace import log_sum
-from .worldspace import Term, WorldSpace
+from .worldspace import Constraint, Term, WorldSpace
+
+if TYPE_CHECKING:  # networkx is imported on the first graph (see combination)
+    import networkx as nx
 
 #: Class enumerations cheaper than this run without estimating anything else.
 CHEAP_ENUMERATION = 2e5
@@ -54,11 +59,11 @@ class Tally:
     conditioned: int = 0
 
 
-def split(formulas) -> list[tuple[list[int], list[int]]]:
+def split(formulas: Sequence[WeightedTerm]) -> list[tuple[list[int], list[int]]]:
     """Components of the formulas as (variables, formula indices)."""
     parent: dict[int, int] = {}
 
-    def find(v):
+    def find(v: int) -> int:
         while parent.setdefault(v, v) != v:
             parent[v] = parent[parent[v]]
             v = parent[v]
@@ -81,12 +86,12 @@ def split(formulas) -> list[tuple[list[int], list[int]]]:
 
 def solve(
     space: WorldSpace,
-    formulas: Sequence,
+    formulas: Sequence[WeightedTerm],
     variables: Sequence[int],
     queries: Sequence[Sequence[Term]],
     route: str,
     tally: Tally,
-):
+) -> tuple[float, list[float]]:
     """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none).
 
     A query is a list of pairwise disjoint terms.  Its numerator is the sum
@@ -141,7 +146,14 @@ def solve(
     return log_z, nums
 
 
-def _solve_component(space, formulas, variables, queries, route, tally):
+def _solve_component(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Sequence[int],
+    queries: Sequence[Sequence[Term]],
+    route: str,
+    tally: Tally,
+) -> tuple[float, list[float]]:
     enum_cost = enumeration.class_enumeration_cost(space, formulas, variables, queries)
     states = enum_cost / (len(formulas) + len(queries) + 1)
     if (
@@ -162,7 +174,15 @@ def _solve_component(space, formulas, variables, queries, route, tally):
     return _condition(space, formulas, variables, queries, route, tally)
 
 
-def _leaf(space, formulas, variables, queries, used, tally, graph=None):
+def _leaf(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Sequence[int],
+    queries: Sequence[Sequence[Term]],
+    used: str,
+    tally: Tally,
+    graph: nx.Graph | None = None,
+) -> tuple[float, list[float]]:
     tally.routes.append(used)
     if used == "enumeration":
         log_z, nums, _ = enumeration.log_sums_by_classes(space, formulas, variables, queries)
@@ -172,11 +192,18 @@ def _leaf(space, formulas, variables, queries, used, tally, graph=None):
     return log_z, nums
 
 
-def _satisfies(code: int, c) -> bool:
+def _satisfies(code: int, c: Constraint) -> bool:
     return code == c[1] if c[0] else code not in c[1]
 
 
-def _condition(space, formulas, variables, queries, route, tally):
+def _condition(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Sequence[int],
+    queries: Sequence[Sequence[Term]],
+    route: str,
+    tally: Tally,
+) -> tuple[float, list[float]]:
     """Sum over the value classes of the most shared variable (see module doc)."""
     tally.conditioned += 1
     uses: dict[int, int] = {}
@@ -186,6 +213,7 @@ def _condition(space, formulas, variables, queries, route, tally):
     hub = max(uses, key=lambda v: (uses[v], -len(space.allowed[v]), -v))
     ((reps, sizes),) = enumeration.value_classes(space, formulas, [hub], queries)
     rest = [v for v in variables if v != hub]
+    class_nums: list[list[float]]  # per query: its numerator in each value class
     class_z, class_nums = [], [[] for _ in queries]
     for code, size in zip(reps, sizes):
         offset, sub = math.log(size), []

@@ -26,13 +26,17 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Sequence
+from typing import Any
 
 from pracmln.logic.common import Logic
 
 from .worldspace import BINARY, WorldSpace
 
+#: a pracmln ground formula (pracmln has no type stubs)
+GroundFormula = Any
 
-def split_definition(gf, evidence) -> tuple[int, object] | None:
+
+def split_definition(gf: GroundFormula, evidence: Sequence[float | None]) -> tuple[int, object] | None:
     """``(atom index, phi)`` when an *unsimplified* ground formula reads
     ``a <=> phi`` or ``phi <=> a`` with ``a`` unknown in the evidence and not
     in ``phi`` (``!a <=> phi`` gives ``phi`` negated); ``phi`` is returned

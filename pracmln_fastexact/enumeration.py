@@ -19,7 +19,8 @@ Two enumerations live here:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.special import logsumexp
@@ -27,11 +28,19 @@ from scipy.special import logsumexp
 from .logspace import log_sum
 from .worldspace import Term, WorldSpace
 
+if TYPE_CHECKING:
+    from .combination import WeightedTerm
+
+#: a pracmln ``Inference`` over a grounded MRF (pracmln has no type stubs)
+Inference = Any
+#: per variable: (representative codes, multiplicities), as :func:`value_classes` returns them
+ValueClasses = list[tuple[list[int], list[int]]]
+
 #: Above this many class combinations the class enumeration is not attempted.
 MAX_STATES = 4_000_000
 
 
-def _mentioned(space: WorldSpace, terms, v: int) -> set:
+def _mentioned(space: WorldSpace, terms: Iterable[Term], v: int) -> set:
     codes: set[int] = set()
     for term in terms:
         c = term.get(v)
@@ -40,7 +49,12 @@ def _mentioned(space: WorldSpace, terms, v: int) -> set:
     return codes & space.allowed[v]
 
 
-def value_classes(space: WorldSpace, formulas, variables, queries):
+def value_classes(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Iterable[int],
+    queries: Sequence[Sequence[Term]],
+) -> ValueClasses:
     """Per variable: (representative codes, multiplicities)."""
     terms = [t for _, t in formulas] + [t for q in queries for t in q]
     classes = []
@@ -55,7 +69,12 @@ def value_classes(space: WorldSpace, formulas, variables, queries):
     return classes
 
 
-def class_enumeration_cost(space: WorldSpace, formulas, variables, queries) -> float:
+def class_enumeration_cost(
+    space: WorldSpace,
+    formulas: Sequence[WeightedTerm],
+    variables: Iterable[int],
+    queries: Sequence[Sequence[Term]],
+) -> float:
     """Number of class combinations times the formulas and queries to test."""
     states = 1.0
     for reps, _ in value_classes(space, formulas, variables, queries):
@@ -63,7 +82,7 @@ def class_enumeration_cost(space: WorldSpace, formulas, variables, queries) -> f
     return states * (len(formulas) + len(queries) + 1)
 
 
-def _satisfied(space: WorldSpace, term: Term, axes: dict, reps) -> np.ndarray:
+def _satisfied(space: WorldSpace, term: Term, axes: dict, reps: ValueClasses) -> np.ndarray:
     """Boolean array over the class grid: where ``term`` holds."""
     shape = [len(r) for r, _ in reps]
     mask = np.ones([1] * len(shape), dtype=bool)
@@ -77,7 +96,9 @@ def _satisfied(space: WorldSpace, term: Term, axes: dict, reps) -> np.ndarray:
     return np.broadcast_to(mask, shape)
 
 
-def _add_cells(formulas, axes: dict, reps, logw: np.ndarray, forbidden: np.ndarray) -> list:
+def _add_cells(
+    formulas: Iterable[WeightedTerm], axes: dict, reps: ValueClasses, logw: np.ndarray, forbidden: np.ndarray
+) -> list:
     """Add the formulas whose constraints all fix a value (``(True, code)``)
     to ``logw`` / ``forbidden`` in place and return the others.
 
@@ -117,7 +138,9 @@ def _add_cells(formulas, axes: dict, reps, logw: np.ndarray, forbidden: np.ndarr
     return rest
 
 
-def log_sums_by_classes(space: WorldSpace, formulas, variables: Sequence[int], queries: Sequence[Sequence[Term]]):
+def log_sums_by_classes(
+    space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int], queries: Sequence[Sequence[Term]]
+) -> tuple[float, list[float], int]:
     """Same contract as :func:`pracmln_fastexact.combination.log_sums`."""
     variables = list(variables)
     reps = value_classes(space, formulas, variables, queries)
@@ -168,7 +191,7 @@ def _single_value(query: Sequence[Term]) -> tuple[int, int] | None:
     return (v, code) if fixed else None
 
 
-def log_enumeration_ask(inference) -> tuple[dict, float, int]:
+def log_enumeration_ask(inference: Inference) -> tuple[dict, float, int]:
     """EnumerationAsk over every world of a pracmln inference, in log space.
 
     Returns ``(results, log_z, worlds)`` with ``results`` keyed like

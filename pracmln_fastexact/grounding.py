@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import weakref
 from collections import defaultdict
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 from pracmln.logic.common import Logic
 from pracmln.mln.grounding.default import DefaultGroundingFactory
@@ -41,11 +42,24 @@ from .worldspace import WorldSpace
 
 GroundConjunction = list  # of (atom index, positive)
 
+#: pracmln objects (pracmln has no type stubs): a grounded MRF; a formula or ground
+#: formula (or one of its parts: literal, equality, existential)
+MRF = Any
+Formula = Any
+#: ``logic.isvar``: whether an argument is a variable (else a constant)
+IsVar = Callable[[str], bool]
+#: (atom index, atom arguments) of the ground atoms that can satisfy a literal
+Candidates = list[tuple[int, tuple]]
+#: :meth:`ConjunctionGrounder._parts`: literal patterns, equalities, negated existentials
+Parts = tuple[list["_Pattern"], list[Formula], list["_NegatedExists"]]
+#: :meth:`ConjunctionGrounder.structure`: the parts and the free variables with their domain names
+Structure = tuple[list["_Pattern"], list[Formula], list["_NegatedExists"], list[tuple[str, str]]]
+
 
 class NotConjunctiveError(ValueError):
     """A formula FastExact cannot count: not a conjunction of literals."""
 
-    def __init__(self, formula, detail: str = ""):
+    def __init__(self, formula: Formula, detail: str = "") -> None:
         self.formula = formula
         extra = f" ({detail})" if detail else ""
         super().__init__(
@@ -62,7 +76,7 @@ class _Pattern:
 
     __slots__ = ("predname", "args", "positive", "variables", "names", "key")
 
-    def __init__(self, predname: str, args, positive: bool, isvar):
+    def __init__(self, predname: str, args: Iterable[str], positive: bool, isvar: IsVar) -> None:
         self.predname, self.args, self.positive = predname, tuple(args), positive
         self.variables = tuple((k, a) for k, a in enumerate(self.args) if isvar(a))
         self.names = frozenset(a for _, a in self.variables)
@@ -74,7 +88,7 @@ class _NegatedExists:
 
     __slots__ = ("variables", "literal", "condition")
 
-    def __init__(self, variables, literal: _Pattern, condition):
+    def __init__(self, variables: Iterable[str], literal: _Pattern, condition: list[Formula]) -> None:
         self.variables, self.literal, self.condition = set(variables), literal, condition
 
 
@@ -89,7 +103,7 @@ _FALSIFIER: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 class ConjunctionGrounder:
     """Grounds conjunctive formulas over an MRF (thesis section 5.1.1)."""
 
-    def __init__(self, mrf, space: WorldSpace | None = None):
+    def __init__(self, mrf: MRF, space: WorldSpace | None = None) -> None:
         self.mrf = mrf
         self.logic = mrf.mln.logic
         self.space = space if space is not None else WorldSpace.from_mrf(mrf)
@@ -147,7 +161,7 @@ class ConjunctionGrounder:
 
     # -- formula structure -----------------------------------------------------------
 
-    def _parts(self, formula):
+    def _parts(self, formula: Formula) -> Parts | None:
         """Split a formula into literal patterns, equalities and negated existentials."""
         patterns, equalities, negexists = [], [], []
         isvar = self.logic.isvar
@@ -173,7 +187,7 @@ class ConjunctionGrounder:
                 raise NotConjunctiveError(formula, f"contains {type(f).__name__} {f}")
         return patterns, equalities, negexists
 
-    def _negated_exists(self, formula, exist) -> _NegatedExists:
+    def _negated_exists(self, formula: Formula, exist: Formula) -> _NegatedExists:
         body = exist.children[0]
         children = body.children if isinstance(body, Logic.Conjunction) else [body]
         literals = [c for c in children if isinstance(c, Logic.Lit)]
@@ -188,13 +202,14 @@ class ConjunctionGrounder:
 
     # -- grounding -------------------------------------------------------------------------
 
-    def structure(self, formula):
+    def structure(self, formula: Formula) -> Structure | None:
         """The formula's literal patterns, equalities, negated existentials and
         free variables (with domain names), or None if it is constantly false."""
         try:
             return _STRUCTURE[formula]
         except KeyError:
             pass
+        parts: Parts | Structure | None  # the parts, then the structure made of them
         parts = self._parts(formula)
         if parts is not None:
             patterns, equalities, negexists = parts
@@ -211,7 +226,7 @@ class ConjunctionGrounder:
         _STRUCTURE[formula] = parts
         return parts
 
-    def _falsified(self, formula) -> bool:
+    def _falsified(self, formula: Formula) -> bool:
         """Whether ``formula`` is a conjunction of literals one of which no
         ground atom can satisfy under the evidence -- checked literal by
         literal, before (and instead of) analysing the whole formula: in a
@@ -238,7 +253,7 @@ class ConjunctionGrounder:
         _STRUCTURE[formula] = (patterns, [], [], [])
         return False
 
-    def groundings(self, formula) -> Iterator[GroundConjunction]:
+    def groundings(self, formula: Formula) -> Iterator[GroundConjunction]:
         """Ground conjunctions of ``formula`` not falsified by the evidence."""
         if formula not in _STRUCTURE and self._falsified(formula):
             return
@@ -251,7 +266,15 @@ class ConjunctionGrounder:
         if all(cands for _, cands in pending):
             yield from self._join(pending, equalities, negexists, free, {}, [])
 
-    def _join(self, pending, equalities, negexists, free, binding, chosen):
+    def _join(
+        self,
+        pending: list[tuple[_Pattern, Candidates]],
+        equalities: list[Formula],
+        negexists: list[_NegatedExists],
+        free: Sequence[tuple[str, Sequence[str]]],
+        binding: dict[str, str],
+        chosen: list[tuple[int, bool]],
+    ) -> Iterator[GroundConjunction]:
         """Extend ``binding`` by the literal with the fewest candidate atoms first;
         ``pending`` pairs each literal left with its candidates under
         ``binding``, so only the literals sharing a newly bound variable are
@@ -289,7 +312,14 @@ class ConjunctionGrounder:
             else:
                 yield from self._join(updated, equalities, negexists, free, new, decided)
 
-    def _bind_free(self, equalities, negexists, free, binding, chosen):
+    def _bind_free(
+        self,
+        equalities: list[Formula],
+        negexists: list[_NegatedExists],
+        free: Sequence[tuple[str, Sequence[str]]],
+        binding: dict[str, str],
+        chosen: list[tuple[int, bool]],
+    ) -> Iterator[GroundConjunction]:
         if free:
             (var, values), rest = free[0], free[1:]
             for value in values:
@@ -307,7 +337,7 @@ class ConjunctionGrounder:
         # the literals the evidence does not make true, each once (True == 1 for the truth values 0, 1, None)
         yield [literal for literal in dict.fromkeys(literals) if truth(literal[0]) != literal[1]]
 
-    def _expand_negated_exists(self, ne: _NegatedExists, binding: dict):
+    def _expand_negated_exists(self, ne: _NegatedExists, binding: dict) -> list[tuple[int, bool]] | None:
         """The negated atoms a negated existential stands for, under ``binding``
         (None when the evidence makes one of them true)."""
         isvar = self.logic.isvar
@@ -335,7 +365,7 @@ class FastExactGrounding(DefaultGroundingFactory):
     conjunctive formulas and raises :class:`NotConjunctiveError` otherwise.
     """
 
-    def _itergroundings(self, simplify=True, unsatfailure=False):
+    def _itergroundings(self, simplify: bool = True, unsatfailure: bool = False) -> Iterator[Formula]:
         logic, mln = self.mrf.mln.logic, self.mrf.mln
         grounder = ConjunctionGrounder(self.mrf)
         for formula in self.formulas:
@@ -347,7 +377,7 @@ class FastExactGrounding(DefaultGroundingFactory):
                 yield (lits[0] if len(lits) == 1 else logic.conjunction(lits, mln=mln, idx=formula.idx))
 
 
-def _repeated_positions(args, isvar) -> list[tuple[int, int]]:
+def _repeated_positions(args: Sequence[str], isvar: IsVar) -> list[tuple[int, int]]:
     first: dict[str, int] = {}
     pairs = []
     for i, a in enumerate(args):
@@ -359,7 +389,7 @@ def _repeated_positions(args, isvar) -> list[tuple[int, int]]:
     return pairs
 
 
-def _is_equality_formula(f) -> bool:
+def _is_equality_formula(f: Formula) -> bool:
     if isinstance(f, Logic.Equality):
         return True
     if isinstance(f, (Logic.Conjunction, Logic.Disjunction, Logic.Negation)):
@@ -367,7 +397,7 @@ def _is_equality_formula(f) -> bool:
     return False
 
 
-def _eval_equality(f, binding: dict, isvar) -> bool:
+def _eval_equality(f: Formula, binding: dict, isvar: IsVar) -> bool:
     """Truth of an equality-only formula under a complete binding."""
     if isinstance(f, Logic.Equality):
         a, b = (binding.get(x, x) for x in f.args)
@@ -378,7 +408,7 @@ def _eval_equality(f, binding: dict, isvar) -> bool:
     return all(values) if isinstance(f, Logic.Conjunction) else any(values)
 
 
-def _equalities_hold(equalities, binding: dict, isvar) -> bool:
+def _equalities_hold(equalities: Iterable[Formula], binding: dict, isvar: IsVar) -> bool:
     """False only when an equality whose arguments are bound is violated."""
     for eq in equalities:
         a, b = (binding.get(x, x) for x in eq.args)

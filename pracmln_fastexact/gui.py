@@ -36,8 +36,18 @@ import traceback
 import types
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import pracmln_fastexact  # noqa: F401  (compat layer + FastExact registration)
+
+if TYPE_CHECKING:  # tkinter is imported when a GUI starts
+    from tkinter import Tk
+
+#: pracmln objects (pracmln has no type stubs): GUI settings (``PRACMLNConfig``); a query or
+#: learning GUI (``MLNQueryGUI``, ``MLNLearnGUI``); an inference that ran (``Inference``)
+Settings = Any
+GUI = Any
+Inference = Any
 
 SETTINGS_FILENAME = ".pracmln.conf"
 _GEOMETRY = re.compile(r"^\d+x\d+([+-]-?\d+[+-]-?\d+)?$|^[+-]-?\d+[+-]-?\d+$")
@@ -68,7 +78,7 @@ def settings_path() -> Path:
     return Path(appdirs.user_data_dir(APPNAME, APPAUTHOR)) / SETTINGS_FILENAME
 
 
-def _fresh_settings(path: Path):
+def _fresh_settings(path: Path) -> Settings:
     from pracmln.utils.project import PRACMLNConfig, mlnpath
 
     conf = PRACMLNConfig()
@@ -98,7 +108,7 @@ def _check_project(path: str, kind: str) -> None:
             )
 
 
-def _check_settings(config, kind: str, directory: str | None) -> None:
+def _check_settings(config: object, kind: str, directory: str | None) -> None:
     """Raise ValueError for settings pracmln's GUI of ``kind`` would fail on."""
     if not isinstance(config, dict):
         raise ValueError(f"expected a JSON object, found {type(config).__name__}")
@@ -121,7 +131,7 @@ def _check_settings(config, kind: str, directory: str | None) -> None:
         _check_project(os.path.join(start_dir, remembered), kind)
 
 
-def load_settings(kind: str = "query", directory: str | None = None, path: Path | None = None):
+def load_settings(kind: str = "query", directory: str | None = None, path: Path | None = None) -> Settings:
     """pracmln's GUI settings as the ``PRACMLNConfig`` its GUIs expect.
 
     ``kind`` is ``'query'`` or ``'learn'``; ``directory`` is the folder the GUI
@@ -157,7 +167,7 @@ def _probability(p: float) -> str:
     return f"{p:.3e}" if 0 < p < 1e-6 else f"{p:.6f}"
 
 
-def _query_gui_class():
+def _query_gui_class() -> type[GUI]:
     from tkinter import END, WORD, Label, Text
 
     from pracmln import mlnquery
@@ -165,10 +175,10 @@ def _query_gui_class():
     class MemoryQueryGUI(mlnquery.MLNQueryGUI):
         """pracmln's query GUI plus a results panel below the Start button."""
 
-        def __init__(self, master, gconf, directory=None):
-            self.last_result = None  # the Inference object of the last run
-            self.last_results = None  # its results: ground atom -> probability
-            self.last_error = None  # the traceback text if the last run failed
+        def __init__(self, master: Tk, gconf: Settings, directory: str | None = None) -> None:
+            self.last_result: Inference | None = None  # the Inference object of the last run
+            self.last_results: dict[str, float] | None = None  # its results: ground atom -> probability
+            self.last_error: str | None = None  # the traceback text if the last run failed
             super().__init__(master, gconf, directory=directory)
             row = self.frame.grid_size()[1]
             Label(self.frame, text="Results: ").grid(row=row, column=0, sticky="NE")
@@ -182,17 +192,18 @@ def _query_gui_class():
             self.results_text.insert("1.0", text)
             self.results_text.configure(state="disabled")
 
-        def infer(self, savegeometry=True, options={}, *args):  # noqa: B006 (pracmln's signature)
-            captured = {}
+        def infer(self, savegeometry: bool = True, options: dict = {}, *args: Any) -> None:  # noqa: B006 (pracmln's signature)
+            captured: dict[str, Any] = {}
             original_query, original_tb = mlnquery.MLNQuery, mlnquery.traceback
 
-            class RecordingQuery(original_query):
-                def run(self):
+            # pracmln's MLNQuery, kept in a variable while it is swapped: mypy takes no variable as a base class
+            class RecordingQuery(original_query):  # type: ignore[valid-type, misc]
+                def run(self) -> Inference:
                     result = super().run()
                     captured["result"] = result
                     return result
 
-            def print_exc(*a, **k):
+            def print_exc(*a: Any, **k: Any) -> None:
                 captured["error"] = traceback.format_exc()
                 traceback.print_exc(*a, **k)
 
@@ -218,7 +229,7 @@ def _query_gui_class():
     return MemoryQueryGUI
 
 
-def _tk_root(master=None):
+def _tk_root(master: Tk | None = None) -> Tk:
     if master is not None:
         return master
     from tkinter import TclError, Tk
@@ -231,7 +242,7 @@ def _tk_root(master=None):
         ) from exc
 
 
-def _prepare(kind: str, project, master):
+def _prepare(kind: str, project: str | os.PathLike[str] | None, master: Tk | None) -> tuple[Tk, Settings, str | None]:
     """(root, settings, start directory) with ``project`` remembered for it
     (absolute, but not resolved: a memory's project is a link into its
     current generation, and the memory is what is to be remembered)."""
@@ -247,7 +258,7 @@ def _prepare(kind: str, project, master):
     return _tk_root(master), settings, directory
 
 
-def start_query_gui(project=None, master=None):
+def start_query_gui(project: str | os.PathLike[str] | None = None, master: Tk | None = None) -> GUI:
     """Construct pracmln's query GUI (with results panel) on a ``.pracmln``
     project and return it; the caller runs ``gui.master.mainloop()`` (or
     pumps ``update()`` in tests)."""
@@ -255,7 +266,7 @@ def start_query_gui(project=None, master=None):
     return _query_gui_class()(root, settings, directory=directory)
 
 
-def start_learn_gui(project=None, master=None):
+def start_learn_gui(project: str | os.PathLike[str] | None = None, master: Tk | None = None) -> GUI:
     """Construct pracmln's learning GUI and return it (see :func:`start_query_gui`)."""
     from pracmln.mlnlearn import MLNLearnGUI
 
@@ -263,7 +274,7 @@ def start_learn_gui(project=None, master=None):
     return MLNLearnGUI(root, settings, directory=directory)
 
 
-def run(project=None, learn: bool = False) -> int:
+def run(project: str | os.PathLike[str] | None = None, learn: bool = False) -> int:
     """Start a GUI on ``project`` and run its main loop until the window is closed."""
     gui = (start_learn_gui if learn else start_query_gui)(project)
     gui.master.mainloop()

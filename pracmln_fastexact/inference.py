@@ -51,7 +51,8 @@ import contextlib
 import gc
 import logging
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
+from typing import Any
 
 from pracmln.logic.common import Logic
 from pracmln.mln.constants import ALL, HARD
@@ -66,6 +67,10 @@ logger = logging.getLogger(__name__)
 
 ROUTES = ("auto", "combinations", "enumeration")
 
+#: pracmln objects (pracmln has no type stubs): a grounded MRF; a formula or ground formula
+MRF = Any
+Formula = Any
+
 
 class FastExact(Inference):
     """Exact inference for MLNs whose formulas are conjunctions of literals.
@@ -77,7 +82,7 @@ class FastExact(Inference):
     :class:`NotConjunctiveError` (default False).
     """
 
-    def __init__(self, mrf, queries=ALL, **params):
+    def __init__(self, mrf: MRF, queries: str | Formula | list[str | Formula] = ALL, **params: Any) -> None:
         Inference.__init__(self, mrf, queries, **params)
         route = self._params.get("route", "auto")
         if route not in ROUTES:
@@ -131,7 +136,7 @@ class FastExact(Inference):
 class GroundProblem:
     """One query job: the world space, ground formulas, queries, components."""
 
-    def __init__(self, mrf, queries, split_soft: bool = False):
+    def __init__(self, mrf: MRF, queries: Iterable[Formula], split_soft: bool = False) -> None:
         self.mrf = mrf
         self.space = WorldSpace.from_mrf(mrf)
         self.log_offset = 0.0
@@ -221,7 +226,7 @@ class GroundProblem:
                     self.log_offset += weight
         return out
 
-    def _soft_terms(self, grounder: ConjunctionGrounder, formula) -> Iterator[Term]:
+    def _soft_terms(self, grounder: ConjunctionGrounder, formula: Formula) -> Iterator[Term]:
         """Terms of the ground conjunctions of a soft formula the evidence allows;
         with ``split_soft``, a non-conjunctive formula's groundings as pairwise
         disjoint DNF terms: at most one term of a ground formula holds in any
@@ -240,7 +245,7 @@ class GroundProblem:
             if term is not None:
                 yield term
 
-    def _disjoint_terms(self, formula) -> list[Term]:
+    def _disjoint_terms(self, formula: Formula) -> list[Term]:
         """A ground formula (a query, a split soft grounding, a negated hard
         formula) as pairwise disjoint DNF terms under the evidence; a defined
         atom is replaced by its definition."""
@@ -296,7 +301,7 @@ class GroundProblem:
 
 
 @contextlib.contextmanager
-def collector_paused():
+def collector_paused() -> Iterator[None]:
     """Keep Python's cyclic garbage collector from running during one inference.
 
     Grounding allocates many small objects, which would trigger collections;
@@ -319,7 +324,7 @@ def collector_paused():
             gc.enable()
 
 
-def _conjunction_literals(gf) -> list[tuple[int, bool]] | None:
+def _conjunction_literals(gf: Formula) -> list[tuple[int, bool]] | None:
     """The literals of a ground conjunction (or single literal), else None."""
     children = gf.children if isinstance(gf, Logic.Conjunction) else [gf]
     out = []
@@ -335,7 +340,7 @@ def _conjunction_literals(gf) -> list[tuple[int, bool]] | None:
     return out
 
 
-def _dnf(gf) -> list[list[tuple[int, bool]]]:
+def _dnf(gf: Formula) -> list[list[tuple[int, bool]]]:
     """Disjunctive normal form of a ground formula as lists of literals."""
     if isinstance(gf, Logic.GroundLit):
         return [[(gf.gndatom.idx, not gf.negated)]]

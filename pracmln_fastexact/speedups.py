@@ -69,7 +69,7 @@ import copy
 import gc
 import itertools
 import re
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 from pracmln.logic.fuzzy import FuzzyLogic
@@ -215,12 +215,12 @@ class EvidenceView(Mapping):
     def __init__(self, evidence: list) -> None:
         self._evidence = evidence
 
-    def __getitem__(self, index: int):
+    def __getitem__(self, index: int) -> float | None:
         if type(index) is not int or not 0 <= index < len(self._evidence):
             raise KeyError(index)
         return self._evidence[index]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[int]:
         return iter(range(len(self._evidence)))
 
     def __len__(self) -> int:
@@ -313,7 +313,9 @@ ORIGINAL_EVIDENCE_DICTI = MRF.evidence_dicti
 ORIGINAL_ITERVALUES = MRFVariable.itervalues
 
 
-def itervalues(self: MRFVariable, evidence=None):
+def itervalues(
+    self: MRFVariable, evidence: Mapping[int, float | None] | list[float | None] | None = None
+) -> Iterator[tuple[int, tuple]]:
     """``MRFVariable.itervalues``: an evidence *list* is read through an
     :class:`EvidenceView` instead of being copied into a dict on every call."""
     if type(evidence) is list:
@@ -325,7 +327,9 @@ def itervalues(self: MRFVariable, evidence=None):
 ORIGINAL_MUTEX_VALUECOUNT = MutexVariable.valuecount
 
 
-def mutex_valuecount(self: MutexVariable, evidence=None) -> int:
+def mutex_valuecount(
+    self: MutexVariable, evidence: Mapping[int, float | None] | list[float | None] | None = None
+) -> int:
     """``MutexVariable.valuecount``: the number of values a functional block
     can take under ``evidence``, counted from its atoms' evidence in one pass
     where pracmln builds every value (a tuple per atom, quadratic in the
@@ -334,7 +338,8 @@ def mutex_valuecount(self: MutexVariable, evidence=None) -> int:
         return len(self.gndatoms)
     if type(evidence) is list:
         evidence = EvidenceView(evidence)
-    pattern = [evidence.get(atom.idx, None) for atom in self.gndatoms]
+    # a list was wrapped just above, but mypy narrows `type(evidence) is list` only where it holds
+    pattern = [evidence.get(atom.idx, None) for atom in self.gndatoms]  # type: ignore[union-attr]
     trues = sum(x for x in pattern if x == 1)
     if trues > 1:
         raise MRFValueException(f"More than one ground atom in mutex variable is true: {self}")

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 #: ``(True, code)``: the variable takes ``code``; ``(False, codes)``: it takes none of ``codes``.
 Constraint = tuple
@@ -37,6 +38,9 @@ Constraint = tuple
 Term = dict
 
 BINARY, MUTEX, SOFT_MUTEX = "binary", "mutex", "softmutex"
+
+#: a grounded pracmln ``MRF`` (pracmln has no type stubs)
+MRF = Any
 
 
 class UnsupportedEvidence(ValueError):
@@ -54,7 +58,7 @@ class WorldSpace:
     code_of_atom: dict[int, int]
 
     @classmethod
-    def from_mrf(cls, mrf) -> WorldSpace:
+    def from_mrf(cls, mrf: MRF) -> WorldSpace:
         """Read variables and evidence from a grounded pracmln MRF."""
         from pracmln.mln.mrfvars import BinaryVariable, MutexVariable, SoftMutexVariable
 
@@ -84,7 +88,7 @@ class WorldSpace:
         return cls._build(numbered, evidence)
 
     @classmethod
-    def _build(cls, blocks, evidence) -> WorldSpace:
+    def _build(cls, blocks: Sequence[tuple[str, list[int]]], evidence: Sequence[float | None]) -> WorldSpace:
         kinds, sizes, allowed = [], [], []
         var_of_atom, code_of_atom = {}, {}
         for v, (kind, atoms) in enumerate(blocks):

@@ -7,6 +7,14 @@
 * :func:`parse_designator` / :func:`to_cram` -- CRAM's designator notation;
 * :func:`with_completed_designator` -- try completions until a plan succeeds.
 
+Inside: :mod:`~queries.question` (a question as a value, rendered as
+evidence), :mod:`~queries.formula_index` (the formulas it can make true),
+:mod:`~queries.reduction` (property objects no formula can use),
+:mod:`~queries.completion` (section 6.3's backtracking),
+:mod:`~queries.json_api`, :mod:`~queries.cli`, :mod:`~queries.live_memory`,
+:mod:`~queries.service`, :mod:`~queries.http_server` and :mod:`~queries.client`
+(the command line and the HTTP service), :mod:`~queries.demo_memory`.
+
 Importing it does not import pracmln; opening a :class:`RobotMemory` does
 (and :class:`RobotMemory`, :class:`QueryError` and :class:`Answer` are
 imported when first named).

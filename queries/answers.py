@@ -17,6 +17,7 @@ One convention for every question:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from memory_builder.designator import Designator
@@ -27,7 +28,7 @@ from .notation import to_cram
 TIE = 1e-9
 
 
-def ranking_json(ranking) -> list[dict]:
+def ranking_json(ranking: Iterable[tuple[str, float]]) -> list[dict]:
     return [{"value": value, "probability": p} for value, p in ranking]
 
 

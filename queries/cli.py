@@ -8,9 +8,11 @@ answers with, for scripts and for plans in other languages.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from memory_builder.errors import MemoryFormatError, NotAMemoryError
 from memory_builder.escaping import for_terminal, lines_for_terminal
@@ -33,11 +35,11 @@ def _parameters(specs: list[str] | None) -> dict[str, str]:
     return out
 
 
-def _emit(args, data: dict, text: str) -> None:
+def _emit(args: argparse.Namespace, data: dict, text: str) -> None:
     print(json.dumps(data, ensure_ascii=False) if args.json else text)
 
 
-def _success(args, memory: RobotMemory) -> None:
+def _success(args: argparse.Namespace, memory: RobotMemory) -> None:
     from . import json_api
 
     answer = json_api.success(memory, args.task, args.goal, _parameters(args.parameter))
@@ -48,7 +50,7 @@ def _success(args, memory: RobotMemory) -> None:
     _emit(args, answer, "\n".join(lines))
 
 
-def _expect(args, memory: RobotMemory) -> None:
+def _expect(args: argparse.Namespace, memory: RobotMemory) -> None:
     from . import json_api
 
     answer = json_api.expect(memory, args.location, args.task, args.goal, args.property)
@@ -57,7 +59,7 @@ def _expect(args, memory: RobotMemory) -> None:
     _emit(args, answer, text)
 
 
-def _complete(args, memory: RobotMemory) -> None:
+def _complete(args: argparse.Namespace, memory: RobotMemory) -> None:
     from . import json_api
     from .robot_memory import QueryError
 
@@ -72,7 +74,7 @@ def _complete(args, memory: RobotMemory) -> None:
     _emit(args, answer, "\n".join(lines))
 
 
-def _query(args, memory: RobotMemory) -> None:
+def _query(args: argparse.Namespace, memory: RobotMemory) -> None:
     from . import json_api
 
     success = {"yes": True, "no": False, None: None}[args.success]
@@ -85,8 +87,8 @@ def _query(args, memory: RobotMemory) -> None:
     _emit(args, answer, "\n".join(lines))
 
 
-def _handler(command):
-    def handle(args) -> int:
+def _handler(command: Callable[[argparse.Namespace, RobotMemory], None]) -> Callable[[argparse.Namespace], int]:
+    def handle(args: argparse.Namespace) -> int:
         from .robot_memory import QueryError, RobotMemory
 
         try:
@@ -100,7 +102,7 @@ def _handler(command):
     return handle
 
 
-def _serve(args) -> int:
+def _serve(args: argparse.Namespace) -> int:
     try:
         from .service import serve  # FastAPI and uvicorn: only this command needs them
     except ImportError as exc:
@@ -117,8 +119,8 @@ def _serve(args) -> int:
         return 2
 
 
-def register(subparsers) -> None:
-    def common(parser, task_required: bool):
+def register(subparsers: Any) -> None:
+    def common(parser: argparse.ArgumentParser, task_required: bool) -> None:
         parser.add_argument("--memory", required=True, metavar="DIR", help="memory directory")
         parser.add_argument("--task", required=task_required, help="task name, e.g. ACHIEVE")
         parser.add_argument(

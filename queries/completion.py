@@ -45,7 +45,7 @@ had any experience of the starting designator.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from memory_builder.designator import Designator
 from memory_builder.mln_design import HARD_CODED_POSE, NO_OTHER_PROPERTY, NO_PROPERTY
@@ -144,7 +144,7 @@ def with_completed_designator(
     *,
     max_tries: int | None = None,
     failures: tuple = (Exception,),
-    **options,
+    **options: Any,
 ) -> tuple[Designator, T]:
     """Try completions until ``attempt`` succeeds (returns without raising one of
     ``failures``); return the designator used and the attempt's result."""

@@ -21,7 +21,7 @@ import logging
 import threading
 import time
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from memory_builder import MemoryFormatError, NotAMemoryError, storage
 
@@ -41,7 +41,7 @@ class Loaded(NamedTuple):
 class LiveMemory:
     """The newest saved memory of a directory (module docstring)."""
 
-    def __init__(self, directory: str | Path, poll: float = 0.5, **options) -> None:
+    def __init__(self, directory: str | Path, poll: float = 0.5, **options: Any) -> None:
         """Open the memory in ``directory`` now (errors as :class:`RobotMemory`);
         ``options`` go to every :class:`RobotMemory` opened."""
         if not poll > 0:

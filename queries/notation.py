@@ -35,7 +35,7 @@ values hold::
 from __future__ import annotations
 
 import re
-from typing import Union
+from typing import Any, Union
 
 from memory_builder.designator import KINDS, MAX_DEPTH, Designator
 
@@ -164,13 +164,13 @@ def _read(text: str) -> list:
     return stack[0]
 
 
-def _symbol(tok) -> str:
+def _symbol(tok: Any) -> str:
     if isinstance(tok, _Bars):
         return str(tok)
     return tok.lstrip(":").split("::")[-1].upper()
 
 
-def _is_number(tok) -> bool:
+def _is_number(tok: Any) -> bool:
     try:
         float(tok)
     except (TypeError, ValueError):
@@ -217,7 +217,7 @@ def _list_text(items: list) -> str:
     return "(" + " ".join(parts) + ")"
 
 
-def _value(text: str, item, key: str):
+def _value(text: str, item: tuple[Any, int], key: str) -> Any:
     tok, pos = item
     if isinstance(tok, list):
         if _is_designator(tok):
@@ -325,7 +325,7 @@ def _checked(text: str, designator: Designator) -> Designator:
     return designator
 
 
-def _print_value(value) -> str:
+def _print_value(value: Any) -> str:
     if isinstance(value, Designator):
         return to_cram(value)
     if _SYMBOL.fullmatch(value):

@@ -5,10 +5,11 @@
     ...     {"?OBJ": parse_designator('(an object (type mug))')}).success   # doctest: +SKIP
     0.62
 
-Every question becomes an evidence database in the final design
-(:mod:`queries.evidence`) and a pracmln query answered by FastExact (or any
-pracmln inference method given as ``method``).  Without a task the memory's
-task-less MLN answers (thesis section 6.2, footnote 4).  An answer carries
+Every question becomes a :class:`~queries.question.Question`, rendered as an
+evidence database in the final design, and a pracmln query answered by
+FastExact (or any pracmln inference method given as ``method``).  Without a
+task the memory's task-less MLN answers (thesis section 6.2, footnote 4): the
+two MLNs are two views of one interface (:class:`QueryView`).  An answer carries
 ``experience=False`` when no learned formula is compatible with the evidence:
 the memory has nothing to say.
 
@@ -30,34 +31,33 @@ designator it was learned with (:mod:`memory_builder.training`).
 from __future__ import annotations
 
 import contextlib
-import re
 import threading
 import time
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from memory_builder import Memory, MemoryFormatError
 from memory_builder.designator import Designator
 from memory_builder.escaping import quote, unquote
-from memory_builder.memory import BACKOFF, MLN_FILE, TASKLESS_MLN_FILE
+from memory_builder.memory import BACKOFF
 from memory_builder.mln_design import (
     NO_FAILURE,
     NO_OTHER_PROPERTY,
     NO_PARAMETER,
     NO_PROPERTY,
-    PREDICATES,
-    TASKLESS_PREDICATES,
+    Property,
     formula_literals,
     formula_order,
 )
+from memory_builder.mln_views import MLNView
 
-from . import evidence as ev
 from .answers import Completion, Distribution, SuccessEstimate
 from .completion import complete
-from .formula_index import FormulaIndex
+from .formula_index import TaskIndex, TasklessIndex
+from .question import OTHER_PROPERTY, TASK, Literal, Question
 from .reduction import unused_properties
 
 if TYPE_CHECKING:  # pracmln is imported when a memory is opened
@@ -65,9 +65,8 @@ if TYPE_CHECKING:  # pracmln is imported when a memory is opened
 
 #: How many formula objects a memory keeps for building those MLNs (about 3 kB each).
 PROTOTYPES = 20_000
-#: How many parsed evidence atoms a memory keeps (then it starts again).
+#: How many parsed queries and evidence atoms a memory keeps (then it starts again).
 PARSED_ATOMS = 100_000
-_LAST_CONSTANT = re.compile(r',?("[^"]*")\)$')
 
 
 class QueryError(ValueError):
@@ -88,29 +87,53 @@ MAX_SELECTED_FORMULAS = 20_000
 
 @dataclass
 class Answer:
-    """Raw result of one inference: probabilities by ground atom."""
+    """Raw result of one inference: probabilities by ground atom, and the value
+    each ground query atom gives its last argument."""
 
     results: dict
     experience: bool
+    #: ground query atom (as ``results`` names it) -> its last argument, unquoted
+    values: dict[str, str] = field(default_factory=dict)
 
     def distribution(self, min_probability: float = 0.0) -> Distribution:
-        """The queried atoms' last arguments (unquoted) as a distribution."""
-        values = {}
+        """The queried atoms' last arguments as a distribution."""
+        out = {}
         for atom, p in self.results.items():
-            match = _LAST_CONSTANT.search(atom)
-            if match is None:
-                raise QueryError(f"cannot read the value of {atom}")
+            if atom not in self.values:
+                raise QueryError(f"cannot read the value of {atom}: not a ground atom of the query")
             if p >= min_probability:
-                values[unquote(match.group(1))] = float(p)
-        return Distribution.of(values, self.experience)
+                out[self.values[atom]] = float(p)
+        return Distribution.of(out, self.experience)
+
+
+@dataclass
+class QueryView:
+    """One of the memory's MLNs as the queries use it: the memory's view
+    (:mod:`memory_builder.mln_views`), its formula index, and what is built
+    once for it (the MLN of its predicates that parses, its whole MLN, its
+    known properties, the queries parsed)."""
+
+    view: MLNView
+    index: TaskIndex | TasklessIndex
+    template: Any = None
+    whole: Any = None
+    known: frozenset[tuple[str, str]] | None = None
+    #: queries and evidence atoms as pracmln parsed them, by text
+    queries: dict[str, Any] = field(default_factory=dict)
+    atoms: dict[str, Any] = field(default_factory=dict)
 
 
 class RobotMemory:
     """A memory written by :mod:`memory_builder`, opened for queries."""
 
     def __init__(
-        self, path: str | Path, method: str = "FastExact", reduce: bool = True, indexed: bool = True, **params
-    ):
+        self,
+        path: str | Path,
+        method: str = "FastExact",
+        reduce: bool = True,
+        indexed: bool = True,
+        **params: Any,
+    ) -> None:
         """Open the memory at ``path`` for queries answered by pracmln's
         ``method``.  ``indexed=False`` answers on the whole MLN instead of the
         formulas the evidence can make true (same answers, cost growing with the
@@ -131,62 +154,63 @@ class RobotMemory:
             raise QueryError(f"unknown inference method {method!r}; pracmln knows {known}") from None
         self.method = method
         self.params = {"multicore": False, "verbose": False, **params}
-        self.index = FormulaIndex(self.memory.formulas(), self.memory.formulas(taskless=True))
-        self._mlns: dict[bool, Any] = {}
-        self._templates: dict[bool, Any] = {}
+        task, taskless = self.memory.task_mln, self.memory.taskless_mln
+        self.task_view = QueryView(task, TaskIndex(task.formulas()))
+        self.taskless_view = QueryView(taskless, TasklessIndex(taskless.formulas()))
         self._prototypes: OrderedDict[Any, Any] = OrderedDict()
-        self._literals: dict[str, tuple] = {}
-        self._queries: dict[tuple[bool, str], Any] = {}  # parsed queries
-        self._known: dict[bool, frozenset] = {}
         self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
         self._deadline = threading.local()  # the time budget of the question asked in this thread
 
     # -- inference --------------------------------------------------------------------
 
-    def _mln(self, taskless: bool):
-        """The memory's whole MLN, read from its file and materialised once: the
+    def view_of(self, question: Question) -> QueryView:
+        """The MLN that answers ``question``: the task MLN, or the task-less one without a task."""
+        return self.taskless_view if question.taskless else self.task_view
+
+    def _whole(self, view: QueryView) -> Any:
+        """The view's whole MLN, read from its file and materialised once: the
         path of ``indexed=False``, checked against memory.json's digests."""
-        if taskless not in self._mlns:
+        if view.whole is None:
             from pracmln import Database
 
-            name = TASKLESS_MLN_FILE if taskless else MLN_FILE
+            name = view.view.mln_file
             if self.memory.damaged((name,)):
                 raise MemoryFormatError(
                     f"{self.path}: {name} does not match memory.json (damaged or edited); "
                     f"run 'robot-memory learn --memory {self.path}' to regenerate it from memory.json"
                 )
-            mln = self.memory.load_mln(taskless=taskless)
-            self._mlns[taskless] = mln.materialize(Database(mln))
-        return self._mlns[taskless]
+            mln = view.view.load_mln()
+            view.whole = mln.materialize(Database(mln))
+        return view.whole
 
-    def _template(self, taskless: bool):
-        """An MLN with the final design's predicates and no formula (parses evidence)."""
-        if taskless not in self._templates:
+    def _template(self, view: QueryView) -> Any:
+        """An MLN with the view's predicates and no formula (parses queries and evidence)."""
+        if view.template is None:
             from pracmln import MLN
 
             mln = MLN(logic="FirstOrderLogic", grammar="PRACGrammar")
-            for declaration in TASKLESS_PREDICATES if taskless else PREDICATES:
+            for declaration in view.view.predicates:
                 mln << declaration
-            self._templates[taskless] = mln
-        return self._templates[taskless]
+            view.template = mln
+        return view.template
 
-    def _sub_mln(self, formulas: list | None, taskless: bool, literals: list | None = None):
+    def _sub_mln(self, formulas: list | None, view: QueryView, question: Question) -> Any:
         """A materialised MLN of ``formulas`` (None: all of them) with the whole memory's domains
         (:mod:`queries.formula_index`), made of formula objects built once
         (:meth:`_prototype`) and attached to it: valid until the next query's
         MLN takes them (queries run one at a time, under :attr:`lock`)."""
         from pracmln_fastexact.formula_builders import with_formulas
 
-        weights = self.memory.formula_weights(taskless)  # computed on the first query, then kept
+        weights = view.view.formula_weights()  # computed on the first query, then kept
         chosen = sorted(weights if formulas is None else formulas, key=formula_order)
         return with_formulas(
-            self._template(taskless),
-            [self._prototype(f, taskless) for f in chosen],
+            self._template(view),
+            [self._prototype(f, view) for f in chosen],
             [weights[f] for f in chosen],
-            self.index.domains(taskless, literals, chosen if formulas is not None else None),
+            view.index.domains(question, chosen if formulas is not None else None),
         )
 
-    def _prototype(self, formula, taskless: bool):
+    def _prototype(self, formula: Any, view: QueryView) -> Any:
         """The pracmln formula of a memory formula, built from its atoms (not
         parsed) once; the most recently used :data:`PROTOTYPES` are kept."""
         prototype = self._prototypes.get(formula)
@@ -195,7 +219,7 @@ class RobotMemory:
             return prototype
         from pracmln_fastexact.formula_builders import conjunction_of_atoms
 
-        prototype = conjunction_of_atoms(self._template(taskless), formula_literals(formula))
+        prototype = conjunction_of_atoms(self._template(view), formula_literals(formula))
         self._prototypes[formula] = prototype
         if len(self._prototypes) > PROTOTYPES:
             self._prototypes.popitem(last=False)
@@ -204,68 +228,70 @@ class RobotMemory:
     def prepare(self) -> RobotMemory:
         """Build what every question needs (evidence parsers, the index's
         domains), so that the first question costs what the others do."""
-        for taskless in (False, True):
-            self._template(taskless)
-            self.index.domains(taskless)
-            self._known_properties(taskless)
-            self.memory.formula_weights(taskless)
+        for view in (self.task_view, self.taskless_view):
+            self._template(view)
+            view.index.domains()
+            self._known_properties(view)
+            view.view.formula_weights()
         return self
 
-    def _known_properties(self, taskless: bool) -> frozenset[tuple[str, str]]:
-        """The (key, value) constants of every property some formula has."""
-        if taskless not in self._known:
-            self._known[taskless] = frozenset((quote(k), quote(v)) for k, v in self.index.properties(taskless))
-        return self._known[taskless]
-
-    def _parse(self, evidence: Sequence[str], taskless: bool) -> list[tuple]:
-        """Each evidence atom parsed, each distinct text once per memory (a
-        completion asks many queries with the same atoms)."""
-        logic = self._template(taskless).logic
-        literals = []
-        for atom in evidence:
-            literal = self._literals.get(atom)
-            if literal is None:
-                try:
-                    literal = logic.parse_literal(atom)
-                except Exception as exc:  # pracmln raises Exception('unable to parse string', atom)
-                    raise QueryError(f"cannot read the evidence atom {atom!r}: not a literal like p(A,B)") from exc
-                if len(self._literals) >= PARSED_ATOMS:
-                    self._literals.clear()
-                self._literals[atom] = literal
-            literals.append(literal)
-        return literals
-
-    def _parse_queries(self, queries: list, taskless: bool) -> list:
-        """Each query with arguments parsed once per memory (pracmln parses it
-        for every inference, and raises bare exceptions); predicate names stay."""
-        from pracmln.mln.errors import NoSuchPredicateError
-
-        template = self._template(taskless)
-        parsed = []
-        for query in queries:
-            if not (isinstance(query, str) and "(" in query):
-                parsed.append(query)
-                continue
-            formula = self._queries.get((taskless, query))
-            if formula is None:
-                try:
-                    formula = template.logic.parse_formula(query)
-                except NoSuchPredicateError as exc:
-                    raise _unknown_predicate(exc, template) from exc
-                except Exception as exc:
-                    raise QueryError(f"cannot read the query {query!r}: {exc}") from exc
-                if len(self._queries) >= PARSED_ATOMS:
-                    self._queries.clear()
-                self._queries[(taskless, query)] = formula
-            parsed.append((query, formula))
-        return parsed
+    def _known_properties(self, view: QueryView) -> frozenset[tuple[str, str]]:
+        """The (key, value) constants of every property some formula of the view has."""
+        if view.known is None:
+            view.known = frozenset((quote(k), quote(v)) for k, v in view.index.properties())
+        return view.known
 
     @staticmethod
-    def _ground_queries(parsed: list, mln, mrf) -> list:
-        """The parsed queries' ground formulas in ``mrf``, as pracmln expands a query."""
+    def _parse(text: str, cache: dict[str, Any], parse: Any) -> Any:
+        """``parse(text)``, each text once (pracmln parses a query for every
+        inference, and raises bare exceptions); ``cache`` starts again when full."""
+        parsed = cache.get(text)
+        if parsed is None:
+            parsed = parse(text)
+            if len(cache) >= PARSED_ATOMS:
+                cache.clear()
+            cache[text] = parsed
+        return parsed
+
+    def _parse_extra(self, question: Question, view: QueryView) -> list[Literal]:
+        """A general question's further evidence atoms, parsed."""
+        logic = self._template(view).logic
+
+        def parse(atom: str) -> Literal:
+            try:
+                return logic.parse_literal(atom)
+            except Exception as exc:  # pracmln raises Exception('unable to parse string', atom)
+                raise QueryError(f"cannot read the evidence atom {atom!r}: not a literal like p(A,B)") from exc
+
+        return [self._parse(atom, view.atoms, parse) for atom in question.extra]
+
+    def _parse_queries(self, queries: list, view: QueryView) -> list:
+        """Each query with arguments parsed once per memory; predicate names stay."""
+        from pracmln.mln.errors import NoSuchPredicateError
+
+        template = self._template(view)
+
+        def parse(query: str) -> Any:
+            try:
+                return template.logic.parse_formula(query)
+            except NoSuchPredicateError as exc:
+                raise _unknown_predicate(exc, template) from exc
+            except Exception as exc:
+                raise QueryError(f"cannot read the query {query!r}: {exc}") from exc
+
+        return [
+            (query, self._parse(query, view.queries, parse)) if isinstance(query, str) and "(" in query else query
+            for query in queries
+        ]
+
+    @staticmethod
+    def _ground_queries(parsed: list, mln: Any, mrf: Any) -> tuple[list, dict[str, str]]:
+        """The parsed queries' ground formulas in ``mrf``, as pracmln expands a
+        query, and the last argument of each ground atom among them."""
         from pracmln_fastexact.formula_builders import copy_formula
 
-        grounded = []
+        grounded: list = []
+        values: dict[str, str] = {}
         for query in parsed:
             if not isinstance(query, tuple):
                 grounded.append(query)
@@ -274,17 +300,18 @@ class RobotMemory:
             ground = list(copy_formula(formula, mln).itergroundings(mrf))
             if not ground:
                 raise QueryError(f"the query {text!r} has no ground atom here (are its constants in the evidence?)")
+            values.update((str(g), value) for g in ground if (value := _last_value(g)) is not None)
             grounded += ground
-        return grounded
+        return grounded, values
 
-    def _evidence_db(self, mln, literals: list[tuple], taskless: bool) -> Database:
+    def _evidence_db(self, mln: Any, literals: list[Literal], view: QueryView) -> Database:
         """A pracmln database of the evidence literals, without the property
         objects no formula can use (:mod:`queries.reduction`)."""
         from pracmln import Database
 
         db = Database(mln)
         logic = mln.logic
-        unused, domains = unused_properties(literals, self._known_properties(taskless)) if self.reduce else (set(), {})
+        unused, domains = unused_properties(literals, self._known_properties(view)) if self.reduce else (set(), {})
         for true, predname, args in literals:
             if not unused.intersection(args):
                 db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
@@ -313,8 +340,8 @@ class RobotMemory:
             raise QueryTimeout(f"the question took more than its time budget of {self._deadline.seconds:g} s")
         return left
 
-    def infer(self, evidence: Sequence[str], queries: Sequence[str] | str, taskless: bool = False) -> Answer:
-        """Run ``queries`` (predicate names, atoms or formulas) given evidence atoms."""
+    def infer(self, question: Question, queries: Sequence[str] | str) -> Answer:
+        """Run ``queries`` (predicate names, atoms or formulas) given the question's evidence."""
         queries = [queries] if isinstance(queries, str) else list(queries)
         left = self._remaining()
         if not self.lock.acquire(timeout=-1 if left is None else left):
@@ -324,33 +351,38 @@ class RobotMemory:
             )
         try:
             self._remaining()
-            return self._infer(evidence, queries, taskless)
+            return self._infer(question, queries)
         finally:
             self.lock.release()
 
-    def _infer(self, evidence: Sequence[str], queries: list, taskless: bool) -> Answer:
+    def _infer(self, question: Question, queries: list) -> Answer:
         from pracmln_fastexact import NotConjunctiveError
         from pracmln_fastexact.inference import GroundProblem
 
         from pracmln.mln.errors import NoSuchPredicateError
 
-        literals = self._parse(evidence, taskless)
-        parsed = self._parse_queries(queries, taskless)
+        view = self.view_of(question)
+        try:
+            literals = question.literals(self._parse_extra(question, view))
+        except ValueError as exc:  # a task without its goal pattern
+            raise QueryError(str(exc)) from None
+        parsed = self._parse_queries(queries, view)
         if self.indexed:  # never reads a file: the generation opened may be gone after two saves
-            selected = self.index.select(literals, taskless)
-            chosen = len(self.memory.formula_weights(taskless)) if selected is None else len(selected)
+            selected = view.index.select(question)
+            chosen = len(view.view.formula_weights()) if selected is None else len(selected)
             if chosen > MAX_SELECTED_FORMULAS:
                 raise QueryTooLarge(
                     f"the question can make {chosen:,} formulas true, more than the limit of "
                     f"{MAX_SELECTED_FORMULAS:,} for one inference; name more of its properties"
                 )
-            mln = self._sub_mln(selected, taskless, literals)
+            mln = self._sub_mln(selected, view, question)
         else:
-            mln = self._mln(taskless)
+            mln = self._whole(view)
         try:
-            db = self._evidence_db(mln, literals, taskless)
+            db = self._evidence_db(mln, literals, view)
             mrf = mln.ground(db)
-            inference = self._method(mrf, self._ground_queries(parsed, mln, mrf), **self.params).run()
+            grounded, values = self._ground_queries(parsed, mln, mrf)
+            inference = self._method(mrf, grounded, **self.params).run()
             stats = getattr(inference, "stats", None) or {}
             compatible = stats.get("compatible_groundings")
             if compatible is None:  # another method: ground the evidence's formulas once more
@@ -366,11 +398,9 @@ class RobotMemory:
             raise QueryError(f"{exc} (are the query's constants in the evidence?)") from exc
         # goal formulas, and single-property formulas of open property objects, hold whatever the
         # designators are: not experience of them
-        return Answer(
-            dict(inference.results), compatible > self.index.groundings_without_experience(literals, taskless)
-        )
+        return Answer(dict(inference.results), compatible > view.index.groundings_without_experience(question), values)
 
-    def _flat(self, designator: Designator | Sequence[tuple[str, str]]) -> list[tuple[str, str]]:
+    def _flat(self, designator: Designator | Sequence[tuple[str, str]]) -> list[Property]:
         """A designator's flattened properties as the memory's formulas name
         them: numbers in their learned intervals (:mod:`memory_builder.binning`)."""
         pairs = designator.flatten() if isinstance(designator, Designator) else tuple((k, v) for k, v in designator)
@@ -378,42 +408,34 @@ class RobotMemory:
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
-    def _ask(
-        self, evidence: list[str], parameters: Mapping[str, Designator], queries, taskless: bool = False
-    ) -> Answer:
-        """``infer`` with the parameters' atoms, again with an unnamed open property
-        per designator when no learned formula fits (module docstring)."""
-        with_task = not taskless
-        flat = [self._flat(d) for d in parameters.values()]
-        atoms = [
-            a
-            for i, (key, d) in enumerate(zip(parameters, flat))
-            for a in ev.parameter_atoms(key, d, i, with_task=with_task)
-        ]
-        answer = self.infer(evidence + atoms, queries, taskless=taskless)
-        if answer.experience or (self.memory.weight_mode == BACKOFF and not taskless):
+    def _ask(self, question: Question, parameters: Mapping[str, Designator], queries: Sequence[str] | str) -> Answer:
+        """``infer`` with the parameters' designators, again with an unnamed open
+        property per designator when no learned formula fits (module docstring)."""
+        for key, designator in parameters.items():
+            question = question.with_designator(None if question.taskless else key, self._flat(designator))
+        answer = self.infer(question, queries)
+        if answer.experience or (self.memory.weight_mode == BACKOFF and not question.taskless):
             return answer  # back-off weights have a formula per single property: nothing to sum over
-        keys = {unquote(k) for k, _ in self._known_properties(taskless)}
-        unnamed = [
-            a for i, d in enumerate(flat) if keys - {k for k, _ in d} for a in ev.unnamed_property_atoms(i, d)
-        ]  # only where a key is left for it
-        if not unnamed:
+        keys = {k for k, _ in self.view_of(question).index.properties()}
+        unnamed = question
+        for i, d in enumerate(question.designators):
+            if keys - {p.key for p in d.properties}:  # only where a key is left for it
+                unnamed = unnamed.with_unnamed_property(i)
+        if unnamed is question:
             return answer
-        return self.infer(evidence + atoms + unnamed, queries, taskless=taskless)
+        return self.infer(unnamed, queries)
 
     def success_probability(
         self, task: str, goal_pattern: str, parameters: Mapping[str, Designator] | None = None
     ) -> SuccessEstimate:
         """P(the task succeeds) given its goal and parameters (listing 4.30);
         no parameters asks about the task's parameterless executions."""
-        evidence = ev.task_atoms(task, goal_pattern)
+        question = Question(task, goal_pattern)
+        query = f"failure({TASK},?f)"
         if parameters:
-            answer = self._ask(evidence, parameters, f"failure({ev.TASK},?f)")
+            answer = self._ask(question, parameters, query)
         else:
-            answer = self.infer(
-                evidence + ev.parameter_atoms(NO_PARAMETER, [NO_PROPERTY, NO_OTHER_PROPERTY], 0),
-                f"failure({ev.TASK},?f)",
-            )
+            answer = self.infer(question.with_designator(NO_PARAMETER, [NO_PROPERTY, NO_OTHER_PROPERTY]), query)
         dist = answer.distribution()
         failures = Distribution(tuple((v, p) for v, p in dist.ranking if v != NO_FAILURE), dist.experience)
         return SuccessEstimate(dist.probability(NO_FAILURE), failures, dist.experience)
@@ -432,12 +454,9 @@ class RobotMemory:
         ranked; ``min_probability`` drops values the memory has no experience
         of, and with no experience at all the ranking is empty."""
         obj = Designator("object", (("AT", location),))
-        taskless = task is None
-        evidence = _task_atoms(task, goal_pattern, success=True)
-        key = None if taskless else (parameter or only_variable(goal_pattern))
-        evidence += ev.parameter_atoms(key, self._flat(obj), 0, with_task=not taskless)
-        evidence += ev.open_property_atoms(0, property_key)  # its one open property: the one asked about
-        answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
+        question = self._completion_question(obj, task, goal_pattern, parameter)
+        question = question.with_open_property(0, property_key)  # its one open property: the one asked about
+        answer = self.infer(question, f"propertyValue({OTHER_PROPERTY},?v)")
         if not answer.experience:
             return Distribution((), False)
         return answer.distribution(min_probability)
@@ -453,9 +472,8 @@ class RobotMemory:
     ) -> Answer:
         """A general query; evidence built from task and designators (listing 6.1),
         partly known designators as in :meth:`success_probability`."""
-        taskless = task is None
-        evidence = _task_atoms(task, goal_pattern, success=success)
-        return self._ask(evidence + list(extra_evidence), dict(parameters or {}), queries, taskless=taskless)
+        question = _question(task, goal_pattern, success).with_extra(list(extra_evidence))
+        return self._ask(question, dict(parameters or {}), queries)
 
     def complete(
         self,
@@ -463,7 +481,7 @@ class RobotMemory:
         task: str | None = None,
         goal_pattern: str | None = None,
         parameter: str | None = None,
-        **options,
+        **options: Any,
     ) -> Iterator[Completion]:
         """Completions (:class:`~queries.answers.Completion`), best first (thesis
         section 6.3); see :func:`queries.completion.complete`."""
@@ -471,21 +489,34 @@ class RobotMemory:
 
     # -- used by the completion ------------------------------------------------------------
 
-    def _completion_evidence(self, properties, task, goal_pattern, parameter) -> tuple[list, bool]:
-        taskless = task is None
-        evidence = _task_atoms(task, goal_pattern, success=True)
-        key = None if taskless else (parameter or only_variable(goal_pattern))
-        evidence += ev.parameter_atoms(key, self._flat(properties), 0, with_task=not taskless)
-        return evidence, taskless
+    def _completion_question(
+        self,
+        properties: Designator | Sequence[Property],
+        task: str | None,
+        goal_pattern: str | None,
+        parameter: str | None,
+    ) -> Question:
+        """Successful executions of the task (none: the task-less MLN) with one designator."""
+        question = _question(task, goal_pattern, success=True)
+        key = None if question.taskless else (parameter or only_variable(goal_pattern))
+        return question.with_designator(key, self._flat(properties))
 
-    def other_key(self, properties, task, goal_pattern, parameter, min_probability: float) -> Distribution:
+    def other_key(
+        self,
+        properties: Sequence[Property],
+        task: str | None,
+        goal_pattern: str | None,
+        parameter: str | None,
+        min_probability: float,
+    ) -> Distribution:
         """completeKey (figure 6.7, listing 4.27): the key of one more property."""
-        evidence, taskless = self._completion_evidence(properties, task, goal_pattern, parameter)
-        evidence += ev.open_property_atoms(0)
-        answer = self.infer(evidence, f"propertyKey({ev.OTHER_PROPERTY},?k)", taskless=taskless)
+        question = self._completion_question(properties, task, goal_pattern, parameter).with_open_property(0)
+        answer = self.infer(question, f"propertyKey({OTHER_PROPERTY},?k)")
         return answer.distribution(min_probability)
 
-    def seen_in_success(self, properties, task, goal_pattern, parameter) -> frozenset[tuple[str, str]] | None:
+    def seen_in_success(
+        self, properties: Sequence[Property], task: str | None, goal_pattern: str | None, parameter: str | None
+    ) -> frozenset[Property] | None:
         """The properties successful tasks of this goal and parameter had beside
         one of ``properties``: what a completion may offer (thesis section 6.3
         completes from successful executions).  Under the closed form any other
@@ -493,38 +524,59 @@ class RobotMemory:
         below any completion's threshold; calibrated weights give every outcome
         a formula for every learned pair, so this asks the counts.  None for a
         task-less completion, which has no outcomes: anything may be offered."""
-        if task is None:
+        if task is None or goal_pattern is None:
             return None
         parameter = parameter or only_variable(goal_pattern)
-        learned = self.memory.counts()
+        learned = self.memory.task_mln.counts()
+        index = self.task_view.index
+        assert isinstance(index, TaskIndex)
         found = set()
         for known in self._flat(properties):
-            for f in self.index.pairs_with(task, goal_pattern, parameter, known):
+            for f in index.pairs_with(task, goal_pattern, parameter, known):
                 if f.failure == NO_FAILURE and learned.get(f):
                     first, second = f.properties
                     found.add(second if first == known else first)
         return frozenset(found)
 
-    def other_value(self, properties, key, task, goal_pattern, parameter, min_probability: float) -> Distribution:
+    def other_value(
+        self,
+        properties: Sequence[Property],
+        key: str,
+        task: str | None,
+        goal_pattern: str | None,
+        parameter: str | None,
+        min_probability: float,
+    ) -> Distribution:
         """completeValue (figure 6.8, listing 4.31): the value of that property."""
-        evidence, taskless = self._completion_evidence(properties, task, goal_pattern, parameter)
-        evidence += ev.open_property_atoms(0, key)
-        answer = self.infer(evidence, f"propertyValue({ev.OTHER_PROPERTY},?v)", taskless=taskless)
+        question = self._completion_question(properties, task, goal_pattern, parameter).with_open_property(0, key)
+        answer = self.infer(question, f"propertyValue({OTHER_PROPERTY},?v)")
         return answer.distribution(min_probability)
 
 
-def _unknown_predicate(exc: Exception, mln) -> QueryError:
+def _last_value(ground: Any) -> str | None:
+    """The last argument of a ground atom (or literal), unquoted; None for a
+    formula or an argument that is not a quoted constant."""
+    args = getattr(ground, "args", None)
+    if not args:
+        return None
+    try:
+        return unquote(args[-1])
+    except ValueError:
+        return None
+
+
+def _unknown_predicate(exc: Exception, mln: Any) -> QueryError:
     known = ", ".join(p.name for p in mln.predicates)
     return QueryError(f"{exc}; the memory's predicates are {known}")
 
 
-def _task_atoms(task: str | None, goal_pattern: str | None, success: bool | None) -> list[str]:
-    """The evidence naming the task, none without a task (the task-less MLN answers)."""
+def _question(task: str | None, goal_pattern: str | None, success: bool | None) -> Question:
+    """A question naming the task, or none without a task (the task-less MLN answers)."""
     if task is None:
-        return []
+        return Question()
     if goal_pattern is None:
         raise QueryError(f"task {task!r} needs its goal pattern")
-    return ev.task_atoms(task, goal_pattern, success=success)
+    return Question(task, goal_pattern, success=success)
 
 
 def only_variable(goal_pattern: str | None) -> str:

@@ -257,10 +257,10 @@ class _BodyLimit:
     """Refuse request bodies over ``limit`` bytes, and bodies of unknown length,
     before they are read (ASGI middleware)."""
 
-    def __init__(self, app, limit: int) -> None:
+    def __init__(self, app: Any, limit: int) -> None:
         self.app, self.limit = app, limit
 
-    async def __call__(self, scope, receive, send) -> None:
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] == "http":
             headers = dict(scope["headers"])
             length = headers.get(b"content-length")
@@ -433,7 +433,7 @@ def _bind(host: str, port: int) -> socket.socket:
     return sock
 
 
-def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options) -> int:
+def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options: Any) -> int:
     """Serve the memory in ``directory`` until SIGTERM or SIGINT (``robot-memory serve``)."""
     from . import http_server  # uvicorn: only when serving
 

@@ -195,7 +195,7 @@ def _answer_key(memory, d: Designator) -> tuple:
     """What the memory's answer for ``d`` depends on: its properties as the
     formulas name them, a value no formula names standing for every such value
     (no formula can be true of it, so it changes no probability)."""
-    known = memory.index.properties(False)
+    known = memory.task_view.index.properties()
     return tuple(p if p in known else (p[0], None) for p in memory._flat(d))
 
 

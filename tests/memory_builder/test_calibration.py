@@ -132,7 +132,7 @@ def test_learning_episodes_one_at_a_time_gives_the_memory_learned_at_once(tmp_pa
         one_by_one.fit()  # warm-started from the previous episode's parameters
     at_once.fit()
     assert at_once.parameters.keys() == one_by_one.parameters.keys()
-    a, b = at_once.formula_weights(), one_by_one.formula_weights()
+    a, b = at_once.task_mln.formula_weights(), one_by_one.task_mln.formula_weights()
     assert a.keys() == b.keys()
     assert max(abs(a[f] - b[f]) for f in a) < 1e-7  # the tolerance docs/calibrated-weights.md states
 
@@ -141,7 +141,7 @@ def test_the_success_weights_differ_only_by_theta_and_the_intercepts(tmp_path):
     memory = Memory(tmp_path / "m")
     memory.set_weights(CALIBRATED, 1.0)
     memory.add_episode(_record(0), counts_of_examples(_examples(HAND_MADE)))
-    weights = memory.formula_weights()
+    weights = memory.task_mln.formula_weights()
     c = memory.constant
     for f, w in weights.items():
         if isinstance(f, GoalFormula):
@@ -165,11 +165,11 @@ def test_a_calibrated_memory_is_saved_reopened_and_switched_back(tmp_path):
     memory.save()
     reopened = Memory.open(tmp_path / "m")
     assert (reopened.weight_mode, reopened.prior_variance) == (CALIBRATED, 3.0)
-    assert reopened.formula_weights() == memory.formula_weights()
+    assert reopened.task_mln.formula_weights() == memory.task_mln.formula_weights()
     assert reopened.stats()["weights"] == CALIBRATED
     assert reopened.set_weights(CLOSED_FORM)
     reopened.save()
-    assert reopened.mln_path.read_text() == closed.mln_path.read_text()
+    assert reopened.task_mln.mln_path.read_text() == closed.task_mln.mln_path.read_text()
 
 
 def test_a_memory_learned_before_examples_were_kept_cannot_be_calibrated(tmp_path):

@@ -34,18 +34,18 @@ LISTING_4_26 = (
 def test_raw_episode_gives_the_thesis_formulas(tmp_path):
     summary = learn([write_raw_episode(tmp_path / "ep")], tmp_path / "mem", weights="closed-form")
     memory = Memory.open(tmp_path / "mem")
-    weights = memory.weights()
+    weights = memory.task_mln.weights()
     assert len(weights) == 3 and summary.learned and not summary.failed
     assert weights[LISTING_4_26] == pytest.approx(memory.constant)  # count 1: w = c
-    taskless = memory.weights(taskless=True)
+    taskless = memory.taskless_mln.weights()
     assert (
         'designatorProperty(?p0,?d) ^ propertyKey(?p0,"object.AT::location.ON") ^ propertyValue(?p0,"Cupboard")'
         ' ^ designatorProperty(?p1,?d) ^ propertyKey(?p1,"object.TYPE") ^ propertyValue(?p1,"MUG")'
     ) in taskless
-    mln = memory.load_mln()
+    mln = memory.task_mln.load_mln()
     assert len(mln.formulas) == 3 and len(mln.predicates) == 8
-    assert len(memory.load_mln(taskless=True).predicates) == 3
-    dbs = memory.load_databases()
+    assert len(memory.taskless_mln.load_mln().predicates) == 3
+    dbs = memory.task_mln.load_databases()
     assert len(dbs) == 3 and all(len(db.evidence) == 11 for db in dbs)
 
 
@@ -55,8 +55,8 @@ def test_weights_are_constant_plus_log_count(tmp_path):
     memory = Memory.open(tmp_path / "mem")
     assert memory.constant == 25
     assert set(memory.task_counts.values()) == {3}  # three episodes with the same content
-    assert list(memory.weights().values()) == pytest.approx([25 + math.log(3)] * memory.formula_count)
-    mln = MLN.load(str(memory.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar")
+    assert list(memory.task_mln.weights().values()) == pytest.approx([25 + math.log(3)] * memory.formula_count)
+    mln = MLN.load(str(memory.task_mln.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar")
     assert {round(float(f.weight), 6) for f in mln.formulas} == {round(25 + math.log(3), 6)}
 
 

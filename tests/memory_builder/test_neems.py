@@ -198,7 +198,8 @@ def test_a_live_neem_collection_learns_what_its_dump_learns(tmp_path):
         server.mock.stop()
     assert len(summary.learned) == 1, summary.failed
     reference, live = Memory.open(tmp_path / "reference"), Memory.open(tmp_path / "live")
-    assert live.mln_text() == reference.mln_text() and live.db_text() == reference.db_text()
+    assert live.task_mln.mln_text() == reference.task_mln.mln_text()
+    assert live.task_mln.db_text() == reference.task_mln.db_text()
 
 
 def test_a_neem_collection_needs_its_database(tmp_path):

@@ -158,7 +158,7 @@ def test_a_number_never_seen_is_answered_from_its_interval(tmp_path):
 
     assert success("0.4567") == pytest.approx(success("0.3"), abs=1e-12)  # never seen, same interval
     assert success("0.4567") > 0.75 and success("1.2345") < 0.25
-    mln = memory.memory.mln_path.read_text()
+    mln = memory.memory.task_mln.mln_path.read_text()
     assert f'propertyValue(?p0,"< {cut!r}")' in mln and '"0.212"' not in mln
     completion = next(memory.complete(parse_designator("(an object (type mug))"), TASK, GOAL))
     assert completion.designator.get("DISTANCE") == f"< {cut!r}"  # an interval, as learned

@@ -30,7 +30,8 @@ from memory_builder.mln_design import (
 )
 from memory_builder.training import Example
 from queries import RobotMemory
-from queries.formula_index import FormulaIndex
+from queries.formula_index import TaskIndex
+from queries.question import PropertyObject, Question
 
 TASKS = (("ACHIEVE", "OBJECT-IN-HAND ?OBJ"), ("ACHIEVE", "LOC ?OBJ ?LOC"), ("PERCEIVE", "A ?D"))
 FAILURES = (NO_FAILURE, NO_FAILURE, "OBJECT-NOT-FOUND", "UNREACHABLE")
@@ -157,25 +158,14 @@ def test_selection_leaves_out_formulas_of_other_tasks_keys_and_values():
     other_value = TaskFormula(*hand[:1], NO_FAILURE, hand[1], "?OBJ", TasklessFormula(blue, mug))
     other_task = TaskFormula(*loc[:1], NO_FAILURE, loc[1], "?OBJ", TasklessFormula(red, mug))
     other_key = TaskFormula(*loc[:1], NO_FAILURE, loc[1], "?LOC", TasklessFormula(red, mug))
-    index = FormulaIndex([fits, other_value, other_task, other_key], [])
-    evidence = [
-        (True, "name", ["T", '"ACHIEVE"']),
-        (True, "goalPattern", ["T", '"OBJECT-IN-HAND ?OBJ"']),
-        (True, "goalParameter", ["D", "T"]),
-        (True, "goalParameterKey", ["D", '"?OBJ"']),
-    ]
-    for i, (key, value) in enumerate((red, mug)):
-        evidence += [
-            (True, "designatorProperty", [f"P{i}", "D"]),
-            (True, "propertyKey", [f"P{i}", f'"{key}"']),
-            (True, "propertyValue", [f"P{i}", f'"{value}"']),
-        ]
-    assert index.select(evidence, taskless=False) == [fits]
+    index = TaskIndex([fits, other_value, other_task, other_key])
+    question = Question(*hand).with_designator("?OBJ", [red, mug])
+    assert index.select(question) == [fits]
     # an open property object may take any value: both formulas of the task can be true
-    open_value = [a for a in evidence if a[2] != ["P0", '"RED"']]
-    assert sorted(index.select(open_value, taskless=False)) == sorted([fits, other_value])
-    # a fact the index does not reason about: the whole MLN answers
-    assert index.select(evidence + [(True, "taskSuccess", ["T"])], taskless=False) is None
+    open_value = Question(*hand).with_designator("?OBJ", [mug]).with_property(0, PropertyObject("P", "object.COLOR"))
+    assert sorted(index.select(open_value)) == sorted([fits, other_value])
+    # evidence the index does not reason about: the whole MLN answers
+    assert index.select(question.with_extra(["taskSuccess(Task)"])) is None
     # no formula fits: one that cannot be true keeps the predicates (pracmln drops those of an empty MLN)
-    unknown = [a if a[2] != ["P0", '"RED"'] else (True, "propertyValue", ["P0", '"GREEN"']) for a in evidence]
-    assert index.select(unknown, taskless=False) == [other_task]
+    unknown = Question(*hand).with_designator("?OBJ", [("object.COLOR", "GREEN"), mug])
+    assert index.select(unknown) == [other_task]

@@ -133,7 +133,7 @@ def test_every_failed_action_s_failure_reaches_the_formulas(reallogs, neem_memor
         names.setdefault(str(row[0]), set()).add(_failure_text(row[1]))
     assert names, "every public NEEM has failed actions with a failure"
     learned = {example.failure for example in memory.examples}
-    text = memory.mln_text()
+    text = memory.task_mln.mln_text()
     for action, failures in names.items():
         assert failures & learned, (action, failures)
     for failure in {f for failures in names.values() if len(failures) == 1 for f in failures}:
