@@ -37,7 +37,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from memory_builder import owl_reader  # noqa: E402
 from memory_builder.designator import Designator  # noqa: E402
-from memory_builder.learning import DocumentCache, EpisodeSource, default_jobs, learn, read_episode  # noqa: E402
+from memory_builder.episode_readers import default_jobs  # noqa: E402
+from memory_builder.episodes import DocumentCache, EpisodeSource, read_episode  # noqa: E402
+from memory_builder.learning import learn  # noqa: E402
 from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
 from memory_builder.memory import EpisodeRecord, Memory  # noqa: E402
 from memory_builder.mln_design import NO_FAILURE  # noqa: E402

@@ -14,7 +14,8 @@ Its modules, in the order data flows through them (ARCHITECTURE.md draws it):
 * reading -- :mod:`~memory_builder.owl_reader`, :mod:`~memory_builder.xml_guard`,
   :mod:`~memory_builder.files`, :mod:`~memory_builder.format_check`,
   :mod:`~memory_builder.designator_reader`, :mod:`~memory_builder.documents`,
-  :mod:`~memory_builder.neem_sources`, :mod:`~memory_builder.neem_reader`;
+  :mod:`~memory_builder.neem_sources`, :mod:`~memory_builder.neem_reader`,
+  :mod:`~memory_builder.episodes` (one episode), :mod:`~memory_builder.episode_readers` (many);
 * the task tree -- :mod:`~memory_builder.designator`, :mod:`~memory_builder.task_tree`,
   :mod:`~memory_builder.normalise`;
 * counting -- :mod:`~memory_builder.training`, :mod:`~memory_builder.running_counts`,
@@ -48,12 +49,12 @@ from .escaping import quote, unquote
 #: Names imported on first use, by module: reading logs (rdflib, bson) and the
 #: memory (numpy) cost a quarter second that ``robot-memory --help`` should not pay.
 _LAZY = {
-    "EpisodeSkipped": "learning",
-    "EpisodeSource": "learning",
+    "EpisodeSkipped": "episode_readers",
+    "EpisodeSource": "episodes",
     "LearnOptions": "learning",
     "LearnSummary": "learning",
     "UnresolvedDesignators": "learning",
-    "find_episodes": "learning",
+    "find_episodes": "episodes",
     "learn": "learning",
     "learn_sources": "learning",
     "Memory": "memory",
@@ -61,16 +62,9 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:
-    from .learning import (
-        EpisodeSkipped,
-        EpisodeSource,
-        LearnOptions,
-        LearnSummary,
-        UnresolvedDesignators,
-        find_episodes,
-        learn,
-        learn_sources,
-    )
+    from .episode_readers import EpisodeSkipped
+    from .episodes import EpisodeSource, find_episodes
+    from .learning import LearnOptions, LearnSummary, UnresolvedDesignators, learn, learn_sources
     from .memory import Memory, merge
 
 

@@ -24,7 +24,8 @@ def print_text(text: str, file=None) -> None:
 
 def _learn(args: argparse.Namespace) -> int:
     from . import fleet
-    from .learning import EpisodeSkipped, UnresolvedDesignators, learn
+    from .episode_readers import EpisodeSkipped
+    from .learning import UnresolvedDesignators, learn
 
     if args.neem_collection and not args.mongodb:
         print_text(

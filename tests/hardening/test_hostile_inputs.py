@@ -217,7 +217,7 @@ def test_a_reader_bug_costs_one_episode(goods, tmp_path, monkeypatch):
     """Whatever an episode's reading raises, the batch goes on (item 2)."""
     episodes, reference = goods
     bad = write_goals(tmp_path / "bug", [goal(9)], seed=9)
-    learn_module = importlib.import_module("memory_builder.learning")
+    learn_module = importlib.import_module("memory_builder.episodes")
 
     real = learn_module.read_owl
     monkeypatch.setattr(
@@ -232,7 +232,7 @@ def test_a_reader_bug_costs_one_episode(goods, tmp_path, monkeypatch):
 
 def test_budgets_skip_what_exceeds_them(goods, tmp_path, monkeypatch):
     episodes, reference = goods
-    learn_module = importlib.import_module("memory_builder.learning")
+    learn_module = importlib.import_module("memory_builder.episodes")
 
     monkeypatch.setattr(xml_guard, "EPISODE_SECONDS", 0.3)
     real = learn_module.read_owl
@@ -454,7 +454,7 @@ def test_every_refusal_names_the_file(tmp_path):
     for name, (file_name, content, _) in sorted(OWL_CASES.items()):
         path = bad_file(tmp_path / name.replace(" ", "-"), file_name, content)
         with pytest.raises(LogError) as info:
-            from memory_builder.learning import EpisodeSource, read_episode
+            from memory_builder.episodes import EpisodeSource, read_episode
 
             read_episode(EpisodeSource(path, None))
         assert str(path) in str(info.value), name

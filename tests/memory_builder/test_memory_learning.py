@@ -137,7 +137,7 @@ def _another_learner_meanwhile(monkeypatch, batch: int, episodes: list, memory_d
     """Make learn_sources' reading of a batch of ``batch`` episodes learn
     ``episodes`` into ``memory_dir`` (another learner, between the reading and
     the lock) before it hands on its results; then call ``then``."""
-    module = importlib.import_module("memory_builder.learning")
+    module = importlib.import_module("memory_builder.episode_readers")
     original = module.read_episodes
 
     def reading(sources, options, jobs=None):
@@ -180,7 +180,7 @@ def test_an_episode_changed_while_it_is_learned_changes_nothing(tmp_path, monkey
 def test_the_document_cache_keeps_the_last_files_only(tmp_path, monkeypatch):
     """A shared dump is read once for its episodes side by side, but a call of
     many episodes does not keep every episode's documents."""
-    module = importlib.import_module("memory_builder.learning")
+    module = importlib.import_module("memory_builder.episodes")
     files = [write_raw_episode(tmp_path / f"ep{i}") / "logged_designators.json" for i in range(module.CACHED_FILES + 2)]
     reads, original = [], module.read_json_lines
     monkeypatch.setattr(module, "read_json_lines", lambda path: reads.append(path) or original(path))
@@ -323,7 +323,7 @@ def test_worker_processes_learn_the_same_memory(pool, tmp_path, monkeypatch):
     """Reading episodes in worker processes (one per core, --jobs) changes
     nothing: same memory as one process, bad episodes reported or aborting
     the same way, the memory updated in the given order."""
-    learn_module = importlib.import_module("memory_builder.learning")
+    learn_module = importlib.import_module("memory_builder.episode_readers")
 
     episodes = pool + [
         generated_episode(50 + i, obj="BOWL", place="Sink").write(tmp_path / f"more{i}")

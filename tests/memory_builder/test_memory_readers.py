@@ -9,8 +9,8 @@ from log_samples import CURRENT, GOAL_DOC, GRASP_DOCS, OLD, generated_episode, o
 from memory_builder.designator import Designator
 from memory_builder.designator_reader import Pairs, index_documents, read_bson, read_json_lines
 from memory_builder.documents import extract_designator, fold_parameters, goal_pattern
+from memory_builder.episodes import EpisodeSource, read_episode
 from memory_builder.errors import LogError
-from memory_builder.learning import EpisodeSource, read_episode
 from memory_builder.log_writer import encode_bson
 from memory_builder.normalise import normalise_designator, normalise_text
 from memory_builder.owl_reader import read_owl

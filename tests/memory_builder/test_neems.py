@@ -9,7 +9,7 @@ import pytest
 from mockupdb import MockupDB, OpMsg
 
 from memory_builder import Memory, learn
-from memory_builder.learning import find_episodes
+from memory_builder.episodes import find_episodes
 from memory_builder.mln_design import HARD_CODED_POSE, NO_FAILURE
 from memory_builder.neem_reader import read_neem
 from memory_builder.neem_sources import NeemTriples, read_neem_file

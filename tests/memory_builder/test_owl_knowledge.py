@@ -8,8 +8,8 @@ import pytest
 
 from memory_builder import LogError, Memory, learn
 from memory_builder.designator import Designator
+from memory_builder.episodes import EpisodeSource, read_episode
 from memory_builder.format_check import check_cram_log
-from memory_builder.learning import EpisodeSource, read_episode
 from memory_builder.log_writer import Episode
 from memory_builder.mln_design import NO_FAILURE, NO_GOAL_PATTERN, TaskFormula, TasklessFormula
 from memory_builder.owl_reader import read_owl

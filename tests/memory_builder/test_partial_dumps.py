@@ -10,7 +10,7 @@ import pytest
 from log_samples import GOAL_DOC, GRASP_DOCS, UNRELATED_DOC, generated_episode, write_raw_episode
 
 from memory_builder import EpisodeSkipped, LogError, Memory, UnresolvedDesignators, learn
-from memory_builder.learning import EpisodeSource, read_episode
+from memory_builder.episodes import EpisodeSource, read_episode
 from memory_builder.mln_design import NO_PARAMETER
 from robot_memory_cli.main import main
 
