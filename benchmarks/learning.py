@@ -37,10 +37,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from memory_builder import owl_reader  # noqa: E402
 from memory_builder.designator import Designator  # noqa: E402
-from memory_builder.episode_readers import default_jobs  # noqa: E402
 from memory_builder.episodes import DocumentCache, EpisodeSource, read_episode  # noqa: E402
 from memory_builder.learning import learn  # noqa: E402
 from memory_builder.log_writer import Episode, PoseStamped  # noqa: E402
+from memory_builder.machine import usable_cores  # noqa: E402
 from memory_builder.memory import EpisodeRecord, Memory  # noqa: E402
 from memory_builder.mln_design import NO_FAILURE  # noqa: E402
 
@@ -122,7 +122,7 @@ def real_logs(folder: Path) -> None:
         total = sum(owl_tasks.values())
         print(f"all {len(owls)} runs, {total} OWL tasks, into a new memory:")
         rates = {}
-        for jobs in (1, default_jobs()):
+        for jobs in (1, usable_cores()):
             start = time.perf_counter()
             summary = learn(owls, Path(tmp) / f"all-{jobs}", jobs=jobs)
             elapsed = time.perf_counter() - start
@@ -214,7 +214,7 @@ def main() -> None:
         owl_tasks = args.episodes * args.tasks_per_episode
         print(f"throughput: learn() of {args.episodes} episodes, {owl_tasks} OWL tasks, into a new memory")
         rates = {}
-        for jobs in (1, default_jobs()):
+        for jobs in (1, usable_cores()):
             start = time.perf_counter()
             summary = learn(owls, root / f"throughput-{jobs}", jobs=jobs)
             elapsed = time.perf_counter() - start

@@ -1,6 +1,7 @@
 """Latency and throughput of the query service; run on demand:
 
-    .venv/bin/python benchmarks/service.py [--memory DIR] [--requests 200] [--clients 8] [--cli-repeat 5]
+    .venv/bin/python benchmarks/service.py [--memory DIR] [--requests 200] [--clients 16] [--cli-repeat 5]
+                                           [--workers N] [--seconds 20]
 
 Without ``--memory`` the memory of the simulation's training phase is used
 (learned once into ``out/bench-completion``, as ``benchmarks/completion.py``
@@ -13,6 +14,14 @@ kept-alive connection) and through the command line (``robot-memory success
 --json``, a process per question: the only door before the service); p50 and
 p99 of each, then the throughput of one client and of ``--clients``
 concurrent clients.  Target: success p50 <= 10 ms through the service.
+
+Then the service on every core: ``--clients`` clients, each with its own
+kept-alive connection, ask successes (and then completions) for
+``--seconds`` each, of ``robot-memory serve --workers 1`` and of
+``--workers N`` (default: one per core), one after the other on the same
+memory; throughput, p50 and p99 of each, and the ratio.  Targets on 2 cores:
+throughput >= 1.8x one worker's, and success p99 <= 50 ms under 16 clients.
+The clients run in this process (threads) on the same cores.
 """
 
 from __future__ import annotations
@@ -63,8 +72,8 @@ def designators(memory_dir: Path) -> list[str]:
     return [f"(an object (type {t}))" for t in types] or [DESIGNATOR]
 
 
-def start_service(memory_dir: Path) -> tuple[subprocess.Popen, str]:
-    command = [str(SCRIPT), "serve", "--memory", str(memory_dir), "--port", "0"]
+def start_service(memory_dir: Path, workers: int = 1) -> tuple[subprocess.Popen, str]:
+    command = [str(SCRIPT), "serve", "--memory", str(memory_dir), "--port", "0", "--workers", str(workers)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     line = process.stdout.readline() if process.stdout else ""
     if " on http://" not in line:
@@ -77,8 +86,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--memory", type=Path, help="a learned memory (default: the simulation's)")
     parser.add_argument("--requests", type=int, default=200, help="questions per measurement")
-    parser.add_argument("--clients", type=int, default=8, help="concurrent clients for the throughput")
+    parser.add_argument("--clients", type=int, default=16, help="concurrent clients for the throughput")
     parser.add_argument("--cli-repeat", type=int, default=5, help="command-line calls per question")
+    parser.add_argument("--workers", type=int, default=0, help="workers to compare with one (default: one per core)")
+    parser.add_argument("--seconds", type=float, default=20.0, help="seconds of load per question and worker count")
     args = parser.parse_args()
     memory_dir = args.memory or simulated_memory(ROOT / "out" / "bench-completion")
 
@@ -142,7 +153,70 @@ def main() -> int:
     print(f"  P(success) of {DESIGNATOR}: {json.dumps(answer['success'])} (experience: {answer['experience']})")
     p50 = rows[("success", "service")][0]
     print(f"  target success p50 <= 10 ms through the service: {'met' if p50 <= 10 else 'MISSED'} ({p50:.2f} ms)")
+    workers(memory_dir, objects, args)
     return 0
+
+
+def under_load(url: str, ask_name: str, objects: list[str], clients: int, seconds: float) -> tuple[float, float, float]:
+    """(answers per second, p50 ms, p99 ms) of ``clients`` threads asking for ``seconds``."""
+    from queries.client import MemoryClient
+
+    def ask(c: MemoryClient, d: str) -> None:
+        if ask_name == "success":
+            c.success(TASK, GOAL, {PARAMETER: d})
+        else:
+            c.complete(PARAMETER, d, TASK, GOAL, 1)
+
+    times: list[list[float]] = [[] for _ in range(clients)]
+    stop = time.perf_counter() + seconds
+
+    def run(i: int) -> None:
+        c = MemoryClient(url)
+        ask(c, objects[0])  # the connection and the worker's caches, before the clock
+        k = i
+        while time.perf_counter() < stop:
+            start = time.perf_counter()
+            ask(c, objects[k % len(objects)])
+            times[i].append(time.perf_counter() - start)
+            k += 1
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(clients)]
+    begin = time.perf_counter()
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    elapsed = time.perf_counter() - begin
+    flat = [t for each in times for t in each]
+    p50, p99 = percentiles(flat)
+    return len(flat) / elapsed, p50, p99
+
+
+def workers(memory_dir: Path, objects: list[str], args: argparse.Namespace) -> None:
+    """One worker against N, under ``args.clients`` clients (module docstring)."""
+    from memory_builder.machine import usable_cores
+
+    n = args.workers or usable_cores()
+    results = {}
+    for count in (1, n):
+        process, url = start_service(memory_dir, count)
+        try:
+            time.sleep(1.0)  # every worker up
+            for question in ("success", "completion"):
+                results[(question, count)] = under_load(url, question, objects, args.clients, args.seconds)
+        finally:
+            process.terminate()
+            process.wait(30)
+    print(f"under {args.clients} clients, {args.seconds:g} s each:")
+    print(f"{'question':<11} {'workers':>7} {'answers/s':>10} {'p50 ms':>9} {'p99 ms':>9}")
+    for (question, count), (rate, p50, p99) in results.items():
+        print(f"{question:<11} {count:>7} {rate:>10.1f} {p50:>9.2f} {p99:>9.2f}")
+    for question in ("success", "completion"):
+        ratio = results[(question, n)][0] / results[(question, 1)][0]
+        print(f"  {question}: {n} workers / 1 worker = {ratio:.2f}x throughput (target >= 1.8x on 2 cores)")
+    p99 = results[("success", n)][2]
+    verdict = "met" if p99 <= 50 else "MISSED"
+    print(f"  target success p99 <= 50 ms under {args.clients} clients: {verdict} ({p99:.1f} ms)")
 
 
 if __name__ == "__main__":

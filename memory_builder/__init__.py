@@ -29,7 +29,8 @@ Its modules, in the order data flows through them (ARCHITECTURE.md draws it):
   :mod:`~memory_builder.memory_schema`, :mod:`~memory_builder.storage`,
   :mod:`~memory_builder.project`, :mod:`~memory_builder.escaping`;
 * driving -- :mod:`~memory_builder.learning`, :mod:`~memory_builder.fleet`,
-  :mod:`~memory_builder.cli`; writing logs -- :mod:`~memory_builder.log_writer`.
+  :mod:`~memory_builder.cli`, :mod:`~memory_builder.machine` (the cores to use);
+* writing logs -- :mod:`~memory_builder.log_writer`.
 
 "log format §N" and "Q1"-"Q19" in its docstrings are the sections and
 quirks of docs/log-format.md.  Importing it does not import pracmln: only the MLN views' ``load_mln`` and

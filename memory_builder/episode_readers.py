@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import multiprocessing
-import os
 import warnings
 from collections.abc import Callable, Generator, Iterable
 from concurrent.futures import ProcessPoolExecutor
@@ -24,6 +23,7 @@ from typing import Any, Protocol
 from . import fleet
 from .episodes import DocumentCache, EpisodeSource, read_episode
 from .errors import LogError
+from .machine import usable_cores
 from .memory import EpisodeRecord
 from .running_counts import EpisodeResult, RunningCounts
 from .training import EpisodeCounts
@@ -66,18 +66,13 @@ def _read_chunk(sources: list[EpisodeSource], options: dict) -> list[EpisodeResu
     return [_read_or_error(source, options, cache) for source in sources]
 
 
-def default_jobs() -> int:
-    """The cores this process may use."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 def read_episodes(
     sources: list[EpisodeSource], options: dict, jobs: int | None = None
 ) -> Generator[EpisodeResult | LogError, None, None]:
     """Each source's result (or its :class:`LogError`), in the order given;
     read by ``jobs`` worker processes (default: one per core) when there are
     at least ``PARALLEL_THRESHOLD`` episodes."""
-    jobs = default_jobs() if jobs is None else jobs
+    jobs = usable_cores() if jobs is None else jobs
     if jobs <= 1 or len(sources) < PARALLEL_THRESHOLD or "fork" not in multiprocessing.get_all_start_methods():
         cache = DocumentCache()
         for source in sources:

@@ -12,8 +12,8 @@ evidence), :mod:`~queries.formula_index` (the formulas it can make true),
 :mod:`~queries.reduction` (property objects no formula can use),
 :mod:`~queries.completion` (section 6.3's backtracking),
 :mod:`~queries.json_api`, :mod:`~queries.cli`, :mod:`~queries.live_memory`,
-:mod:`~queries.service`, :mod:`~queries.http_server` and :mod:`~queries.client`
-(the command line and the HTTP service), :mod:`~queries.demo_memory`.
+:mod:`~queries.service`, :mod:`~queries.http_server`, :mod:`~queries.workers` and
+:mod:`~queries.client` (the command line and the HTTP service), :mod:`~queries.demo_memory`.
 
 Importing it does not import pracmln; opening a :class:`RobotMemory` does
 (and :class:`RobotMemory`, :class:`QueryError` and :class:`Answer` are

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from memory_builder.errors import MemoryFormatError, NotAMemoryError
 from memory_builder.escaping import for_terminal, lines_for_terminal
+from memory_builder.machine import usable_cores
 
 from .notation import DesignatorSyntaxError
 
@@ -113,7 +114,7 @@ def _serve(args: argparse.Namespace) -> int:
     from .robot_memory import QueryError
 
     try:
-        return serve(args.memory, args.host, args.port, method=args.method, poll=args.poll)
+        return serve(args.memory, args.host, args.port, method=args.method, poll=args.poll, workers=args.workers)
     except (NotAMemoryError, MemoryFormatError, QueryError) as exc:
         print(f"robot-memory serve: {exc}", file=sys.stderr)
         return 2
@@ -179,4 +180,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--port", type=int, default=8765, help="port (default 8765; 0: any free port)")
     p.add_argument("--method", default="FastExact", help="pracmln inference method")
     p.add_argument("--poll", type=float, default=0.5, metavar="SECONDS", help="how often to look for a new memory")
+    p.add_argument(
+        "--workers", type=int, default=usable_cores(), metavar="N", help="processes answering (default: one per core)"
+    )
     p.set_defaults(handler=_serve)

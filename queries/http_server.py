@@ -142,7 +142,7 @@ def make_server(app: Any) -> Server:
     return Server(config)
 
 
-def run(app: Any, sock: socket.socket) -> None:
-    """Serve ``app`` on the listening socket ``sock`` until SIGTERM or SIGINT."""
+def run(app: Any, *sockets: socket.socket) -> None:
+    """Serve ``app`` on the listening ``sockets`` until SIGTERM or SIGINT."""
     raise_file_limit()
-    make_server(app).run(sockets=[sock])
+    make_server(app).run(sockets=list(sockets))

@@ -10,8 +10,11 @@ with ``--json`` (:mod:`queries.json_api`):
 * ``POST /completions`` starts a completion session and answers its best
   candidate; ``POST /completions/{session}/next`` the next one, after a
   failed attempt; ``DELETE /completions/{session}`` ends it;
-* ``GET /memory``: which memory answers; ``GET /openapi.json`` and ``/docs``:
-  the schema.
+* ``GET /memory``: which memory answers, and which worker; ``GET /openapi.json``
+  and ``/docs``: the schema.
+
+With ``--workers N`` (the default: one per core) N processes answer, forked
+after the memory is opened (:mod:`queries.workers`).
 
 A bad request gets a 4xx answer ``{"error": "..."}`` naming what is wrong;
 an unexpected failure a 500 of the same shape, and the service goes on.  It
@@ -23,6 +26,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import logging
+import os
 import secrets
 import socket
 import threading
@@ -34,7 +38,7 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException
 
@@ -45,6 +49,7 @@ from . import json_api
 from .live_memory import LiveMemory
 from .notation import DesignatorSyntaxError
 from .robot_memory import QueryError, QueryTimeout, QueryTooLarge
+from .workers import Forwarder, Supervisor, session_prefix
 
 _log = logging.getLogger("queries.service")
 
@@ -161,6 +166,9 @@ class MemoryAnswer(BaseModel):
     loaded_at: float
     reloads: int
     method: str
+    #: the worker process that answered (0 with one worker) and its pid
+    worker: int = 0
+    pid: int = 0
 
 
 class ErrorAnswer(BaseModel):
@@ -184,13 +192,14 @@ class _UnknownSession(LookupError):
 class Sessions:
     """Completion walks by id, the least recently used forgotten first."""
 
-    def __init__(self, limit: int = MAX_SESSIONS, idle: float = SESSION_IDLE) -> None:
-        self.limit, self.idle = limit, idle
+    def __init__(self, limit: int = MAX_SESSIONS, idle: float = SESSION_IDLE, prefix: str = "") -> None:
+        #: the start of every id (names the worker that keeps them, :mod:`queries.workers`)
+        self.limit, self.idle, self.prefix = limit, idle, prefix
         self._sessions: OrderedDict[str, _Session] = OrderedDict()
         self._lock = threading.Lock()
 
     def add(self, session: _Session) -> str:
-        key = secrets.token_urlsafe(12)
+        key = self.prefix + secrets.token_urlsafe(12)
         with self._lock:
             self._expire()
             self._sessions[key] = session
@@ -275,8 +284,30 @@ class _BodyLimit:
         await self.app(scope, receive, send)
 
 
-def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
-    """The service's FastAPI application answering from ``live``."""
+class _WorkerHeader:
+    """Name the worker that received each request in the answer's ``X-Robot-Memory-Worker`` header (ASGI middleware)."""
+
+    def __init__(self, app: Any, worker: int) -> None:
+        self.app, self.header = app, (b"x-robot-memory-worker", str(worker).encode())
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+
+        async def named(message: dict) -> None:
+            if message["type"] == "http.response.start":
+                message = {**message, "headers": [*message.get("headers", []), self.header]}
+            await send(message)
+
+        await self.app(scope, receive, named)
+
+
+def create_app(
+    live: LiveMemory, sessions: Sessions | None = None, forwarder: Forwarder | None = None, worker: int = 0
+) -> FastAPI:
+    """The service's FastAPI application answering from ``live``; as worker
+    ``worker`` of several, with a ``forwarder`` to the others' sessions."""
     sessions = sessions or Sessions()
     app = FastAPI(
         title="robot-memory",
@@ -285,9 +316,10 @@ def create_app(live: LiveMemory, sessions: Sessions | None = None) -> FastAPI:
         responses={400: {"model": ErrorAnswer}, 404: {"model": ErrorAnswer}, 422: {"model": ErrorAnswer}},
     )
     app.add_middleware(_BodyLimit, limit=MAX_BODY)
+    app.add_middleware(_WorkerHeader, worker=worker)
     _add_error_handlers(app)
-    _add_questions(app, live)
-    _add_sessions(app, live, sessions)
+    _add_questions(app, live, worker)
+    _add_sessions(app, live, sessions, forwarder)
     return app
 
 
@@ -329,7 +361,7 @@ def _add_error_handlers(app: FastAPI) -> None:
         return _error(500, f"internal error ({type(exc).__name__}: {exc}); the service goes on")
 
 
-def _add_questions(app: FastAPI, live: LiveMemory) -> None:
+def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
     """The memory's description and the questions answered in one request."""
 
     @app.get("/memory", response_model=MemoryAnswer)
@@ -346,6 +378,8 @@ def _add_questions(app: FastAPI, live: LiveMemory) -> None:
             "loaded_at": loaded.loaded_at,
             "reloads": live.reloads,
             "method": loaded.memory.method,
+            "worker": worker,
+            "pid": os.getpid(),
         }
 
     @app.post("/success", response_model=SuccessAnswer)
@@ -387,8 +421,16 @@ def _add_questions(app: FastAPI, live: LiveMemory) -> None:
             )
 
 
-def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions) -> None:
-    """Completion sessions: one candidate per request, the next after a failed attempt."""
+def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder: Forwarder | None) -> None:
+    """Completion sessions: one candidate per request, the next after a failed
+    attempt; a session of another worker is asked there."""
+
+    def elsewhere(session: str, method: str, path: str) -> Response | None:
+        answer = forwarder.forward(session, method, path) if forwarder is not None else None
+        if answer is None:
+            return None
+        status, body = answer
+        return Response(body, status_code=status, media_type="application/json" if body else None)
 
     @app.post("/completions", response_model=SessionAnswer)
     def start_completion(question: CompletionRequest) -> dict:
@@ -401,30 +443,41 @@ def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions) -> None:
         return {"session": sessions.add(session), **first}
 
     @app.post("/completions/{session}/next", response_model=SessionAnswer)
-    def next_completion(session: str) -> dict:
+    def next_completion(session: str) -> Any:
         """The session's next candidate (the last attempt failed): null when none is left.
         A session answers from the memory it started with."""
+        forwarded = elsewhere(session, "POST", f"/completions/{session}/next")
+        if forwarded is not None:
+            return forwarded
         try:
             return {"session": session, **_step(sessions.get(session))}
         except QueryTimeout as exc:  # the walk was cut short: it cannot go on
             sessions.remove(session)
             raise QueryTimeout(f"{exc}; the completion session is ended, start a new one") from exc
 
-    @app.delete("/completions/{session}", status_code=204)
-    def end_completion(session: str) -> None:
+    @app.delete("/completions/{session}", status_code=204, response_model=None)
+    def end_completion(session: str) -> Response | None:
         """Forget a session (sessions idle for SESSION_IDLE seconds are forgotten anyway)."""
+        forwarded = elsewhere(session, "DELETE", f"/completions/{session}")
+        if forwarded is not None:
+            return forwarded
         sessions.remove(session)
+        return None
 
 
-def _bind(host: str, port: int) -> socket.socket:
+def _bind(host: str, port: int, share: bool = False) -> socket.socket:
     """A listening socket.  Its protocol is named (IPPROTO_TCP), for asyncio sets
     TCP_NODELAY only on the connections of such sockets: without it the body of
     every answer on a kept-alive connection waits 40 ms for the client's
-    delayed ACK (Nagle's algorithm; uvicorn writes headers and body apart)."""
+    delayed ACK (Nagle's algorithm; uvicorn writes headers and body apart).
+    ``share``: one of several sockets on the port (SO_REUSEPORT), among which
+    the kernel spreads new connections (:mod:`queries.workers`)."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        if share:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
         sock.bind((host, port))
         sock.listen(128)
     except OSError as exc:
@@ -433,29 +486,70 @@ def _bind(host: str, port: int) -> socket.socket:
     return sock
 
 
-def serve(directory: str | Path, host: str = "127.0.0.1", port: int = 8765, poll: float = 0.5, **options: Any) -> int:
-    """Serve the memory in ``directory`` until SIGTERM or SIGINT (``robot-memory serve``)."""
+def _listeners(host: str, port: int, workers: int) -> list[socket.socket]:
+    """The listening socket of each worker: one each on the port where the
+    kernel can spread connections over them (SO_REUSEPORT), else one for all.
+    The port is first taken by a plain socket, so that a port in use -- by
+    another service sharing it, too -- is refused, not joined."""
+    if workers == 1 or not hasattr(socket, "SO_REUSEPORT"):
+        return [_bind(host, port)] * workers
+    probe = _bind(host, port)
+    port = probe.getsockname()[1]
+    probe.close()
+    sockets: list[socket.socket] = []
+    try:
+        for _ in range(workers):
+            sockets.append(_bind(host, port, share=True))
+    except QueryError:
+        for sock in sockets:
+            sock.close()
+        raise
+    return sockets
+
+
+def serve(
+    directory: str | Path,
+    host: str = "127.0.0.1",
+    port: int = 8765,
+    poll: float = 0.5,
+    workers: int = 1,
+    **options: Any,
+) -> int:
+    """Serve the memory in ``directory`` on ``workers`` processes until SIGTERM
+    or SIGINT (``robot-memory serve``); the exit status."""
     from . import http_server  # uvicorn: only when serving
 
     logging.basicConfig(level=logging.WARNING, format="robot-memory serve: %(message)s")
     _log.setLevel(logging.INFO)  # reloads are news; every inference's statistics are not
-    live = LiveMemory(directory, poll=poll, **options)
-    sock = _bind(host, port)
-    live.start()
-    bound_host, bound_port = sock.getsockname()[:2]
+    if workers < 1:
+        raise QueryError(f"--workers must be at least 1, not {workers}")
+    live = LiveMemory(directory, poll=poll, **options)  # opened once, before any worker is forked
+    sockets = _listeners(host, port, workers)
+    bound_host, bound_port = sockets[0].getsockname()[:2]
     if not (host.startswith("127.") or host in ("::1", "localhost")):
         _log.warning("listening on %s: anyone who can reach this machine can query the memory", host)
     info = live.loaded
     print(
         for_terminal(
             f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
-            f"on http://{bound_host}:{bound_port} (schema: /openapi.json, /docs)"
+            f"on http://{bound_host}:{bound_port} with {workers} worker(s) (schema: /openapi.json, /docs)"
         ),
         flush=True,
     )
+
+    def worker(index: int, sockets: list[socket.socket], forwarder: Forwarder | None) -> None:
+        live.start()  # the watcher thread: in the process that answers
+        try:
+            app = create_app(live, Sessions(prefix=session_prefix(index)), forwarder, index)
+            http_server.run(app, *sockets)
+        finally:
+            live.stop()
+
     try:
-        http_server.run(create_app(live), sock)
+        if workers == 1:
+            worker(0, sockets, None)
+            return 0
+        return Supervisor(worker, sockets).run()
     finally:
-        live.stop()
-        sock.close()
-    return 0
+        for each in set(sockets):
+            each.close()

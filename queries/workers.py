@@ -1,0 +1,248 @@
+"""Serving on every core: worker processes forked after the memory is opened
+(docs/service.md, "Workers").
+
+``robot-memory serve --workers N`` opens the memory once, binds the port and
+then forks N workers.  Each is the HTTP server of :mod:`queries.http_server`
+on a listening socket of its own on that port (SO_REUSEPORT), and the
+kernel spreads new connections over them by their addresses (where the
+system has no SO_REUSEPORT, all share one socket and take turns as they
+come).  The memory opened before the fork is the workers' until a save
+makes a new generation: pages are shared copy-on-write, so the memory is
+neither opened nor held N times at the start.
+
+* **Reloads.** Each worker watches the memory's directory itself
+  (:class:`~queries.live_memory.LiveMemory`) and swaps a new generation in
+  with one reference, so an answer comes from exactly one generation.
+  ``GET /memory`` names it, and the worker that answered.
+* **Completion sessions.** A session is a generator in the worker that
+  started it; its id names that worker (``w<i>.<token>``).  Each worker also
+  listens on a Unix socket of its own, in a directory only this user can
+  enter.  A worker asked about another worker's session forwards the request
+  there and relays the answer, so a session goes on answering from the
+  memory it started with, whichever worker a request reaches.
+* **Supervision.** The parent only waits.  SIGTERM or SIGINT is passed on to
+  the workers, which stop accepting and finish the requests under way within
+  their grace period (:data:`queries.http_server.SHUTDOWN_GRACE_SECONDS`).
+  The parent exits with 0 once every worker has exited with 0.  A worker that
+  dies is started again; its sessions are lost, and their ids get 404.  A
+  worker whose parent is gone (killed with SIGKILL, say) stops as after
+  SIGTERM, so no worker outlives its service.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import http.client
+import logging
+import os
+import shutil
+import signal
+import socket
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+_log = logging.getLogger("queries.service")
+#: How a worker serves: its index, its listening sockets and its forwarder to the others' sessions.
+Start = Callable[[int, list[socket.socket], "Forwarder"], None]
+
+#: Seconds after SIGTERM before a worker that has not exited is killed (its grace period and a margin).
+STOP_SECONDS = 15.0
+#: A worker that dies within this many seconds of its start is restarted only after as long again ...
+RESTART_PAUSE = 1.0
+#: ... and when it has done so this many times in a row, the service stops (exit status 1).
+QUICK_DEATHS = 3
+#: Seconds a forwarded session request may take (the owner's own budget and a margin).
+FORWARD_SECONDS = 30.0
+#: How often a worker looks whether its parent is still there.
+ORPHAN_CHECK_SECONDS = 1.0
+
+
+def session_prefix(index: int) -> str:
+    """The start of the ids of the sessions worker ``index`` keeps."""
+    return f"w{index}."
+
+
+def owner_of(session: str) -> int | None:
+    """The worker a session id names, or None for an id of no worker."""
+    head, dot, _ = session.partition(".")
+    if not dot or not head.startswith("w") or not head[1:].isdigit():
+        return None
+    return int(head[1:])
+
+
+class _UnixConnection(http.client.HTTPConnection):
+    """HTTP to a worker's Unix socket."""
+
+    def __init__(self, path: Path, timeout: float) -> None:
+        super().__init__("localhost", timeout=timeout)
+        self.socket_path = path
+
+    def connect(self) -> None:
+        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        sock.settimeout(self.timeout)
+        sock.connect(str(self.socket_path))
+        self.sock = sock
+
+
+class Forwarder:
+    """Sends a request about another worker's session to that worker (module docstring)."""
+
+    def __init__(self, directory: Path, index: int) -> None:
+        self.directory, self.index = directory, index
+
+    def socket_path(self, index: int) -> Path:
+        """Where worker ``index`` listens for forwarded requests."""
+        return self.directory / f"worker-{index}.sock"
+
+    def forward(self, session: str, method: str, path: str) -> tuple[int, bytes] | None:
+        """(status, body) of the owner's answer, or None if the session is this
+        worker's (or names no worker): answer it here."""
+        owner = owner_of(session)
+        if owner is None or owner == self.index:
+            return None
+        connection = _UnixConnection(self.socket_path(owner), FORWARD_SECONDS)
+        try:
+            connection.request(method, path)
+            response = connection.getresponse()
+            return response.status, response.read()
+        except OSError:  # the owner is gone (restarted): so is the session
+            return None
+        finally:
+            connection.close()
+
+
+def _unix_listener(path: Path) -> socket.socket:
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sock.bind(str(path))
+    sock.listen(128)
+    return sock
+
+
+def _stop_when_orphaned(parent: int) -> None:
+    """A daemon thread: SIGTERM to this worker once its parent ``parent`` is gone."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK_SECONDS)
+        _log.warning("the service's parent process is gone; worker %d stops", os.getpid())
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="robot-memory-orphan-check", daemon=True).start()
+
+
+def _worker(index: int, start: Start, sockets: list[socket.socket], directory: Path, parent: int) -> int:
+    """A worker's life: its own socket for forwarded requests, then serve on
+    its listening socket until told to stop."""
+    for sig in (signal.SIGTERM, signal.SIGINT):  # the server installs its own while it runs
+        signal.signal(sig, signal.SIG_DFL)
+    _stop_when_orphaned(parent)
+    sock = sockets[index]
+    for other in set(sockets) - {sock}:
+        other.close()  # this process's copies only: the parent keeps them for restarts
+    forwarder = Forwarder(directory, index)
+    path = forwarder.socket_path(index)
+    with contextlib.suppress(FileNotFoundError):
+        path.unlink()  # a dead predecessor's
+    private = _unix_listener(path)
+    try:
+        start(index, [sock, private], forwarder)
+    finally:
+        private.close()
+    return 0
+
+
+class Supervisor:
+    """The parent of the workers (module docstring)."""
+
+    def __init__(self, start: Start, sockets: list[socket.socket]) -> None:
+        """Workers that ``start`` serving, worker ``i`` on ``sockets[i]`` (the same socket for all, or one each)."""
+        self.workers, self.start, self.sockets = len(sockets), start, sockets
+        self.directory = Path(tempfile.mkdtemp(prefix="robot-memory-serve-"))  # mode 0700
+        self.children: dict[int, tuple[int, float]] = {}  # pid -> (worker index, started at)
+        self.quick_deaths: dict[int, int] = {}  # worker index -> deaths right after starting, in a row
+        self.stopping = False
+
+    def _fork(self, index: int) -> None:
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the worker: never returns into the parent's code
+            code = 1
+            try:
+                code = _worker(index, self.start, self.sockets, self.directory, parent)
+            except BaseException:
+                _log.exception("worker %d failed", index)
+            finally:
+                logging.shutdown()
+                os._exit(code)
+        self.children[pid] = (index, time.monotonic())
+
+    def _stop(self, signum: int, frame: Any) -> None:
+        self.stopping = True
+        for pid in list(self.children):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGTERM)
+
+    def run(self) -> int:
+        """Fork the workers, restart any that dies, and stop them on SIGTERM or SIGINT; the exit status."""
+        previous = {sig: signal.signal(sig, self._stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+        failed = False
+        try:
+            for index in range(self.workers):
+                self._fork(index)
+            while self.children and not self.stopping:
+                failed |= self._reap(block=True)
+            failed |= self._wait_for_the_rest()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            shutil.rmtree(self.directory, ignore_errors=True)
+        return 1 if failed else 0
+
+    def _reap(self, block: bool) -> bool:
+        """Wait for a worker to exit; restart it unless stopping.  True if one failed."""
+        try:
+            pid, status = os.waitpid(-1, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            self.children.clear()
+            return False
+        if pid == 0 or pid not in self.children:
+            return False
+        index, started = self.children.pop(pid)
+        code = os.waitstatus_to_exitcode(status)
+        if self.stopping:
+            return code != 0
+        soon = time.monotonic() - started < RESTART_PAUSE
+        quick = self.quick_deaths[index] = self.quick_deaths.get(index, 0) + 1 if soon else 0
+        if quick >= QUICK_DEATHS:
+            _log.error("worker %d exited with %d right after starting, %d times in a row; stopping", index, code, quick)
+            self._stop(signal.SIGTERM, None)
+            return True
+        _log.warning("worker %d (pid %d) exited with %d; starting it again", index, pid, code)
+        if soon:
+            time.sleep(RESTART_PAUSE)
+        if not self.stopping:
+            self._fork(index)
+        return False
+
+    def _wait_for_the_rest(self) -> bool:
+        """After SIGTERM: wait for every worker, killing those still there after :data:`STOP_SECONDS`."""
+        deadline = time.monotonic() + STOP_SECONDS
+        failed = False
+        while self.children and time.monotonic() < deadline:
+            failed |= self._reap(block=False)
+            time.sleep(0.05)
+        for pid in list(self.children):
+            _log.warning(
+                "worker %d (pid %d) did not stop within %g s; killed", self.children[pid][0], pid, STOP_SECONDS
+            )
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(pid, 0)
+            failed = True
+        self.children.clear()
+        return failed
