@@ -17,16 +17,14 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from . import backoff, binning, calibration, memory_schema
 from .errors import MemoryFormatError
+from .memory_state import MemoryState
 from .mln_design import GoalFormula, SingleFormula, TaskFormula, TasklessFormula, formula_order
 from .training import Example
 from .weight_modes import BACKOFF, CLOSED_FORM, STRATEGIES
-
-if TYPE_CHECKING:
-    from .memory import Memory
 
 FORMAT = "robot-memory"
 FORMAT_VERSION = 1
@@ -87,7 +85,7 @@ def _example_key(row: list) -> Example:
 # -- writing ---------------------------------------------------------------------------
 
 
-def encode(memory: Memory) -> dict[str, Any]:
+def encode(memory: MemoryState) -> dict[str, Any]:
     """The JSON object of memory.json (without the digests of the derived files)."""
     return {
         "format": FORMAT,
@@ -112,7 +110,7 @@ def encode(memory: Memory) -> dict[str, Any]:
     }
 
 
-def _encode_backoff(memory: Memory) -> dict[str, Any]:
+def _encode_backoff(memory: MemoryState) -> dict[str, Any]:
     if memory.weight_mode != BACKOFF:
         return {}
     memory.fit()
@@ -132,7 +130,7 @@ def _encode_backoff(memory: Memory) -> dict[str, Any]:
 # -- reading ---------------------------------------------------------------------------
 
 
-def decode(memory: Memory, data: dict, where: str) -> None:
+def decode(memory: MemoryState, data: dict, where: str) -> None:
     """Fill the new ``memory`` from ``data``, a validated memory.json read from ``where``."""
     memory.digests = dict(data.get("files", {}))
     memory.user_constant = data["constant"] if data["constant_user_set"] else None
@@ -159,7 +157,7 @@ def decode(memory: Memory, data: dict, where: str) -> None:
     memory.stale = set() if STRATEGIES[memory.weight_mode].fitted else None
 
 
-def _decode_calibration(memory: Memory, data: dict, where: str) -> None:
+def _decode_calibration(memory: MemoryState, data: dict, where: str) -> None:
     memory.parameters = {task_key(r): r[-1] for r in data.get("calibration", ())}
     memory_schema.refuse_duplicates(where, "calibration", data.get("calibration", ()), memory.parameters, _row_key)
     rows = data.get("calibration_goals", ())
@@ -175,7 +173,7 @@ def _decode_calibration(memory: Memory, data: dict, where: str) -> None:
             )
 
 
-def _decode_backoff(memory: Memory, data: dict, where: str) -> None:
+def _decode_backoff(memory: MemoryState, data: dict, where: str) -> None:
     """The back-off parameters and bins of ``memory.json`` (none in other modes)."""
     try:
         memory.bins = binning.Bins.from_rows(data.get("bins", ()))

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from .memory_state import MemoryState
 from .mln_design import (
     PREDICATES,
     TASKLESS_PREDICATES,
@@ -35,9 +36,6 @@ from .mln_design import (
     taskless_formula,
 )
 from .weight_modes import BACKOFF, CLOSED, STRATEGIES, ClosedForm
-
-if TYPE_CHECKING:
-    from .memory import Memory
 
 MEMORY_FILE = "memory.json"
 MLN_FILE, TASKLESS_MLN_FILE = "memory.mln", "memory-taskless.mln"
@@ -55,7 +53,7 @@ class MLNView:
     mln_file: str
     db_file: str
 
-    def __init__(self, memory: Memory) -> None:
+    def __init__(self, memory: MemoryState) -> None:
         self.memory = memory
         self._counts: Mapping | None = None
         self._weights: tuple[float | None, Mapping] = (None, {})

@@ -21,14 +21,10 @@ rule in the MLN file's header.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from typing import TYPE_CHECKING
 
 from . import backoff, binning, calibration, memory_schema
+from .memory_state import MemoryState, WeighedView
 from .weights import ClosedFormWeights
-
-if TYPE_CHECKING:
-    from .memory import Memory
-    from .mln_views import MLNView
 
 CLOSED_FORM, CALIBRATED, BACKOFF = memory_schema.WEIGHT_MODES
 
@@ -39,22 +35,22 @@ class ClosedForm:
     name = CLOSED_FORM
     fitted = False
 
-    def fit(self, memory: Memory, stale: set | None) -> None:
+    def fit(self, memory: MemoryState, stale: set | None) -> None:
         """Fit the parameters of the goals in ``stale`` (None: all); the closed form has none."""
 
-    def formulas(self, view: MLNView) -> Iterable:
+    def formulas(self, view: WeighedView) -> Iterable:
         """The formula keys of ``view``'s MLN, without computing weights."""
         return view.counts().keys()
 
-    def formula_weights(self, view: MLNView, constant: float) -> Mapping:
+    def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
         """Formula key -> weight of ``view``'s MLN (computed when looked up, here)."""
         return ClosedFormWeights(view.counts(), constant)
 
-    def rule(self, memory: Memory | None, constant: float) -> str:
+    def rule(self, memory: MemoryState | None, constant: float) -> str:
         """The weight rule as the MLN file's header names it."""
         return f"c + ln(count) with c = {constant:g}"
 
-    def forget(self, memory: Memory) -> None:
+    def forget(self, memory: MemoryState) -> None:
         """Drop the parameters of the modes this one is not (when the memory switches to it)."""
         memory.parameters = {}
         memory.backoff, memory.bins = backoff.Parameters(), binning.Bins()
@@ -66,25 +62,25 @@ class Calibrated(ClosedForm):
     name = CALIBRATED
     fitted = True
 
-    def fit(self, memory: Memory, stale: set | None) -> None:
+    def fit(self, memory: MemoryState, stale: set | None) -> None:
         memory.parameters = calibration.fit(memory.examples, memory.prior_variance, memory.parameters, stale)
 
-    def formulas(self, view: MLNView) -> Iterable:
+    def formulas(self, view: WeighedView) -> Iterable:
         view.memory.fit()
         return view.memory.parameters.keys()
 
-    def formula_weights(self, view: MLNView, constant: float) -> Mapping:
+    def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
         view.memory.fit()
         return calibration.weights(view.memory.parameters, view.memory.task_counts, constant)
 
-    def rule(self, memory: Memory | None, constant: float) -> str:
+    def rule(self, memory: MemoryState | None, constant: float) -> str:
         assert memory is not None
         return (
             f"calibrated, c + ln(count of the property pair) + theta with c = {constant:g}, "
             f"prior variance {memory.prior_variance:g} (docs/calibrated-weights.md)"
         )
 
-    def forget(self, memory: Memory) -> None:
+    def forget(self, memory: MemoryState) -> None:
         memory.backoff, memory.bins = backoff.Parameters(), binning.Bins()
 
 
@@ -94,7 +90,7 @@ class Backoff(ClosedForm):
     name = BACKOFF
     fitted = True
 
-    def fit(self, memory: Memory, stale: set | None) -> None:
+    def fit(self, memory: MemoryState, stale: set | None) -> None:
         """Re-derive the numeric bins from all task examples, then refit the goals
         in ``stale`` and those with a key whose bins moved."""
         bins = binning.derive(backoff.observations(memory.examples))
@@ -105,20 +101,20 @@ class Backoff(ClosedForm):
             memory.forget_derived()
         memory.backoff = backoff.fit(memory.examples, memory.bins, memory.backoff, stale)
 
-    def formulas(self, view: MLNView) -> Iterable:
+    def formulas(self, view: WeighedView) -> Iterable:
         return view.formula_weights().keys()
 
-    def formula_weights(self, view: MLNView, constant: float) -> Mapping:
+    def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
         counts = view.counts()  # fits first
         return backoff.formulas(view.memory.backoff, counts, constant)
 
-    def rule(self, memory: Memory | None, constant: float) -> str:
+    def rule(self, memory: MemoryState | None, constant: float) -> str:
         return (
             f"back-off, the closed form's success weight (c = {constant:g}) + theta relative to success "
             "(docs/success-estimates.md)"
         )
 
-    def forget(self, memory: Memory) -> None:
+    def forget(self, memory: MemoryState) -> None:
         memory.parameters = {}
 
 

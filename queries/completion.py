@@ -44,16 +44,48 @@ had any experience of the starting designator.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING, Any, TypeVar
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol, TypeVar
 
 from memory_builder.designator import Designator
-from memory_builder.mln_design import HARD_CODED_POSE, NO_OTHER_PROPERTY, NO_PROPERTY
+from memory_builder.mln_design import HARD_CODED_POSE, NO_OTHER_PROPERTY, NO_PROPERTY, Property
 
-from .answers import Completion, CompletionStep
+from .answers import Completion, CompletionStep, Distribution
 
-if TYPE_CHECKING:  # the memory calls this module; this module only calls the memory back
-    from .robot_memory import RobotMemory
+
+class Completer(Protocol):
+    """The questions the completion asks (:class:`~queries.RobotMemory` answers them;
+    the memory calls this module, which only calls the memory back)."""
+
+    def other_key(
+        self,
+        properties: Sequence[Property],
+        task: str | None,
+        goal_pattern: str | None,
+        parameter: str | None,
+        min_probability: float,
+    ) -> Distribution:
+        """completeKey: the key of one more property."""
+        ...
+
+    def other_value(
+        self,
+        properties: Sequence[Property],
+        key: str,
+        task: str | None,
+        goal_pattern: str | None,
+        parameter: str | None,
+        min_probability: float,
+    ) -> Distribution:
+        """completeValue: the value of that property."""
+        ...
+
+    def seen_in_success(
+        self, properties: Sequence[Property], task: str | None, goal_pattern: str | None, parameter: str | None
+    ) -> frozenset[Property] | None:
+        """The properties successful tasks had beside one of ``properties`` (None: any)."""
+        ...
+
 
 #: Keys the memory uses for designators with fewer than two properties.
 MARKER_KEYS = frozenset({NO_PROPERTY[0], NO_OTHER_PROPERTY[0]})
@@ -66,7 +98,7 @@ class NoCompletionLeft(RuntimeError):
 
 
 def complete(
-    memory: RobotMemory,
+    memory: Completer,
     designator: Designator,
     task: str | None = None,
     goal_pattern: str | None = None,
@@ -135,7 +167,7 @@ def complete(
 
 
 def with_completed_designator(
-    memory: RobotMemory,
+    memory: Completer,
     designator: Designator,
     attempt: Callable[[Designator], T],
     task: str | None = None,

@@ -99,9 +99,20 @@ class GuardedH11Protocol(H11Protocol):
         super().connection_lost(exc)
 
 
+#: Set by a SIGTERM or SIGINT that came before the server listened for them
+#: (:func:`stop_early`): the server then shuts down as soon as it is up.
+STOP_REQUESTED = threading.Event()
+
+
+def stop_early(signum: int, frame: Any) -> None:
+    """The handler of a process about to serve: remember the signal for the server."""
+    STOP_REQUESTED.set()
+
+
 class Server(uvicorn.Server):
     """uvicorn's server that exits normally after SIGTERM or SIGINT instead of
-    raising the signal again once it has shut down."""
+    raising the signal again once it has shut down, also after one that came
+    while the process was still starting (:func:`stop_early`)."""
 
     @contextlib.contextmanager
     def capture_signals(self) -> Iterator[None]:
@@ -110,6 +121,8 @@ class Server(uvicorn.Server):
             return
         handled = (signal.SIGINT, signal.SIGTERM)
         original = {sig: signal.signal(sig, self.handle_exit) for sig in handled}
+        if STOP_REQUESTED.is_set():  # a signal before these handlers: stop now
+            self.handle_exit(signal.SIGTERM, None)
         try:
             yield
         finally:

@@ -28,6 +28,7 @@ import importlib.metadata
 import logging
 import os
 import secrets
+import signal
 import socket
 import threading
 import time
@@ -529,6 +530,8 @@ def serve(
     if not (host.startswith("127.") or host in ("::1", "localhost")):
         _log.warning("listening on %s: anyone who can reach this machine can query the memory", host)
     info = live.loaded
+    for sig in (signal.SIGTERM, signal.SIGINT):  # from the moment it is announced, a signal stops it cleanly
+        signal.signal(sig, http_server.stop_early)
     print(
         for_terminal(
             f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
@@ -549,7 +552,7 @@ def serve(
         if workers == 1:
             worker(0, sockets, None)
             return 0
-        return Supervisor(worker, sockets).run()
+        return Supervisor(worker, sockets, http_server.STOP_REQUESTED).run()
     finally:
         for each in set(sockets):
             each.close()

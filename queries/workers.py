@@ -137,8 +137,11 @@ def _stop_when_orphaned(parent: int) -> None:
 def _worker(index: int, start: Start, sockets: list[socket.socket], directory: Path, parent: int) -> int:
     """A worker's life: its own socket for forwarded requests, then serve on
     its listening socket until told to stop."""
-    for sig in (signal.SIGTERM, signal.SIGINT):  # the server installs its own while it runs
-        signal.signal(sig, signal.SIG_DFL)
+    from . import http_server  # uvicorn: in the worker
+
+    for sig in (signal.SIGTERM, signal.SIGINT):  # until the server installs its own, it is told
+        signal.signal(sig, http_server.stop_early)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM, signal.SIGINT})  # held back by the fork
     _stop_when_orphaned(parent)
     sock = sockets[index]
     for other in set(sockets) - {sock}:
@@ -158,17 +161,28 @@ def _worker(index: int, start: Start, sockets: list[socket.socket], directory: P
 class Supervisor:
     """The parent of the workers (module docstring)."""
 
-    def __init__(self, start: Start, sockets: list[socket.socket]) -> None:
-        """Workers that ``start`` serving, worker ``i`` on ``sockets[i]`` (the same socket for all, or one each)."""
+    def __init__(self, start: Start, sockets: list[socket.socket], stop: threading.Event | None = None) -> None:
+        """Workers that ``start`` serving, worker ``i`` on ``sockets[i]`` (the
+        same socket for all, or one each); ``stop``: set by a signal that came
+        before :meth:`run` listened for them."""
         self.workers, self.start, self.sockets = len(sockets), start, sockets
+        self.early_stop = stop or threading.Event()
         self.directory = Path(tempfile.mkdtemp(prefix="robot-memory-serve-"))  # mode 0700
         self.children: dict[int, tuple[int, float]] = {}  # pid -> (worker index, started at)
         self.quick_deaths: dict[int, int] = {}  # worker index -> deaths right after starting, in a row
         self.stopping = False
 
     def _fork(self, index: int) -> None:
+        """Start worker ``index``.  SIGTERM and SIGINT are held back across the
+        fork, so that the worker gets them only once it has its own handlers."""
         parent = os.getpid()
-        pid = os.fork()
+        held = {signal.SIGTERM, signal.SIGINT}
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
+        try:
+            pid = os.fork()
+        except BaseException:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+            raise
         if pid == 0:  # the worker: never returns into the parent's code
             code = 1
             try:
@@ -179,6 +193,7 @@ class Supervisor:
                 logging.shutdown()
                 os._exit(code)
         self.children[pid] = (index, time.monotonic())
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
     def _stop(self, signum: int, frame: Any) -> None:
         self.stopping = True
@@ -189,9 +204,12 @@ class Supervisor:
     def run(self) -> int:
         """Fork the workers, restart any that dies, and stop them on SIGTERM or SIGINT; the exit status."""
         previous = {sig: signal.signal(sig, self._stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+        self.stopping = self.stopping or self.early_stop.is_set()
         failed = False
         try:
             for index in range(self.workers):
+                if self.stopping:  # told to stop while starting them
+                    break
                 self._fork(index)
             while self.children and not self.stopping:
                 failed |= self._reap(block=True)
@@ -214,6 +232,8 @@ class Supervisor:
         index, started = self.children.pop(pid)
         code = os.waitstatus_to_exitcode(status)
         if self.stopping:
+            if code != 0:
+                _log.warning("worker %d (pid %d) exited with %d after SIGTERM", index, pid, code)
             return code != 0
         soon = time.monotonic() - started < RESTART_PAUSE
         quick = self.quick_deaths[index] = self.quick_deaths.get(index, 0) + 1 if soon else 0

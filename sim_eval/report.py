@@ -128,10 +128,12 @@ def _pyplot() -> Any:
 
 
 def _error_bar(s: Summary) -> tuple[float, float]:
-    """Distances from the mean down and up to the interval's ends (none without an interval)."""
+    """Distances from the mean down and up to the interval's ends (none without
+    an interval).  A bootstrap percentile interval need not hold the mean of
+    the sample itself; an end on the wrong side is drawn at the mean."""
     if s.mean is None or s.low is None or s.high is None:
         return (0.0, 0.0)
-    return (s.mean - s.low, s.high - s.mean)
+    return (max(s.mean - s.low, 0.0), max(s.high - s.mean, 0.0))
 
 
 def chart(summaries: Sequence[Summary], path: Path) -> None:

@@ -3,7 +3,7 @@
     .venv/bin/python tools/gui_screenshot.py [--out docs/gui-screenshot.png]
 
 Learns a small memory with memory_builder from the synthetic episodes of
-tests/gui/gui_support.py (MUGs and a CUP taken from the kitchen_sink_block,
+tests/helpers/gui_support.py (MUGs and a CUP taken from the kitchen_sink_block,
 two of them failing), starts a private Xvfb server (Xvfb must be installed:
 tools/ensure_xvfb.sh), opens the memory in the query GUI exactly as
 ``robot-memory gui --memory DIR`` does, selects FastExact in the method list,
@@ -22,7 +22,6 @@ import tkinter
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "gui"))
 sys.path.insert(0, str(REPO))
 
 GEOMETRY = "1000x1330+0+0"
@@ -40,7 +39,7 @@ def main(argv=None) -> int:
 
         from pracmln_fastexact import METHOD_NAME, gui
 
-        from gui_support import XvfbError, choose, find_button, learn_memory, pump, screenshot, xvfb
+        from tests.helpers.gui_support import XvfbError, choose, find_button, learn_memory, pump, screenshot, xvfb
 
         memory_dir = learn_memory(tmp)
         try:

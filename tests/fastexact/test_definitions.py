@@ -6,9 +6,10 @@ import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
 from pracmln_fastexact import definitions
 
 import pytest
-from fe_support import TOL, assert_same, make_db, make_mln, query
-from oracle import oracle
 from pracmln.logic.common import Logic
+
+from tests.helpers.fe_support import TOL, assert_same, make_db, make_mln, query
+from tests.helpers.oracle import oracle
 
 # meals in small: usesAny(p,u) aggregates usesFor(p,u,g) over the foods g
 MEALS = """

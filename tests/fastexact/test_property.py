@@ -9,7 +9,7 @@ mixed, variables shared), weight in [-5, 800] -- small and final-design-sized
 sometimes a disjunction.  Random evidence that respects the (soft) functional
 blocks, random queries (predicate names or ground atoms).
 
-Reference: :mod:`oracle` (equation 2.5 in log space over ``mrf.worlds()``),
+Reference: :mod:`tests.helpers.oracle` (equation 2.5 in log space over ``mrf.worlds()``),
 and pracmln's EnumerationAsk where its linear-space sums cannot overflow.
 Evidence that contradicts a hard formula must make every method raise.
 """
@@ -23,11 +23,12 @@ from dataclasses import dataclass
 import pracmln_fastexact  # noqa: F401  (compat layer before pracmln)
 
 import pytest
-from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from oracle import OracleUnsatisfiable, oracle
 from pracmln.mln.errors import SatisfiabilityException
+
+from tests.helpers.fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
+from tests.helpers.oracle import OracleUnsatisfiable, oracle
 
 pytestmark = pytest.mark.slow  # hundreds of generated MLNs per route
 

@@ -18,7 +18,8 @@ from pracmln import MLN, Database
 from pracmln.logic.common import Logic
 from pracmln.mln.database import parse_db
 from pracmln.utils import locs
-from test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
+
+from tests.fastexact.test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
 
 
 def describe(mln: MLN) -> dict:

@@ -14,12 +14,12 @@ import pracmln_fastexact
 
 import numpy as np
 import pytest
-from fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
-from oracle import oracle
 from pracmln import MLN, Database
 from pracmln.utils import locs
 
 from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
+from tests.helpers.fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
+from tests.helpers.oracle import oracle
 
 STATS_KEYS = {'route', 'components', 'ground_formulas', 'combinations', 'log_partition'}
 

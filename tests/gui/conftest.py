@@ -4,15 +4,12 @@ it, and a memory learned with memory_builder from synthetic episodes."""
 from __future__ import annotations
 
 import contextlib
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-from gui_support import XvfbError, learn_memory  # noqa: E402
-from gui_support import xvfb as start_xvfb  # noqa: E402
+from tests.helpers.gui_support import XvfbError, learn_memory
+from tests.helpers.gui_support import xvfb as start_xvfb
 
 SCREEN = "1400x1500x24"
 
@@ -52,5 +49,5 @@ def root(xvfb):
 
 @pytest.fixture(scope="session")
 def memory_dir(tmp_path_factory) -> Path:
-    """A memory learned by memory_builder from the episodes of gui_support.RUNS (read only)."""
+    """A memory learned by memory_builder from the episodes of tests.helpers.gui_support.RUNS (read only)."""
     return learn_memory(tmp_path_factory.mktemp("gui-memory"))

@@ -12,13 +12,13 @@ from pathlib import Path
 from pracmln_fastexact import METHOD_ID, METHOD_NAME, gui
 
 import pytest
-from gui_support import ARTIFACTS, choose, find_button, menu_labels, pump, screenshot
 from pracmln import MLN, Database, MLNQuery
 from pracmln.mln.methods import InferenceMethods, LearningMethods
 from pracmln.utils.project import MLNProject, PRACMLNConfig
 
 from memory_builder import Memory
 from memory_builder.project import QUERY_PRESET, SUCCESS_DB, success_evidence
+from tests.helpers.gui_support import ARTIFACTS, choose, find_button, menu_labels, pump, screenshot
 
 START = ">> Start Inference <<"
 

@@ -12,11 +12,11 @@ import pytest
 from distributed import Client
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from log_samples import generated_episode, snapshot
 
 from memory_builder import EpisodeSkipped, LogError, fleet, learn
 from memory_builder.training import EpisodeCounts
 from robot_memory_cli.main import main
+from tests.helpers.log_samples import generated_episode, snapshot
 
 
 @pytest.fixture(scope="module")

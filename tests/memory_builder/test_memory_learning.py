@@ -15,13 +15,13 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from log_samples import generated_episode, snapshot, write_raw_episode
 from pracmln import MLN, Database
 from pracmln.utils.project import MLNProject
 
 from memory_builder import EpisodeSkipped, LogError, Memory, NotAMemoryError, learn, merge
 from memory_builder.weights import merge_weight
 from robot_memory_cli.main import main
+from tests.helpers.log_samples import generated_episode, snapshot, write_raw_episode
 
 LISTING_4_26 = (
     'name(?t,"ACHIEVE") ^ failure(?t," ") ^ goalPattern(?t,"OBJECT-IN-HAND ?OBJ") ^ '

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import pytest
-from log_samples import CURRENT, GOAL_DOC, GRASP_DOCS, OLD, generated_episode, owl_1_9, write_raw_episode
 
 from memory_builder.designator import Designator
 from memory_builder.designator_reader import Pairs, index_documents, read_bson, read_json_lines
@@ -15,6 +14,7 @@ from memory_builder.log_writer import encode_bson
 from memory_builder.normalise import normalise_designator, normalise_text
 from memory_builder.owl_reader import read_owl
 from memory_builder.task_tree import build_tree, iter_tasks
+from tests.helpers.log_samples import CURRENT, GOAL_DOC, GRASP_DOCS, OLD, generated_episode, owl_1_9, write_raw_episode
 
 EXPECTED_MUG = Designator(
     "object", (("TYPE", "MUG"), ("AT", Designator("location", (("ON", "Cupboard"), ("NAME", "kitchen_sink_block")))))

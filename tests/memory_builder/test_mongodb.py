@@ -15,11 +15,11 @@ import bson
 import pytest
 from bson.codec_options import CodecOptions
 from bson.raw_bson import RawBSONDocument
-from log_samples import generated_episode, snapshot
 from mockupdb import MockupDB, OpMsg
 
 from memory_builder import Memory, learn
 from robot_memory_cli.main import main
+from tests.helpers.log_samples import generated_episode, snapshot
 
 COLLECTION = "logged_designators"
 

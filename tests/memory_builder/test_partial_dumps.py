@@ -7,12 +7,12 @@ import json
 import warnings
 
 import pytest
-from log_samples import GOAL_DOC, GRASP_DOCS, UNRELATED_DOC, generated_episode, write_raw_episode
 
 from memory_builder import EpisodeSkipped, LogError, Memory, UnresolvedDesignators, learn
 from memory_builder.episodes import EpisodeSource, read_episode
 from memory_builder.mln_design import NO_PARAMETER
 from robot_memory_cli.main import main
+from tests.helpers.log_samples import GOAL_DOC, GRASP_DOCS, UNRELATED_DOC, generated_episode, write_raw_episode
 
 
 def _snapshot(directory):

@@ -1,12 +1,12 @@
-"""Fixtures: memories learned from episodes the tests write (see query_episodes)."""
+"""Fixtures: memories learned from episodes the tests write (see tests.helpers.query_episodes)."""
 
 from __future__ import annotations
 
 import pytest
-from query_episodes import experience, write_episode  # noqa: F401
 
 from memory_builder import learn
 from queries import RobotMemory
+from tests.helpers.query_episodes import experience, write_episode  # noqa: F401
 
 
 @pytest.fixture

@@ -9,32 +9,32 @@ import json
 import math
 
 import pytest
-from query_episodes import experience, write_episode
-from test_calibrated_queries import EXPERIENCES as CALIBRATED
-from test_calibrated_queries import FAILED, UNREACHABLE
 
 from memory_builder import learn
 from memory_builder.designator import Designator
 from memory_builder.log_writer import Goal
 from memory_builder.mln_design import NO_FAILURE
 from queries import RobotMemory, parse_designator
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience, write_episode
+from tests.queries.test_calibrated_queries import EXPERIENCES as CALIBRATED
+from tests.queries.test_calibrated_queries import FAILED, UNREACHABLE
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 LOST = "CRAM-PLAN-FAILURES:OBJECT-LOST"  # a failure of another goal only
 
 
-def text(kind: str, on: str, distance: str | None = None) -> str:
-    extra = f' (distance "{distance}")' if distance else ""
-    return f'(an object (type {kind}){extra} (at (a location (on "{on}") (name "{on.lower()}_1"))))'
-
-
 def pick(kind: str, on: str, failure: str | None = None, distance: str | None = None) -> Goal:
-    return experience(OIH, {"?OBJ": text(kind, on, distance)}, failure=failure)
+    extra = f' (distance "{distance}")' if distance else ""
+    return experience(OIH, {"?OBJ": obj(kind, on, f"{on.lower()}_1", extra)}, failure=failure)
 
 
 #: the calibrated weights' tests' grasps, and a failure of another goal
-EXPERIENCES = [*CALIBRATED, experience([["OBJECT-PLACED"]], {"?OBJ": text("mug", "Cupboard")}, failure=LOST)]
+EXPERIENCES = [
+    *CALIBRATED,
+    experience([["OBJECT-PLACED"]], {"?OBJ": obj("mug", "Cupboard", "cupboard_1")}, failure=LOST),
+]
 
 
 @pytest.fixture(scope="module")
@@ -66,10 +66,10 @@ def _regression(stored: dict, designator: Designator) -> dict[str, float]:
 @pytest.mark.parametrize(
     "designator",
     [
-        text("mug", "Cupboard"),
-        text("mug", "CounterTop"),
-        text("plate", "Cupboard"),
-        text("plate", "CounterTop"),  # a combination never learned
+        obj("mug", "Cupboard", "cupboard_1"),
+        obj("mug", "CounterTop", "countertop_1"),
+        obj("plate", "Cupboard", "cupboard_1"),
+        obj("plate", "CounterTop", "countertop_1"),  # a combination never learned
         "(an object (type mug))",  # partly known
         '(an object (type mug) (color "purple"))',  # with a property never seen
     ],
@@ -92,7 +92,7 @@ def test_the_success_estimate_is_the_stored_regression(memories, designator):
 def test_pracmlns_own_enumeration_agrees(memories):
     memory, _ = memories
     enumeration = RobotMemory(memory.memory.directory, method="EnumerationAsk")
-    for designator in (text("mug", "CounterTop"), "(an object (type plate))"):
+    for designator in (obj("mug", "CounterTop", "countertop_1"), "(an object (type plate))"):
         asked = {"?OBJ": parse_designator(designator)}
         assert enumeration.success_probability(TASK, GOAL, asked).success == pytest.approx(
             memory.success_probability(TASK, GOAL, asked).success, abs=1e-9
@@ -104,7 +104,7 @@ def test_estimates_sit_between_the_cells_share_and_the_goals(memories):
     estimate is shrunk from the cell towards the goal, and less extreme than
     the closed form's product over the pairs."""
     memory, closed = memories
-    asked = {"?OBJ": parse_designator(text("mug", "CounterTop"))}
+    asked = {"?OBJ": parse_designator(obj("mug", "CounterTop", "countertop_1"))}
     estimate = memory.success_probability(TASK, GOAL, asked).success
     assert 2 / 5 < estimate < 11 / 17
     assert closed.success_probability(TASK, GOAL, asked).success < 2 / 5
@@ -153,7 +153,7 @@ def test_a_number_never_seen_is_answered_from_its_interval(tmp_path):
     assert 0.68 < cut <= 1.02  # between the near grasps and the far ones (the first far one succeeded)
 
     def success(distance: str) -> float:
-        asked = {"?OBJ": parse_designator(text("mug", "Cupboard", distance))}
+        asked = {"?OBJ": parse_designator(obj("mug", "Cupboard", "cupboard_1", f' (distance "{distance}")'))}
         return memory.success_probability(TASK, GOAL, asked).success
 
     assert success("0.4567") == pytest.approx(success("0.3"), abs=1e-12)  # never seen, same interval

@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from query_episodes import experience, write_episode
 
 from memory_builder import learn
 from memory_builder.log_writer import Goal
@@ -14,6 +13,8 @@ from memory_builder.memory import Memory
 from memory_builder.mln_design import GoalFormula
 from memory_builder.training import property_pairs
 from queries import RobotMemory, parse_designator
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience, write_episode
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
@@ -21,13 +22,9 @@ FAILED = "CRAM-PLAN-FAILURES:MANIPULATION-FAILED"
 UNREACHABLE = "CRAM-PLAN-FAILURES:MANIPULATION-POSE-UNREACHABLE"
 
 
-def text(kind: str, on: str) -> str:
-    """An object designator with three properties: three pairs, each a feature."""
-    return f'(an object (type {kind}) (at (a location (on "{on}") (name "{on.lower()}_1"))))'
-
-
 def pick(kind: str, on: str, failure: str | None = None) -> Goal:
-    return experience(OIH, {"?OBJ": text(kind, on)}, failure=failure)
+    """A grasp of an object designator with three properties: three pairs, each a feature."""
+    return experience(OIH, {"?OBJ": obj(kind, on, f"{on.lower()}_1")}, failure=failure)
 
 
 EXPERIENCES = (
@@ -64,7 +61,7 @@ def _regression(memory: Memory, designator) -> dict[str, float]:
 
 @pytest.mark.parametrize("kind, on", [("mug", "Cupboard"), ("mug", "CounterTop"), ("plate", "Cupboard")])
 def test_the_success_estimate_is_the_fitted_logistic_regression(calibrated, kind, on):
-    designator = parse_designator(text(kind, on))
+    designator = parse_designator(obj(kind, on, f"{on.lower()}_1"))
     estimate = calibrated.success_probability(TASK, GOAL, {"?OBJ": designator})
     expected = _regression(calibrated.memory, designator)
     assert estimate.success == pytest.approx(expected[" "], abs=1e-9)
@@ -75,7 +72,7 @@ def test_the_success_estimate_is_the_fitted_logistic_regression(calibrated, kind
 def test_estimates_are_less_extreme_than_the_closed_form(calibrated, tmp_path):
     learn([write_episode(tmp_path / "episode", EXPERIENCES)], tmp_path / "closed", weights="closed-form")
     closed = RobotMemory(tmp_path / "closed")
-    mug = {"?OBJ": parse_designator(text("mug", "Cupboard"))}
+    mug = {"?OBJ": parse_designator(obj("mug", "Cupboard", "cupboard_1"))}
     thesis = closed.success_probability(TASK, GOAL, mug).success
     fitted = calibrated.success_probability(TASK, GOAL, mug).success
     assert thesis > 0.95  # 6 of 8 succeeded; each of the designator's three pairs counts them again
@@ -111,7 +108,7 @@ def test_a_completion_offers_only_what_succeeded(tmp_path):
 
 def test_fastexact_agrees_with_enumeration_on_calibrated_weights(calibrated):
     enumeration = RobotMemory(calibrated.path, method="EnumerationAsk")
-    mug = {"?OBJ": parse_designator(text("mug", "CounterTop"))}
+    mug = {"?OBJ": parse_designator(obj("mug", "CounterTop", "countertop_1"))}
     exact = calibrated.success_probability(TASK, GOAL, mug)
     assert enumeration.success_probability(TASK, GOAL, mug).success == pytest.approx(exact.success, abs=1e-9)
 

@@ -7,21 +7,17 @@ from __future__ import annotations
 import math
 
 import pytest
-from query_episodes import experience
 
 from memory_builder.log_writer import Goal
 from memory_builder.mln_design import HARD_CODED_POSE, NO_FAILURE
 from queries import RobotMemory, parse_designator, to_cram
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 NOT_FOUND = "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"
 TOL = 1e-9
-
-
-def obj(kind: str, on: str, name: str | None = None) -> str:
-    at = f'(on "{on}")' + (f' (name "{name}")' if name else "")
-    return f"(an object (type {kind}) (at (a location {at})))"
 
 
 def pick(designator: str, failure: str | None = None, posed: bool = True) -> Goal:

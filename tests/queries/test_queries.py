@@ -4,23 +4,18 @@ memories learned from episodes written by the tests."""
 from __future__ import annotations
 
 import pytest
-from query_episodes import experience
 
 from memory_builder import NotAMemoryError
 from memory_builder.log_writer import Goal
 from queries import QueryError, RobotMemory, parse_designator, to_cram, with_completed_designator
 from queries.completion import NoCompletionLeft
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 NOT_FOUND = "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"
 TOL = 1e-6  # appendix A: probabilities are exact up to (worlds / exp(c))
-
-
-def obj(kind: str, on: str = None, name: str = None, extra: str = "") -> str:
-    loc = "".join(f' ({k} "{v}")' for k, v in (("on", on), ("name", name)) if v)
-    at = f" (at (a location{loc}))" if loc else ""
-    return f"(an object (type {kind}){extra}{at})"
 
 
 def pick(designator: str, failure: str = None) -> Goal:

@@ -7,11 +7,11 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from query_episodes import experience
 
 from memory_builder.designator import Designator
 from queries import RobotMemory
 from queries.reduction import unused_properties
+from tests.helpers.query_episodes import experience
 
 OIH = [["OBJECT-IN-HAND", "?OBJ"]]
 KNOWN = [("TYPE", "MUG"), ("TYPE", "CUP"), ("COLOR", "RED"), ("SIZE", "BIG")]
@@ -20,9 +20,8 @@ UNKNOWN = [("TYPE", "UNICORN"), ("COLOR", "PLAID"), ("SMELL", "FRESH"), ("ZZ", "
 
 @pytest.fixture(scope="module")
 def memories(tmp_path_factory):
-    from query_episodes import write_episode
-
     from memory_builder import learn
+    from tests.helpers.query_episodes import write_episode
 
     root = tmp_path_factory.mktemp("reduction")
     experiences = [

@@ -15,13 +15,14 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-from query_episodes import experience, write_episode
 
 from memory_builder import learn, storage
 from memory_builder.log_writer import Goal
 from queries import RobotMemory, json_api
 from queries.client import MemoryClient, ServiceError
 from queries.live_memory import LiveMemory
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience, write_episode
 
 SCRIPT = Path(sys.executable).with_name("robot-memory")
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
@@ -31,8 +32,7 @@ MUG_ON_CUPBOARD = '(an object (type mug) (at (a location (on "Cupboard"))))'
 
 
 def pick(kind: str, on: str, failure: str | None = None) -> Goal:
-    designator = f'(an object (type {kind}) (color red) (at (a location (on "{on}"))))'
-    return experience([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": designator}, failure=failure)
+    return experience([["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": obj(kind, on, extra=" (color red)")}, failure=failure)
 
 
 #: Episodes that change the answers: each shifts P(success) of a mug and what is on the cupboard.

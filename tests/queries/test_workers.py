@@ -180,3 +180,14 @@ def test_no_worker_outlives_a_killed_service(memory):
         while not all(_gone(pid) for pid in pids) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert all(_gone(pid) for pid in pids), pids
+
+
+@pytest.mark.slow
+def test_sigterm_while_the_workers_start_ends_with_status_0(memory):
+    """A signal before a worker's server listens for it is kept for the server,
+    which stops as soon as it is up."""
+    for _ in range(3):
+        with serving(memory) as service:
+            service.process.send_signal(signal.SIGTERM)
+            _, stderr = service.process.communicate(timeout=60)
+            assert service.process.returncode == 0, stderr

@@ -5,7 +5,6 @@ and look-alike formats are refused with a message, the memory untouched."""
 from __future__ import annotations
 
 import pytest
-from conftest import OTHER_FORMATS, SEMREC_RUNS, owl_of
 from rdflib import Graph, Literal
 
 from memory_builder import Memory, learn
@@ -14,6 +13,7 @@ from memory_builder.normalise import DEFAULT_DROPPED_CONTEXTS, normalise_text
 from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from robot_memory_cli.main import main
+from tests.helpers.real_logs import OTHER_FORMATS, SEMREC_RUNS, owl_of
 
 pytestmark = pytest.mark.slow  # 16 real robot runs, seconds each
 

@@ -10,7 +10,6 @@ import math
 from collections import Counter
 
 import pytest
-from conftest import SEMREC_RUNS, owl_of
 from rdflib import Graph, Literal
 
 from memory_builder import learn
@@ -19,6 +18,7 @@ from memory_builder.normalise import DEFAULT_DROPPED_CONTEXTS, normalise_text
 from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from queries import Designator, RobotMemory
+from tests.helpers.real_logs import SEMREC_RUNS, owl_of
 
 pytestmark = pytest.mark.slow  # learns all real runs
 

@@ -2,18 +2,16 @@
 
 import pytest
 
-from robot_memory_cli.main import main
 from sim_eval import cross_validation
 from sim_eval.csv_files import read_csv
 
 pytestmark = pytest.mark.slow  # runs the pybullet kitchen
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sim")
-    assert main(["sim", "run", "--out", str(out), "--train", "2", "--test", "1", "--objects", "3", "--quiet"]) == 0
-    return out
+@pytest.fixture
+def run(sim_run):
+    """The session's simulation (tests/sim_eval/conftest.py): two training kitchens a seed."""
+    return sim_run
 
 
 def test_every_training_displacement_is_estimated_from_the_other_kitchen(run):

@@ -18,33 +18,23 @@ pytestmark = pytest.mark.slow  # runs the pybullet kitchen
 LOCATIONS = [loc.name for loc in THESIS_TABLES.locations]
 
 
-RUN = ["--train", "1", "--test", "1", "--objects", "3", "--seeds", "2", "--quiet"]
-
-
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sim")
-    assert main(["sim", "run", "--out", str(out), *RUN]) == 0
-    return out
+def cli_run(sim_run):
+    """The first seed's run (of the shared ``sim run``, conftest.py)."""
+    return sim_run / "seed-0"
 
 
-@pytest.fixture(scope="module")
-def cli_run(experiment):
-    """The first seed's run."""
-    return experiment / "seed-0"
-
-
-def test_every_seed_is_a_whole_run_with_its_own_kitchens(experiment):
-    assert sorted(p.name for p in experiment.iterdir() if p.is_dir()) == ["seed-0", "seed-1"]
-    first, second = (read_csv(experiment / f"seed-{s}" / "informed.csv") for s in (0, 1))
+def test_every_seed_is_a_whole_run_with_its_own_kitchens(sim_run):
+    assert sorted(p.name for p in sim_run.iterdir() if p.is_dir()) == ["seed-0", "seed-1"]
+    first, second = (read_csv(sim_run / f"seed-{s}" / "informed.csv") for s in (0, 1))
     assert len(first) == len(second) == 3
     assert [(r["type"], r["x"]) for r in first] != [(r["type"], r["x"]) for r in second]
-    assert (experiment / "seed-1" / "memory" / "memory.mln").exists()
-    assert not (experiment / "seed-1" / "table74.csv").exists()  # table 7.4 is measured on the first seed
-    assert (experiment / "reliability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (sim_run / "seed-1" / "memory" / "memory.mln").exists()
+    assert not (sim_run / "seed-1" / "table74.csv").exists()  # table 7.4 is measured on the first seed
+    assert (sim_run / "reliability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_two_kitchen_run_writes_every_csv(cli_run, experiment):
+def test_two_kitchen_run_writes_every_csv(cli_run, sim_run):
     out = cli_run
     informed = read_csv(out / "informed.csv")
     mln, theory = read_csv(out / "mln.csv"), read_csv(out / "theory.csv")
@@ -60,17 +50,17 @@ def test_two_kitchen_run_writes_every_csv(cli_run, experiment):
         assert row["type_rank"] == "" or 1 <= int(row["type_rank"]) <= int(row["types_expected"])
     assert not (out / "theory" / "test-00" / "log.owl").exists()  # no plans ran
     assert (out / "mln" / "test-00" / "log.owl").exists()
-    assert (experiment / "statistics.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (sim_run / "statistics.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_statistics_csv_has_table_7_3_over_the_seeds(experiment):
-    rows = read_csv(experiment / "statistics.csv")
+def test_statistics_csv_has_table_7_3_over_the_seeds(sim_run):
+    rows = read_csv(sim_run / "statistics.csv")
     table = rows[: len(THESIS_TABLE_7_3)]
     assert [(r["section"], r["metric"]) for r in table] == list(THESIS_TABLE_7_3)
     assert [r["thesis"] for r in table][:5] == ["62", "64", "78", "98", "3.16"]
     shares = []
     for seed in (0, 1):
-        informed = read_csv(experiment / f"seed-{seed}" / "informed.csv")
+        informed = read_csv(sim_run / f"seed-{seed}" / "informed.csv")
         shares.append(100 * sum(int(r["success"]) for r in informed) / len(informed))
     first = table[0]
     assert float(first["mean"]) == pytest.approx(sum(shares) / 2, abs=1e-4)
@@ -124,13 +114,13 @@ def test_table_7_4(cli_run):
     assert len({r["completion"] for r in done}) <= 1
 
 
-def test_sim_report_recomputes_from_the_csvs(experiment, capsys):
-    written = (experiment / "statistics.csv").read_text()
-    (experiment / "statistics.csv").unlink()
+def test_sim_report_recomputes_from_the_csvs(sim_run_copy, capsys):
+    written = (sim_run_copy / "statistics.csv").read_text()
+    (sim_run_copy / "statistics.csv").unlink()
     capsys.readouterr()
-    assert main(["sim", "report", str(experiment)]) == 0
+    assert main(["sim", "report", str(sim_run_copy)]) == 0
     printed = capsys.readouterr().out
-    assert (experiment / "statistics.csv").read_text() == written
+    assert (sim_run_copy / "statistics.csv").read_text() == written
     assert "over 2 seed(s)" in printed and "Designator-only ceiling" in printed
     assert "Table 7.3" in printed and "Average location rank" in printed
     assert "Table 7.4" in printed and "EnumerationAsk" in printed
@@ -245,3 +235,17 @@ def test_sim_run_rejects_a_bad_number_of_seeds(tmp_path, value, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["sim", "run", "--out", str(tmp_path), "--seeds", value])
     assert stop.value.code == 2 and "--seeds" in capsys.readouterr().err
+
+
+def test_an_interval_that_misses_its_mean_draws_no_negative_error_bar(tmp_path):
+    """A paired bootstrap's percentile interval may lie a hair beside the sample's
+    own mean; the chart draws that end at the mean (matplotlib refuses negative bars)."""
+    from sim_eval.report import _error_bar, chart
+    from sim_eval.statistics import Summary
+
+    beside = Summary(
+        "Success prediction", "Brier score: memory - frequency per location", 0.01, 0.0100003, 0.02, 5, 1000, None
+    )
+    assert _error_bar(beside) == (0.0, pytest.approx(0.01))
+    chart([beside], tmp_path / "chart.png")
+    assert (tmp_path / "chart.png").stat().st_size > 0
