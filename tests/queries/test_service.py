@@ -101,12 +101,15 @@ def episode_dirs(tmp_path: Path) -> list[Path]:
     return [write_episode(tmp_path / f"episode-{i}", goals, seed=i) for i, goals in enumerate(EPISODES)]
 
 
-@pytest.fixture
-def served(tmp_path):
-    episodes = episode_dirs(tmp_path)
-    learn(episodes[:2], tmp_path / "memory")
-    with serving(tmp_path / "memory") as (client, url, process):
-        yield tmp_path / "memory", client, url
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    """One service for the tests that only ask it (none learns into its memory);
+    it must still exit with 0 after all of them."""
+    folder = tmp_path_factory.mktemp("served")
+    episodes = episode_dirs(folder)
+    learn(episodes[:2], folder / "memory")
+    with serving(folder / "memory") as (client, url, process):
+        yield folder / "memory", client, url
 
 
 def test_answers_equal_the_cli_and_the_library(served):
