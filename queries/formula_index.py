@@ -32,12 +32,12 @@ general query's extra evidence -- gets ``None``: use the whole MLN.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 from memory_builder.escaping import quote
 from memory_builder.mln_design import NO_FAILURE, GoalFormula, Property, SingleFormula, TaskFormula, TasklessFormula
 
-from .question import PropertyObject, Question
+from .question import TASK, Literal, PropertyObject, Question
 
 Formula = TaskFormula | SingleFormula | GoalFormula | TasklessFormula
 #: what a group holds: the formulas that name properties
@@ -130,6 +130,24 @@ def _candidates(group: _Group, objects: list[PropertyObject]) -> list[Named]:
     return list(found.values())
 
 
+def _only_narrows(question: Question, extra: Sequence[Literal]) -> bool:
+    """Whether the further evidence ``extra`` can only leave out worlds of the
+    question's: it names no object the question lacks (a new property object
+    could take any property) and sets no atom the question sets (it could undo
+    the question's evidence).  Then a formula false in every world of the
+    question is false in every world with ``extra`` too, and the question's
+    selection still holds every formula that can be true."""
+    objects = {TASK} | {d.name for d in question.designators}
+    objects |= {p.name for d in question.designators for p in d.properties}
+    own = {(predicate, tuple(args)) for _, predicate, args in question.literals()}
+    for _, predicate, args in extra:
+        if (predicate, tuple(args)) in own:
+            return False
+        if any(arg not in objects and not arg.startswith('"') for arg in args):
+            return False
+    return True
+
+
 class _Index:
     """What both indexes share: the properties and the domains of the MLN's constants."""
 
@@ -170,11 +188,13 @@ class _Index:
             "designatorPropertyValue": sorted({quote(v) for _, v in named}),
         }
 
-    def select(self, question: Question) -> list[Formula] | None:
+    def select(self, question: Question, extra: Sequence[Literal] = ()) -> list[Formula] | None:
         """The formulas that can be true given the question's evidence, or None
-        if it has evidence the index does not reason about (:attr:`Question.extra`)."""
-        if question.extra:
-            return None
+        if it has evidence the index does not reason about: further atoms
+        (:attr:`Question.extra`, ``extra`` as parsed) that could do more than
+        fix more atoms of the question's own objects (:func:`_only_narrows`)."""
+        if question.extra and (len(extra) != len(question.extra) or not _only_narrows(question, extra)):
+            return None  # atoms not given parsed, or that may do more than narrow
         found = self._candidates(question)
         if all(isinstance(f, GoalFormula) for f in found):
             # pracmln drops the predicates no formula uses: keep a formula with all of them that cannot be true

@@ -359,16 +359,17 @@ class RobotMemory:
         from pracmln_fastexact import NotConjunctiveError
         from pracmln_fastexact.inference import GroundProblem
 
-        from pracmln.mln.errors import NoSuchPredicateError
+        from pracmln.mln.errors import MRFValueException, NoSuchPredicateError
 
         view = self.view_of(question)
+        extra = self._parse_extra(question, view)
         try:
-            literals = question.literals(self._parse_extra(question, view))
+            literals = question.literals(extra)
         except ValueError as exc:  # a task without its goal pattern
             raise QueryError(str(exc)) from None
         parsed = self._parse_queries(queries, view)
         if self.indexed:  # never reads a file: the generation opened may be gone after two saves
-            selected = view.index.select(question)
+            selected = view.index.select(question, extra)
             chosen = len(view.view.formula_weights()) if selected is None else len(selected)
             if chosen > MAX_SELECTED_FORMULAS:
                 raise QueryTooLarge(
@@ -392,6 +393,8 @@ class RobotMemory:
                     compatible = 1
         except NoSuchPredicateError as exc:
             raise _unknown_predicate(exc, mln) from exc
+        except MRFValueException as exc:  # evidence that leaves a functional atom no value
+            raise QueryError(f"the evidence is impossible in the memory's design: {exc}") from exc
         except Exception as exc:  # pracmln's bare Exception for a query with constants of no domain
             if not str(exc).startswith(("String query", "Could not ground")):
                 raise

@@ -29,7 +29,7 @@ from memory_builder.mln_design import (
     TasklessFormula,
 )
 from memory_builder.training import Example
-from queries import RobotMemory
+from queries import QueryError, RobotMemory
 from queries.formula_index import TaskIndex
 from queries.question import PropertyObject, Question
 
@@ -131,6 +131,16 @@ def _answers(memory: RobotMemory, question) -> dict:
         "expect-taskless": memory.expected_objects(location, property_key="object.COLOR").to_json(),
         "query": dict(memory.query("failure", task, pattern, {parameter: designator}).results),
     }
+    for label, extra in (
+        ("narrowing", ['!failure(Task,"UNREACHABLE")']),  # only fixes an atom of the question's task
+        ("new object", ["designatorProperty(ExtraProperty,Designator0)"]),  # may make more formulas true
+    ):
+        try:
+            answer = memory.query("failure(Task,?f)", task, pattern, {parameter: designator}, extra_evidence=extra)
+        except QueryError:  # the evidence leaves the task's failure no value: refused on both paths
+            answers[f"query-{label}"] = "refused"
+            continue
+        answers[f"query-{label}"] = (dict(answer.results), answer.experience)
     for taskless in (False, True):
         args = (None, None, None) if taskless else (task, pattern, parameter)
         answers[f"key-{taskless}"] = memory.other_key(known, *args, 0.0).to_json()
@@ -164,8 +174,15 @@ def test_selection_leaves_out_formulas_of_other_tasks_keys_and_values():
     # an open property object may take any value: both formulas of the task can be true
     open_value = Question(*hand).with_designator("?OBJ", [mug]).with_property(0, PropertyObject("P", "object.COLOR"))
     assert sorted(index.select(open_value)) == sorted([fits, other_value])
-    # evidence the index does not reason about: the whole MLN answers
-    assert index.select(question.with_extra(["taskSuccess(Task)"])) is None
+    # further evidence that only fixes more of the question's atoms keeps the selection ...
+    narrowing = question.with_extra(['!failure(Task,"LOST")'])
+    assert index.select(narrowing, [(False, "failure", ["Task", '"LOST"'])]) == [fits]
+    # ... evidence about an object the question lacks, or one of its atoms, or not parsed: the whole MLN answers
+    new_object = question.with_extra(["designatorProperty(P,Designator0)"])
+    assert index.select(new_object, [(True, "designatorProperty", ["P", "Designator0"])]) is None
+    undoing = question.with_extra(['!propertyValue(Property0_0,"RED")'])
+    assert index.select(undoing, [(False, "propertyValue", ["Property0_0", '"RED"'])]) is None
+    assert index.select(narrowing) is None
     # no formula fits: one that cannot be true keeps the predicates (pracmln drops those of an empty MLN)
     unknown = Question(*hand).with_designator("?OBJ", [("object.COLOR", "GREEN"), mug])
     assert index.select(unknown) == [other_task]
