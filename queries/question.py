@@ -12,7 +12,7 @@ The question renders itself as the final design's evidence (listing 4.25):
 the task is the object ``Task``, the i-th designator ``Designator<i>``, its
 j-th named property ``Property<i>_<j>``.  It gives both the ground literals
 for pracmln's database (:meth:`Question.literals`) and their text
-(:meth:`Question.atoms`).  :class:`~queries.formula_index.FormulaIndex` reads
+(:meth:`Question.atoms`).  The formula indexes (:mod:`queries.formula_index`) read
 the question itself, so no evidence text is parsed back into structure.
 Every value goes through :func:`memory_builder.escaping.quote`, the memory's
 one escaping rule, so that evidence constants match the learned formulas.
