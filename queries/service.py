@@ -36,6 +36,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -447,7 +448,7 @@ def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder:
     def next_completion(session: str) -> Any:
         """The session's next candidate (the last attempt failed): null when none is left.
         A session answers from the memory it started with."""
-        forwarded = elsewhere(session, "POST", f"/completions/{session}/next")
+        forwarded = elsewhere(session, "POST", f"/completions/{quote(session, safe='')}/next")
         if forwarded is not None:
             return forwarded
         try:
@@ -459,7 +460,7 @@ def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder:
     @app.delete("/completions/{session}", status_code=204, response_model=None)
     def end_completion(session: str) -> Response | None:
         """Forget a session (sessions idle for SESSION_IDLE seconds are forgotten anyway)."""
-        forwarded = elsewhere(session, "DELETE", f"/completions/{session}")
+        forwarded = elsewhere(session, "DELETE", f"/completions/{quote(session, safe='')}")
         if forwarded is not None:
             return forwarded
         sessions.remove(session)

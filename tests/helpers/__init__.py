@@ -10,6 +10,7 @@
   log_writer episode (the memory_builder tests);
 * ``query_episodes`` -- experiences in CRAM notation written as episodes
   (the query tests);
+* ``service`` -- a real ``robot-memory serve`` on a free loopback port (the service tests);
 * ``real_logs`` -- where the public real robot logs are (``../shared/reallogs``),
   the runs they hold (the real-log tests);
 * ``gui_support`` -- synthetic episodes, a memory learned from them, an Xvfb

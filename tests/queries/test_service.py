@@ -6,9 +6,7 @@ from __future__ import annotations
 
 import http.client
 import json
-import select
 import subprocess
-import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -23,8 +21,8 @@ from queries.client import MemoryClient, ServiceError
 from queries.live_memory import LiveMemory
 from tests.helpers.designators import obj
 from tests.helpers.query_episodes import experience, write_episode
+from tests.helpers.service import SCRIPT, running_service
 
-SCRIPT = Path(sys.executable).with_name("robot-memory")
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 NOT_FOUND = "CRAM-PLAN-FAILURES:OBJECT-NOT-FOUND"
 MUG = "(an object (type mug))"
@@ -75,26 +73,14 @@ def same(a, b) -> bool:
     return a == b
 
 
-def _readline(stream, timeout: float) -> str:
-    ready, _, _ = select.select([stream], [], [], timeout)
-    return stream.readline() if ready else ""
-
-
 @contextmanager
 def serving(directory: Path, *extra: str):
     """``robot-memory serve`` on a free loopback port; yields (client, url, process)."""
-    command = [str(SCRIPT), "serve", "--memory", str(directory), "--port", "0", "--poll", "0.05", *extra]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        line = _readline(process.stdout, 120)
-        assert " on http://127.0.0.1:" in line, (line, process.poll())
-        url = line.split(" on ")[1].split()[0]
-        yield MemoryClient(url), url, process
-    finally:
-        process.terminate()
-        _, stderr = process.communicate(timeout=30)
-    assert process.returncode == 0, stderr  # SIGTERM is a normal end (uvicorn itself re-raises it)
-    assert "Traceback" not in stderr, stderr
+    with running_service(directory, "--poll", "0.05", *extra) as service:
+        assert " on http://127.0.0.1:" in service.line, service.line
+        yield MemoryClient(service.url), service.url, service.process
+    assert service.process.returncode == 0, service.stderr  # SIGTERM is a normal end (uvicorn itself re-raises it)
+    assert "Traceback" not in service.stderr, service.stderr
 
 
 def episode_dirs(tmp_path: Path) -> list[Path]:

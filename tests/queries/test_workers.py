@@ -7,10 +7,8 @@ from __future__ import annotations
 import http.client
 import json
 import os
-import select
 import signal
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -19,26 +17,19 @@ from pathlib import Path
 import pytest
 
 from memory_builder import learn
-from memory_builder.log_writer import Goal, write_goals
-from queries.notation import parse_designator
 from queries.workers import owner_of, session_prefix
+from tests.helpers.designators import obj
+from tests.helpers.query_episodes import experience, write_episode
+from tests.helpers.service import running_service
 
-SCRIPT = Path(sys.executable).with_name("robot-memory")
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 WORKERS = 2
 
 
 def _episode(folder: Path, kinds: list[str], seed: int) -> Path:
-    goals = [
-        Goal(
-            [["OBJECT-IN-HAND", "?OBJ"]],
-            {"?OBJ": parse_designator(f'(an object (type {k}) (at (a location (on "{on}"))))')},
-        )
-        for k in kinds
-        for on in ("Cupboard", "CounterTop")
-    ]
-    write_goals(folder, goals, seed)
-    return folder
+    pattern = [["OBJECT-IN-HAND", "?OBJ"]]
+    goals = [experience(pattern, {"?OBJ": obj(k, on)}) for k in kinds for on in ("Cupboard", "CounterTop")]
+    return write_episode(folder, goals, seed)
 
 
 class Service:
@@ -72,20 +63,9 @@ class Service:
 
 @contextmanager
 def serving(directory: Path) -> Iterator[Service]:
-    command = [str(SCRIPT), "serve", "--memory", str(directory), "--port", "0", "--poll", "0.05"]
-    process = subprocess.Popen(
-        [*command, "--workers", str(WORKERS)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    try:
-        ready, _, _ = select.select([process.stdout], [], [], 120)
-        line = process.stdout.readline() if ready else ""
-        assert f"with {WORKERS} worker(s)" in line, (line, process.poll())
-        host, port = line.split("http://")[1].split()[0].rsplit(":", 1)
-        yield Service(process, host, int(port))
-    finally:
-        if process.poll() is None:
-            process.send_signal(signal.SIGTERM)
-        process.communicate(timeout=60)
+    with running_service(directory, "--poll", "0.05", "--workers", str(WORKERS)) as running:
+        assert f"with {WORKERS} worker(s)" in running.line, running.line
+        yield Service(running.process, *running.host_and_port)
 
 
 @pytest.fixture
@@ -136,6 +116,9 @@ def test_a_session_goes_on_whichever_worker_is_asked(memory):
         assert status == 204
         assert service.call("POST", f"/completions/{session}/next")[0] == 404
         assert service.call("DELETE", f"/completions/{session}")[0] == 404
+        # an id naming another worker, with characters a path must escape: a clear 404 wherever it lands
+        for _ in range(20):
+            assert service.call("POST", f"/completions/{session_prefix(1 - owner)}a%20b%2Fc/next")[0] == 404
 
 
 @pytest.mark.slow
