@@ -80,7 +80,7 @@ import numpy as np
 
 from . import logistic
 from .binning import PLACEHOLDERS, Bins
-from .mln_design import NO_FAILURE, GoalFormula, Property, SingleFormula, TaskFormula, TasklessFormula
+from .mln_design import NO_FAILURE, UNSEEN_FAILURE, GoalFormula, Property, SingleFormula, TaskFormula, TasklessFormula
 from .training import Example, Feature
 
 #: The precision of a group's prior stays within these (1/alpha is its variance).
@@ -100,13 +100,15 @@ BackoffFormula = TaskFormula | SingleFormula | GoalFormula
 
 
 def goal_of(item: BackoffFormula | Example) -> Goal:
-    """The (task name, goal pattern) a formula or example belongs to."""
+    """Return the (task name, goal pattern) a formula or example belongs to."""
     return item.name, item.goal_pattern
 
 
 def task_properties(features: Iterable[Feature]) -> dict[str, tuple[Property, ...]]:
-    """The properties of each goal parameter of a task, read back from its
-    pair features (placeholders left out), sorted."""
+    """Return the properties of each goal parameter of a task, sorted.
+
+    They are read back from its pair features (placeholders left out).
+    """
     found: dict[str, set[Property]] = defaultdict(set)
     for parameter, pair in features:
         found[parameter].update(p for p in pair if p not in PLACEHOLDERS)
@@ -114,7 +116,7 @@ def task_properties(features: Iterable[Feature]) -> dict[str, tuple[Property, ..
 
 
 def columns_of(example: Example, bins: Bins) -> Counter:
-    """The regression features of one task, numbers binned, with their counts."""
+    """Return the regression features of one task, numbers binned, with their counts."""
     out: Counter = Counter()
     for parameter, props in task_properties(example.features).items():
         out.update((parameter, p) for p in bins.properties(props))
@@ -138,6 +140,7 @@ def observations(examples: Mapping[Example, int]) -> Counter:
 
 
 def group_of(column: Column) -> Group:
+    """Return the group of a feature column: its parameter key and the property key(s) of its single or pair."""
     parameter, what = column
     if isinstance(what, TasklessFormula):
         return ("pair", parameter, what.first[0], what.second[0])
@@ -157,6 +160,7 @@ class GoalFit:
     variances: dict[Group, float] = field(default_factory=dict)
 
     def logits(self, columns: Iterable[Column]) -> dict[str, float]:
+        """Return every class's logit: its intercept plus its slopes of ``columns``."""
         chosen = list(columns)
         return {F: self.intercepts[F] + sum(self.slopes.get((F, j), 0.0) for j in chosen) for F in self.classes}
 
@@ -170,7 +174,7 @@ class GoalFit:
 
 
 def _kept_columns(rows: list[tuple[Counter, str, int]]) -> list[Column]:
-    """The features that some data can tell apart from a lower level (module docstring)."""
+    """Return the features that some data can tell apart from a lower level (module docstring)."""
     tasks = sum(n for _, _, n in rows)
     seen: Counter = Counter()
     for columns, _, n in rows:
@@ -189,14 +193,14 @@ def _kept_columns(rows: list[tuple[Counter, str, int]]) -> list[Column]:
 
 
 def fit_goal(examples: Mapping[Example, int], bins: Bins | None = None) -> GoalFit:
-    """The back-off model of one goal's examples (all of one goal), from a cold start."""
+    """Return the back-off model of one goal's examples (all of one goal), from a cold start."""
     bins = bins or Bins()
     classes = sorted({e.failure for e in examples})
     rows = [(columns_of(e, bins), e.failure, n) for e, n in sorted(examples.items())]
     columns = _kept_columns(rows)
     groups = sorted({group_of(j) for j in columns})
     if len(classes) == 1:  # one outcome: the likelihood is constant, the prior puts every slope at 0
-        return GoalFit(classes, {classes[0]: 0.0}, {}, {g: 1.0 / ALPHA_MAX for g in groups})
+        return _one_sided(GoalFit(classes, {classes[0]: 0.0}, {}, {g: 1.0 / ALPHA_MAX for g in groups}), examples)
     index = {j: i for i, j in enumerate(columns)}
     entries: Counter = Counter()
     for r, (found, _, _) in enumerate(rows):
@@ -221,11 +225,41 @@ def fit_goal(examples: Mapping[Example, int], bins: Bins | None = None) -> GoalF
         if moved < EVIDENCE_TOLERANCE:
             break
     theta = logistic.fit(problem, alpha[member], theta)
-    return GoalFit(
+    fitted = GoalFit(
         classes,
         {F: float(theta[k, -1]) for k, F in enumerate(classes)},
         {(F, j): float(theta[k, i]) for k, F in enumerate(classes) for j, i in index.items()},
         {g: float(1.0 / a) for g, a in zip(groups, alpha)},
+    )
+    return _one_sided(fitted, examples)
+
+
+def _one_sided(found: GoalFit, examples: Mapping[Example, int]) -> GoalFit:
+    """Give a goal that never failed, or never succeeded, the side it has not shown.
+
+    This is what Laplace's rule of succession does: after ``n`` tasks, all on one
+    side, the other side has probability ``1 / (n + 2)``.  It is one more
+    outcome with an intercept only (:data:`~memory_builder.mln_design.UNSEEN_FAILURE`
+    for a goal that never failed, success for one that never succeeded), set
+    against the goal's intercepts: ``log sum exp(b) - ln(n + 1)``.  Without it
+    the regression has nothing to set against the one side and the estimate is
+    1 (or ``exp(-c)``), which a plan cannot trust after a handful of tasks.
+    A goal with both sides is returned as it is.
+
+    >>> fit = _one_sided(GoalFit([" "], {" ": 0.0}), {Example("GRASP", " ", " ", ()): 5})
+    >>> round(fit.probability(" ", []), 4), round(6 / 7, 4)
+    (0.8571, 0.8571)
+    """
+    succeeded = NO_FAILURE in found.classes
+    if succeeded and len(found.classes) > 1:
+        return found
+    unseen = UNSEEN_FAILURE if succeeded else NO_FAILURE
+    n = sum(examples.values())
+    seen = np.array([found.intercepts[F] for F in found.classes])
+    top = float(seen.max())
+    intercept = top + math.log(float(np.exp(seen - top).sum())) - math.log(n + 1)
+    return GoalFit(
+        sorted([*found.classes, unseen]), {**found.intercepts, unseen: intercept}, found.slopes, found.variances
     )
 
 
@@ -234,24 +268,28 @@ _GRID = np.linspace(math.log10(ALPHA_MIN), math.log10(ALPHA_MAX), 121)
 
 
 def _evidence(h: np.ndarray, q2: np.ndarray, starts: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Twice the log evidence of each group at precisions ``alpha`` (one column
-    each), up to a constant: ``sum over its directions of log(a / (a + h)) + q^2 / (a + h)``;
-    the directions sorted by group, each group's first at ``starts``."""
+    """Return twice the log evidence of each group at precisions ``alpha`` (one column each), up to a constant.
+
+    The evidence is ``sum over its directions of log(a / (a + h)) + q^2 / (a + h)``;
+    the directions sorted by group, each group's first at ``starts``.
+    """
     a = alpha[None, :]
     terms = np.log(a / (a + h[:, None])) + q2[:, None] / (a + h[:, None])
     return np.add.reduceat(terms, starts, axis=0)
 
 
 def _most_evident(blocks: np.ndarray, slopes: np.ndarray, alpha: np.ndarray, member: np.ndarray) -> np.ndarray:
-    """Each group's precision of largest marginal likelihood, the other groups
-    as they are (Tipping and Faul's fast marginal likelihood, 2003, for groups
-    of ``K``-outcome features).  In the eigenbasis of feature ``j``'s likelihood
+    """Return each group's precision of largest marginal likelihood, the other groups as they are.
+
+    This is Tipping and Faul's fast marginal likelihood (2003) for groups
+    of ``K``-outcome features.  In the eigenbasis of feature ``j``'s likelihood
     block, direction ``i`` with curvature ``h`` adds ``log(a / (a + h)) +
     q^2 / (a + h)``, where ``q = (h + alpha_j) u_i . theta_j`` is its score at
     the current fit; MacKay's fixed point is where the sum's derivative
     vanishes.  The maximum is found on a grid of precisions and refined by
     bisection of the derivative between the grid's neighbours; a group whose
-    evidence is largest at the grid's top is pruned (:data:`ALPHA_MAX`)."""
+    evidence is largest at the grid's top is pruned (:data:`ALPHA_MAX`).
+    """
     h, vectors = np.linalg.eigh(blocks)
     h = np.maximum(h, 0.0)
     along = np.einsum("jki,kj->ji", vectors, slopes)  # u_i . theta_j
@@ -279,19 +317,22 @@ def _most_evident(blocks: np.ndarray, slopes: np.ndarray, alpha: np.ndarray, mem
 
 @dataclass
 class Parameters:
-    """What the memory stores of the back-off fit: ``theta'`` (relative to
-    success, :func:`relative`) per formula, the intercepts per goal formula,
-    and the prior variance of every group per goal."""
+    """What the memory stores of the back-off fit.
+
+    That is ``theta'`` (relative to success, :func:`relative`) per formula, the
+    intercepts per goal formula, and the prior variance of every group per goal.
+    """
 
     slopes: dict[TaskFormula | SingleFormula, float] = field(default_factory=dict)
     intercepts: dict[GoalFormula, float] = field(default_factory=dict)
     variances: dict[tuple[Goal, Group], float] = field(default_factory=dict)
 
     def goals(self) -> set[Goal]:
+        """Return the goals these parameters have intercepts for."""
         return {goal_of(f) for f in self.intercepts}
 
     def without(self, goals: set[Goal]) -> Parameters:
-        """These parameters but those of ``goals``."""
+        """Return these parameters without those of ``goals``."""
         return Parameters(
             {f: v for f, v in self.slopes.items() if goal_of(f) not in goals},
             {f: v for f, v in self.intercepts.items() if goal_of(f) not in goals},
@@ -300,19 +341,18 @@ class Parameters:
 
 
 def relative(goal: Goal, fit: GoalFit) -> Parameters:
-    """A goal's fit as formula parameters: slopes and intercepts minus success's
-    (unchanged when the goal never succeeded), zeros left out."""
+    """Return a goal's fit as formula parameters: slopes and intercepts minus success's, zeros left out.
+
+    Every fit has success (:func:`_one_sided`).
+    """
     name, pattern = goal
-    reference = NO_FAILURE if NO_FAILURE in fit.classes else None
     out = Parameters()
     for outcome in fit.classes:
-        out.intercepts[GoalFormula(name, outcome, pattern)] = fit.intercepts[outcome] - (
-            fit.intercepts[reference] if reference is not None else 0.0
-        )
+        out.intercepts[GoalFormula(name, outcome, pattern)] = fit.intercepts[outcome] - fit.intercepts[NO_FAILURE]
     for (outcome, j), value in fit.slopes.items():
-        if outcome == reference:
+        if outcome == NO_FAILURE:
             continue
-        theta = value - (fit.slopes[(reference, j)] if reference is not None else 0.0)
+        theta = value - fit.slopes.get((NO_FAILURE, j), 0.0)
         if theta != 0.0:
             parameter, what = j
             if isinstance(what, TasklessFormula):
@@ -326,7 +366,7 @@ def relative(goal: Goal, fit: GoalFit) -> Parameters:
 def fit(
     examples: Mapping[Example, int], bins: Bins, previous: Parameters | None = None, stale: set[Goal] | None = None
 ) -> Parameters:
-    """The parameters of every goal; goals not in ``stale`` keep ``previous``'s (None: refit all)."""
+    """Return the parameters of every goal; goals not in ``stale`` keep ``previous``'s (None: refit all)."""
     by_goal: dict[Goal, dict[Example, int]] = defaultdict(dict)
     for example, n in examples.items():
         by_goal[goal_of(example)][example] = n
@@ -343,7 +383,7 @@ def fit(
 
 
 def goals_with_keys(examples: Mapping[Example, int], keys: set[str]) -> set[Goal]:
-    """The goals some task of which has a property with one of ``keys`` (whose bins changed)."""
+    """Return the goals some task of which has a property with one of ``keys`` (whose bins changed)."""
     return {
         goal_of(e)
         for e in examples
@@ -354,17 +394,23 @@ def goals_with_keys(examples: Mapping[Example, int], keys: set[str]) -> set[Goal
 def formulas(
     parameters: Parameters, pair_counts: Mapping[TaskFormula, int], constant: float
 ) -> dict[BackoffFormula, float]:
-    """Every formula of the back-off task MLN with its weight (module docstring):
-    for each goal, each of its outcomes, and each pair (from ``pair_counts``,
-    the binned counts of the task MLN), each single property of those pairs
-    and the goal itself."""
+    """Return every formula of the back-off task MLN with its weight (module docstring).
+
+    That is, for each goal, each of its outcomes, and each pair (from
+    ``pair_counts``, the binned counts of the task MLN), each single property
+    of those pairs and the goal itself.  The side a goal has never shown (:func:`_one_sided`)
+    has its goal formula; its pairs and singles are the success ones' if it is
+    :data:`~memory_builder.mln_design.UNSEEN_FAILURE`, and none (weight 0, as
+    the failures' bases) if it is success.
+    """
     classes: dict[Goal, set[str]] = defaultdict(set)
     success: Counter = Counter()
     singles_ok: set[tuple[Goal, str, Property]] = set()
     singles: set[tuple[Goal, str, Property]] = set()
     pairs: set[tuple[Goal, str, TasklessFormula]] = set()
     for intercept in parameters.intercepts:
-        classes[goal_of(intercept)].add(intercept.failure)
+        if intercept.failure == UNSEEN_FAILURE:  # its pairs need the success pairs' base, to cancel it
+            classes[goal_of(intercept)].add(intercept.failure)
     for learned, n in pair_counts.items():
         goal = goal_of(learned)
         classes[goal].add(learned.failure)

@@ -65,8 +65,10 @@ def _entropy(counts: np.ndarray) -> np.ndarray:
 
 
 def _simple_cut(low: float, high: float) -> float:
-    """The number with fewest decimals in ``(low, high]``, nearest the middle:
-    ``0.64`` between ``0.635`` and ``0.641``."""
+    """Return the number with fewest decimals in ``(low, high]``, nearest the middle.
+
+    For example ``0.64`` between ``0.635`` and ``0.641``.
+    """
     middle = (low + high) / 2
     for decimals in range(18):
         cut = round(middle, decimals)
@@ -78,9 +80,11 @@ def _simple_cut(low: float, high: float) -> float:
 def mdl_cuts(
     values: Sequence[float], labels: Sequence[Hashable], weights: Sequence[float] | None = None
 ) -> tuple[float, ...]:
-    """The cut points of Fayyad and Irani's MDL discretisation of ``values``
-    with class ``labels`` (each instance counted ``weights`` times), sorted.
-    A value below a cut falls into the interval before it."""
+    """Return the sorted cut points of Fayyad and Irani's MDL discretisation of ``values``.
+
+    The instances have class ``labels``, each counted ``weights`` times.
+    A value below a cut falls into the interval before it.
+    """
     if len(values) < 2:
         return ()
     codes = {label: i for i, label in enumerate(sorted(set(labels), key=repr))}
@@ -122,24 +126,31 @@ def _text(value: float) -> str:
 
 
 class Bins:
-    """The cut points of every numeric key (key -> sorted cuts; a key with no
-    cuts has the one interval :data:`ANY_NUMBER`)."""
+    """The cut points of every numeric key (key -> sorted cuts).
+
+    A key with no cuts has the one interval :data:`ANY_NUMBER`.
+    """
 
     def __init__(self, cuts: Mapping[str, Sequence[float]] | None = None) -> None:
         self.cuts: dict[str, tuple[float, ...]] = {k: tuple(v) for k, v in sorted((cuts or {}).items())}
 
     def __bool__(self) -> bool:
+        """Return whether there is any numeric key."""
         return bool(self.cuts)
 
     def __eq__(self, other: object) -> bool:
+        """Return whether ``other`` is a :class:`Bins` with the same cuts."""
         return isinstance(other, Bins) and self.cuts == other.cuts
 
     def __repr__(self) -> str:
+        """Return the bins as ``Bins({key: cuts})``."""
         return f"Bins({self.cuts!r})"
 
     def label(self, key: str, value: str) -> str:
-        """The interval ``value`` falls into, or ``value`` itself if ``key`` is
-        not numeric or ``value`` is not a number."""
+        """Return the interval ``value`` falls into (``value`` itself if it is not binned).
+
+        ``value`` itself is returned if ``key`` is not numeric or ``value`` is not a number.
+        """
         cuts = self.cuts.get(key)
         x = None if cuts is None else number(value)
         if cuts is None or x is None:
@@ -154,18 +165,21 @@ class Bins:
         return f">= {_text(cuts[i - 1])} and < {_text(cuts[i])}"
 
     def prop(self, prop: Property) -> Property:
+        """Return a property with its value binned (:meth:`label`)."""
         key, value = prop
         return key, self.label(key, value)
 
     def properties(self, properties: Iterable[Property]) -> tuple[Property, ...]:
-        """Flattened properties with numbers binned; a property binned into one
-        already there is left out (a designator names a property once)."""
+        """Return flattened properties with numbers binned.
+
+        A property binned into one already there is left out (a designator names a property once).
+        """
         if not self.cuts:
             return tuple(dict.fromkeys(properties))
         return tuple(dict.fromkeys(self.prop(p) for p in properties))
 
     def pair(self, pair: TasklessFormula) -> TasklessFormula | None:
-        """A property pair with numbers binned, canonical; None if both fall into one interval."""
+        """Return a property pair with numbers binned, canonical; None if both fall into one interval."""
         if not self.cuts or (pair.first[0] not in self.cuts and pair.second[0] not in self.cuts):
             return pair if pair.first != pair.second else None
         first, second = self.prop(pair.first), self.prop(pair.second)
@@ -174,9 +188,11 @@ class Bins:
         return TasklessFormula(*sorted((first, second)))
 
     def counts(self, counts: Mapping) -> Mapping:
-        """Counts keyed by formulas with a property pair (``TaskFormula`` or
-        ``TasklessFormula``), summed over the pairs that bin alike (the same
-        mapping when there is nothing to bin)."""
+        """Return counts keyed by formulas with a property pair, summed over the pairs that bin alike.
+
+        The formulas are ``TaskFormula`` or ``TasklessFormula``; the same mapping
+        is returned when there is nothing to bin.
+        """
         if not self.cuts:
             return counts
         out: dict = defaultdict(int)
@@ -192,7 +208,10 @@ class Bins:
 
     @classmethod
     def from_rows(cls, rows: Iterable[Sequence]) -> Bins:
-        """The bins of :meth:`rows`; ValueError if a key repeats or its cuts are not increasing and finite."""
+        """Return the bins of :meth:`rows`.
+
+        ValueError if a key repeats or its cuts are not increasing and finite.
+        """
         cuts: dict[str, tuple[float, ...]] = {}
         for key, values in rows:
             points = tuple(float(c) for c in values)
@@ -205,8 +224,10 @@ class Bins:
 
 
 def derive(observations: Mapping[tuple[str, str, Hashable], int]) -> Bins:
-    """The bins of every numeric key from ``(key, value, class) -> count``: a key
-    is numeric if all its values are numbers and at least two differ."""
+    """Return the bins of every numeric key from ``(key, value, class) -> count``.
+
+    A key is numeric if all its values are numbers and at least two differ.
+    """
     by_key: dict[str, list[tuple[float | None, Hashable, int]]] = defaultdict(list)
     for (key, value, label), n in observations.items():
         by_key[key].append((number(value), label, n))

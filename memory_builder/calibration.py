@@ -76,12 +76,12 @@ def check_prior_variance(value: float) -> float:
 
 
 def goal_of(item: TaskFormula | GoalFormula | Example) -> Goal:
-    """The (task name, goal pattern) a formula or example belongs to."""
+    """Return the (task name, goal pattern) a formula or example belongs to."""
     return item.name, item.goal_pattern
 
 
 def _problem(examples: Mapping[Example, int], classes: list[str], features: list[Feature]) -> logistic.Problem:
-    """The rows of one goal: distinct examples, weighted by count."""
+    """Return the rows of one goal: distinct examples, weighted by count."""
     column = {f: j for j, f in enumerate(features)}
     row_of = {F: k for k, F in enumerate(classes)}
     items = sorted(examples.items())
@@ -99,8 +99,10 @@ def fit_goal(
     prior_variance: float = DEFAULT_PRIOR_VARIANCE,
     start: Mapping[tuple[str, Feature | None], float] | None = None,
 ) -> GoalParameters:
-    """theta and intercept (feature None) of one goal's examples (all of the
-    same goal), optionally warm-started."""
+    """Return theta and intercept (feature None) of one goal's examples, optionally warm-started.
+
+    The examples are all of the same goal.
+    """
     classes = sorted({e.failure for e in examples})
     features: list = sorted({f for e in examples for f in e.features})
     if len(classes) == 1:  # one outcome: the likelihood is constant, the prior puts theta at 0
@@ -122,7 +124,7 @@ def fit(
     previous: Mapping[TaskFormula | GoalFormula, float] | None = None,
     stale: set[Goal] | None = None,
 ) -> dict[TaskFormula | GoalFormula, float]:
-    """theta of every formula of the calibrated task MLN.
+    """Return theta of every formula of the calibrated task MLN.
 
     ``previous`` (the parameters before new episodes arrived) warm-starts the
     fit; goals not in ``stale`` keep their previous parameters (None: refit all).
@@ -161,10 +163,12 @@ def feature_counts(task_counts: Mapping[TaskFormula, int]) -> Counter:
 def weights(
     parameters: Mapping[TaskFormula | GoalFormula, float], task_counts: Mapping[TaskFormula, int], constant: float
 ) -> dict[TaskFormula | GoalFormula, float]:
-    """``c + ln n(g, f) + theta(g, F, f)`` for every formula of the calibrated
-    task MLN, and ``c + b(g, F)`` for every goal formula (the ``c`` keeps the
-    failures of other goals, which have no formula here, ``exp(-c)``-unlikely
-    for a designator the memory knows nothing of)."""
+    """Return the weights of the calibrated task MLN: ``c + ln n(g, f) + theta(g, F, f)`` for every formula.
+
+    Every goal formula gets ``c + b(g, F)`` (the ``c`` keeps the failures of
+    other goals, which have no formula here, ``exp(-c)``-unlikely for a
+    designator the memory knows nothing of).
+    """
     n = feature_counts(task_counts)
     return {
         f: constant + math.log(n[(f.name, f.goal_pattern, f.parameter, f.properties)]) + theta

@@ -17,8 +17,10 @@ from .storage import LOCK_TIMEOUT, StorageError, check_timeout
 
 
 def print_text(text: str, file=None) -> None:
-    """Print a message for people: every line escaped for the terminal (a file
-    name or a value from a log may hold control characters)."""
+    """Print a message for people, every line escaped for the terminal.
+
+    A file name or a value from a log may hold control characters.
+    """
     print(lines_for_terminal(text), file=file)
 
 
@@ -113,7 +115,7 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _seconds(text: str) -> float:
-    """A lock timeout from the command line: finite seconds, 0 or more."""
+    """Parse a lock timeout from the command line: finite seconds, 0 or more."""
     try:
         return check_timeout(text)
     except ValueError as exc:

@@ -34,9 +34,11 @@ _ENCODED = re.compile("%(25|3A)")
 
 
 def flat_key(key: str) -> str:
-    """A key as it appears in a flattened key: ``%`` and ``:`` percent-encoded,
-    so that ``::`` only ever separates nested designators (CRAM's keys, upper
-    case letters, digits and ``-``, are unchanged)."""
+    """Return a key as it appears in a flattened key: ``%`` and ``:`` percent-encoded.
+
+    So ``::`` only ever separates nested designators (CRAM's keys, upper
+    case letters, digits and ``-``, are unchanged).
+    """
     return key.replace("%", "%25").replace(":", "%3A")
 
 
@@ -53,6 +55,7 @@ class Designator:
     properties: tuple[tuple[str, Value], ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
+        """Check the kind and that every value is a str or a Designator; store the properties as a tuple."""
         if self.kind not in KINDS:
             raise ValueError(f"unknown designator kind {self.kind!r}; expected one of {KINDS}")
         props = tuple((str(k), v) for k, v in self.properties)
@@ -62,13 +65,14 @@ class Designator:
         object.__setattr__(self, "properties", props)
 
     def get(self, key: str, default: Value | None = None) -> Value | None:
-        """The first value stored under ``key`` (keys may repeat)."""
+        """Return the first value stored under ``key`` (keys may repeat)."""
         for k, v in self.properties:
             if k == key:
                 return v
         return default
 
     def keys(self) -> list[str]:
+        """Return the keys of the properties, in order (a repeated key as often as it occurs)."""
         return [k for k, _ in self.properties]
 
     def depth(self) -> int:
@@ -76,10 +80,11 @@ class Designator:
         return 1 + max((v.depth() for _, v in self.properties if isinstance(v, Designator)), default=0)
 
     def with_property(self, key: str, value: Value) -> Designator:
-        """A copy with ``(key, value)`` appended."""
+        """Return a copy with ``(key, value)`` appended."""
         return Designator(self.kind, self.properties + ((key, value),))
 
     def iter_flat(self, prefix: str = "") -> Iterator[tuple[str, str]]:
+        """Yield the ``(flattened key, text value)`` of every property, descending into nested designators."""
         head = f"{prefix}::{self.kind}." if prefix else f"{self.kind}."
         for key, value in self.properties:
             if isinstance(value, Designator):

@@ -1,6 +1,8 @@
-"""Designator documents from a mongodump BSON file, mongoexport JSON lines or a
-live MongoDB collection (log format §2.7), as ordered, duplicate-preserving
-:class:`Pairs` documents, indexed by ``designator._id`` (log format §3).
+"""Designator documents from a mongodump BSON file, mongoexport JSON lines or a live MongoDB collection.
+
+The sources are those of log format §2.7; the documents are read as ordered,
+duplicate-preserving :class:`Pairs` documents, indexed by ``designator._id``
+(log format §3).
 """
 
 from __future__ import annotations
@@ -37,32 +39,40 @@ class Pairs(MutableMapping):
         self.pairs: list[tuple[str, Any]] = list(pairs)
 
     def __setitem__(self, key: str, value: Any) -> None:
+        """Append ``(key, value)``, keeping any earlier value under the same key."""
         self.pairs.append((key, value))
 
     def __getitem__(self, key: str) -> Any:
+        """Return the first value stored under ``key``; KeyError if there is none."""
         for k, v in self.pairs:
             if k == key:
                 return v
         raise KeyError(key)
 
     def __delitem__(self, key: str) -> None:
+        """Remove every value stored under ``key``; KeyError if there is none."""
         if key not in self:
             raise KeyError(key)
         self.pairs = [(k, v) for k, v in self.pairs if k != key]
 
     def __contains__(self, key: object) -> bool:
+        """Return whether some value is stored under ``key``."""
         return any(k == key for k, _ in self.pairs)
 
     def __iter__(self) -> Iterator[str]:
+        """Iterate over the keys in order, a repeated key as often as it occurs."""
         return (k for k, _ in self.pairs)
 
     def __len__(self) -> int:
+        """Return the number of pairs (a repeated key counted each time)."""
         return len(self.pairs)
 
     def __eq__(self, other: object) -> bool:
+        """Return whether ``other`` is a :class:`Pairs` with the same pairs in the same order."""
         return isinstance(other, Pairs) and self.pairs == other.pairs
 
     def __repr__(self) -> str:
+        """Return the document as ``Pairs([(key, value), ...])``."""
         return f"Pairs({self.pairs!r})"
 
     def values_of(self, key: str) -> list[Any]:
@@ -84,7 +94,7 @@ def _json_hook(pairs: list[tuple[str, Any]]) -> Any:
 
 
 def _read(path: str | Path) -> bytes:
-    """A designator file's bytes: a regular file of at most :data:`MAX_DUMP_BYTES` (:mod:`files`)."""
+    """Return a designator file's bytes: a regular file of at most :data:`MAX_DUMP_BYTES` (:mod:`files`)."""
     try:
         return read_regular(path, MAX_DUMP_BYTES)
     except (NotRegularFile, TooLarge) as exc:
@@ -101,8 +111,10 @@ def read_bson(path: str | Path) -> list[Pairs]:
 
 
 def read_json_lines(path: str | Path) -> tuple[list[Pairs], list[str]]:
-    """Documents of a mongoexport file in any of the three dialects, plus
-    warnings for lines that do not parse (log format §2.7: report, do not crash)."""
+    """Return the documents of a mongoexport file in any of the three dialects, plus warnings.
+
+    The warnings are for lines that do not parse (log format §2.7: report, do not crash).
+    """
     docs, warnings = [], []
     with io.StringIO(_read(path).decode("utf-8", errors="replace"), newline=None) as f:
         for number, line in enumerate(f, 1):
@@ -131,32 +143,39 @@ MONGODB_TIMEOUT = 5.0
 
 @dataclass(frozen=True)
 class MongoSource:
-    """A live designator collection: a ``mongodb://`` URI (database
-    :data:`DESIGNATOR_DATABASE` unless its path names one), the collection,
-    and how long to look for the server (seconds)."""
+    """A live designator collection: a ``mongodb://`` URI, the collection, and how long to look for the server.
+
+    The database is :data:`DESIGNATOR_DATABASE` unless the URI's path names
+    one; the time is in seconds.
+    """
 
     uri: str
     collection: str = DESIGNATOR_COLLECTION
     timeout: float = MONGODB_TIMEOUT
 
     def __str__(self) -> str:
+        """Return the URI and the collection, as messages name the source."""
         return f"{self.uri} (collection {self.collection})"
 
 
 def read_collection(collection: Any, ids: Iterable[str] | None = None) -> list[Pairs]:
-    """Documents of a live ``logged_designators`` collection, decoded from the
-    raw BSON exactly like a dump (log format §2.7 "Live MongoDB"); the server
-    selects them by designator ID."""
+    """Return the documents of a live ``logged_designators`` collection, decoded from the raw BSON.
+
+    They are decoded exactly like a dump (log format §2.7 "Live MongoDB"); the
+    server selects them by designator ID.
+    """
     raw = collection.with_options(codec_options=CodecOptions(document_class=RawBSONDocument))
     query = {} if ids is None else {"designator._id": {"$in": sorted(set(ids))}}
     return [bson.decode(doc.raw, codec_options=CODEC_OPTIONS) for doc in raw.find(query)]
 
 
 def query_mongodb(uri: str, timeout: float, default_database: str | None, fetch: Callable[[Any], T]) -> T:
-    """``fetch(database)`` on the database the ``mongodb://`` URI names (or
-    ``default_database``); :class:`LogError` naming the server if the URI is
-    unusable or names no database, no server answers within ``timeout``
-    seconds, it refuses the query or sends what is not BSON."""
+    """Return ``fetch(database)`` on the database the ``mongodb://`` URI names (or ``default_database``).
+
+    :class:`LogError` naming the server if the URI is unusable or names no
+    database, no server answers within ``timeout`` seconds, it refuses the
+    query or sends what is not BSON.
+    """
     import pymongo
     from pymongo.errors import ConfigurationError, InvalidURI, PyMongoError
     from pymongo.uri_parser import parse_uri
@@ -188,8 +207,10 @@ def query_mongodb(uri: str, timeout: float, default_database: str | None, fetch:
 
 
 def read_mongodb(source: MongoSource | str, ids: Iterable[str] | None = None) -> list[Pairs]:
-    """Documents from a live MongoDB (:func:`query_mongodb`; database
-    :data:`DESIGNATOR_DATABASE` unless the URI names one)."""
+    """Return the documents from a live MongoDB (:func:`query_mongodb`).
+
+    The database is :data:`DESIGNATOR_DATABASE` unless the URI names one.
+    """
     if isinstance(source, str):
         source = MongoSource(source)
     collection = source.collection
@@ -199,15 +220,17 @@ def read_mongodb(source: MongoSource | str, ids: Iterable[str] | None = None) ->
 
 
 def _first_line(exc: Exception) -> str:
-    """pymongo's message without the server's reply it appends (``, full error: ...``)."""
+    """Return pymongo's message without the server's reply it appends (``, full error: ...``)."""
     text = str(exc).split(", full error:")[0].strip()
     return text.splitlines()[0] if text else type(exc).__name__
 
 
 def collapsed_lists(doc: Pairs, where: str = "") -> list[str]:
-    """Paths in ``doc`` of empty-key lists (log format §2.4) that look
-    collapsed: a ``""``-keyed document with one entry holding a document that
-    is not itself such a list of two or more.  That is what a list of
+    """Return the paths in ``doc`` of empty-key lists (log format §2.4) that look collapsed.
+
+    Such a list looks collapsed when it is a ``""``-keyed document with one
+    entry holding a document that is not itself such a list of two or more.
+    That is what a list of
     ``{"": key, "": value}`` pairs turns into when the documents were decoded
     into dicts and stored again (every repeated ``""`` key but the last lost);
     a real log's pair documents always have both halves.
@@ -233,7 +256,7 @@ def collapsed_lists(doc: Pairs, where: str = "") -> list[str]:
 
 
 def designator_id(doc: Pairs) -> str | None:
-    """The join key ``designator._id`` of a document, or None (log format §3, Q19)."""
+    """Return the join key ``designator._id`` of a document, or None (log format §3, Q19)."""
     body = doc.get("designator")
     if not isinstance(body, Pairs):
         return None
@@ -242,8 +265,10 @@ def designator_id(doc: Pairs) -> str | None:
 
 
 def index_documents(docs: Iterable[Pairs]) -> dict[str, list[Pairs]]:
-    """Documents by ``designator._id``; duplicates are kept for the caller to
-    judge (log format §3, Q2).  Documents that are not designators are left out."""
+    """Return the documents by ``designator._id``; duplicates are kept for the caller to judge (log format §3, Q2).
+
+    Documents that are not designators are left out.
+    """
     index: dict[str, list[Pairs]] = {}
     for doc in docs:
         ident = designator_id(doc)

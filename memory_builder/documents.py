@@ -1,6 +1,8 @@
-"""From a designator document to :class:`Designator` values (log format §2.4, §2.5,
-§5.2, §5.4 and §5.5): goal pattern strings, folding of empty-key
-``PARAMETERS`` and designator extraction."""
+"""From a designator document to :class:`Designator` values (log format §2.4, §2.5, §5.2, §5.4 and §5.5).
+
+Goal pattern strings, folding of empty-key ``PARAMETERS`` and designator
+extraction.
+"""
 
 from __future__ import annotations
 
@@ -34,8 +36,10 @@ def _is_pair_document(doc: Pairs) -> bool:
 
 
 def fold_parameters(doc: Pairs) -> Pairs:
-    """Log format §5.4: replace empty-key pair documents by keyed entries, bottom-up,
-    descending only through ``""`` fields; keyed input passes unchanged."""
+    """Log format §5.4: replace empty-key pair documents by keyed entries, bottom-up.
+
+    The fold descends only through ``""`` fields; keyed input passes unchanged.
+    """
     out: list[tuple[str, Any]] = []
     for key, value in doc.pairs:
         if key == "" and isinstance(value, Pairs):
@@ -48,7 +52,7 @@ def fold_parameters(doc: Pairs) -> Pairs:
 
 
 def designator_kind(doc: Pairs) -> str | None:
-    """The type of a (folded) sub-document if it is a designator (§5.5, Q13)."""
+    """Return the type of a (folded) sub-document if it is a designator (§5.5, Q13)."""
     for field in ("_designator_type", "_DESIGNATOR_TYPE"):
         values = doc.values_of(field)
         if len(values) == 1 and isinstance(values[0], str):
@@ -58,8 +62,7 @@ def designator_kind(doc: Pairs) -> str | None:
 
 
 def scalar_text(value: Any) -> str:
-    """A scalar as text: strings as is, doubles as they print, booleans as
-    ``T``/``NIL`` (§5.5, Q12)."""
+    """Return a scalar as text: strings as is, doubles as they print, booleans as ``T``/``NIL`` (§5.5, Q12)."""
     if isinstance(value, bool):
         return "T" if value else "NIL"
     if isinstance(value, datetime):
@@ -80,8 +83,10 @@ def _numbers(doc: Any, names: str) -> list[float] | None:
 
 
 def pose_text(doc: Pairs) -> str | None:
-    """``(x,y,z,w,qx,qy,qz)`` for a pose, ``(frame,x,...)`` for a pose stamped
-    (§5.5; w first, three decimals), else None."""
+    """Return ``(x,y,z,w,qx,qy,qz)`` for a pose, ``(frame,x,...)`` for a pose stamped, else None.
+
+    As §5.5 has them: w first, three decimals.
+    """
     keys = sorted(doc.keys())
     if keys == ["orientation", "position"]:
         position, orientation = _numbers(doc["position"], "xyz"), _numbers(doc["orientation"], "wxyz")
@@ -96,8 +101,10 @@ def pose_text(doc: Pairs) -> str | None:
 
 
 def extract_designator(doc: Pairs, warnings: list[str], where: str, depth: int = 1) -> Designator:
-    """Log format §5.5: a designator from a (folded) document that is one; designators
-    nested deeper than :data:`MAX_DEPTH` are dropped with a warning."""
+    """Log format §5.5: build a designator from a (folded) document that is one.
+
+    Designators nested deeper than :data:`MAX_DEPTH` are dropped with a warning.
+    """
     kind = designator_kind(doc) or "unknown"
     properties: list[tuple[str, Any]] = []
     for key, value in doc.pairs:

@@ -38,10 +38,12 @@ class EpisodeSkipped(UserWarning):
 
 
 def _read_or_error(source: EpisodeSource, options: dict, cache: DocumentCache) -> EpisodeResult | LogError:
-    """The episode's result, or why it cannot be learned: no input ends a batch.
+    """Return the episode's result, or why it cannot be learned: no input ends a batch.
+
     The error is a new one, without the exception chain that caused it, so that
     it pickles to another process whatever the chain holds (pickling support
-    such as the one distributed installs sends the chain along)."""
+    such as the one distributed installs sends the chain along).
+    """
     try:
         return read_episode(source, cache=cache, **options)
     except LogError as exc:
@@ -61,7 +63,7 @@ def _read_in_worker(source: EpisodeSource, options: dict) -> EpisodeResult | Log
 
 
 def _read_chunk(sources: list[EpisodeSource], options: dict) -> list[EpisodeResult | LogError]:
-    """A Dask worker's task: a chunk of episodes, their documents read once (:mod:`fleet`)."""
+    """Read a chunk of episodes, their documents once: a Dask worker's task (:mod:`fleet`)."""
     cache = DocumentCache()
     return [_read_or_error(source, options, cache) for source in sources]
 
@@ -69,9 +71,11 @@ def _read_chunk(sources: list[EpisodeSource], options: dict) -> list[EpisodeResu
 def read_episodes(
     sources: list[EpisodeSource], options: dict, jobs: int | None = None
 ) -> Generator[EpisodeResult | LogError, None, None]:
-    """Each source's result (or its :class:`LogError`), in the order given;
-    read by ``jobs`` worker processes (default: one per core) when there are
-    at least ``PARALLEL_THRESHOLD`` episodes."""
+    """Return each source's result (or its :class:`LogError`), in the order given.
+
+    The sources are read by ``jobs`` worker processes (default: one per core)
+    when there are at least ``PARALLEL_THRESHOLD`` episodes.
+    """
     jobs = usable_cores() if jobs is None else jobs
     if jobs <= 1 or len(sources) < PARALLEL_THRESHOLD or "fork" not in multiprocessing.get_all_start_methods():
         cache = DocumentCache()
@@ -92,9 +96,11 @@ def _read_again(
     options: dict,
     wanted: list[int],
 ) -> list[EpisodeResult]:
-    """The episodes at source positions ``wanted`` read again, counts included
-    (:class:`RunningCounts`: another learner saved episodes meanwhile);
-    :class:`LogError` for one that no longer reads as it did."""
+    """Read the episodes at source positions ``wanted`` again, counts included.
+
+    :class:`RunningCounts` needs them when another learner saved episodes
+    meanwhile; :class:`LogError` for one that no longer reads as it did.
+    """
     first = {position: result for position, result in zip(positions, results)}
     again = []
     for position, result in zip(wanted, read_episodes([sources[p] for p in wanted], options)):
@@ -112,9 +118,10 @@ def _read_all(
     add: Callable[[int, EpisodeResult], EpisodeResult],
     tick: Callable[[], None],
 ) -> tuple[list[EpisodeResult], list[int]]:
-    """Every readable episode's result (passed through ``add``) and its position
-    among the sources; an unreadable one is skipped with a warning or, with
-    ``on_error="abort"``, raised."""
+    """Return every readable episode's result (passed through ``add``) and its position among the sources.
+
+    An unreadable one is skipped with a warning or, with ``on_error="abort"``, raised.
+    """
     results: list[EpisodeResult] = []
     positions: list[int] = []
     for position, (source, result) in enumerate(zip(sources, read)):
@@ -138,19 +145,22 @@ class EpisodeReader(Protocol):
     def read(
         self, sources: list[EpisodeSource], reading: dict, failed: list[Failure], on_error: str, tick: Callable
     ) -> tuple[list[EpisodeResult], list[int]]:
-        """Every readable episode's result (without its counts once summed) and its
-        source position; an unreadable one is entered in ``failed`` (or raised,
-        with ``on_error="abort"``)."""
+        """Return every readable episode's result (without its counts once summed) and its source position.
+
+        An unreadable one is entered in ``failed`` (or raised, with ``on_error="abort"``).
+        """
         ...
 
     def counts(self, wanted: list[int]) -> EpisodeCounts:
-        """The summed counts of the episodes at source positions ``wanted``."""
+        """Return the summed counts of the episodes at source positions ``wanted``."""
         ...
 
 
 class LocalReader:
-    """Worker processes of this machine (or this process); the counts of new
-    episodes are summed as they are read (:mod:`running_counts`)."""
+    """Worker processes of this machine (or this process).
+
+    The counts of new episodes are summed as they are read (:mod:`running_counts`).
+    """
 
     def __init__(self, learned: Iterable[EpisodeRecord], jobs: int | None) -> None:
         self.running, self.jobs = RunningCounts(learned), jobs
@@ -159,18 +169,22 @@ class LocalReader:
     def read(
         self, sources: list[EpisodeSource], reading: dict, failed: list[Failure], on_error: str, tick: Callable
     ) -> tuple[list[EpisodeResult], list[int]]:
+        """Read the episodes on this machine, summing the counts of new ones as they are read."""
         found = read_episodes(sources, reading, self.jobs)
         results, positions = _read_all(sources, found, failed, on_error, self.running.add, tick)
         self._again = functools.partial(_read_again, sources, results, positions, reading)
         return results, positions
 
     def counts(self, wanted: list[int]) -> EpisodeCounts:
+        """Return the summed counts of the episodes at source positions ``wanted``, reading some again if need be."""
         return self.running.fetch(wanted, self._again)
 
 
 class ClusterReader:
-    """A Dask cluster's workers (:mod:`fleet`): the counts stay on the workers
-    until the chosen ones are summed there."""
+    """A Dask cluster's workers (:mod:`fleet`).
+
+    The counts stay on the workers until the chosen ones are summed there.
+    """
 
     def __init__(self, client: Any, partitions: int | None) -> None:
         self.client, self.partitions = client, partitions
@@ -179,9 +193,11 @@ class ClusterReader:
     def read(
         self, sources: list[EpisodeSource], reading: dict, failed: list[Failure], on_error: str, tick: Callable
     ) -> tuple[list[EpisodeResult], list[int]]:
+        """Read the episodes on the cluster, a chunk per task, their counts left on the workers."""
         chunk = functools.partial(_read_chunk, options=reading)
         found, self._fetch = fleet.read_on_cluster(self.client, sources, chunk, self.partitions, tick)
         return _read_all(sources, found, failed, on_error, lambda _, result: result, lambda: None)
 
     def counts(self, wanted: list[int]) -> EpisodeCounts:
+        """Return the summed counts of the episodes at source positions ``wanted``, added on the cluster."""
         return self._fetch(wanted)

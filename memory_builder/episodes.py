@@ -60,10 +60,13 @@ CACHED_FILES = 8  # designator files whose documents DocumentCache keeps
 
 @dataclass(frozen=True)
 class EpisodeSource:
-    """An OWL file and where its designators are: a ``.bson``/``.json`` file,
-    a live MongoDB (:class:`MongoSource`, or its ``mongodb://`` URI), or None
-    when the episode links no designators.  A NEEM (a file, or a live
-    :class:`~memory_builder.neem_sources.NeemCollection`) has none."""
+    """An OWL file and where its designators are.
+
+    They are in a ``.bson``/``.json`` file or a live MongoDB (:class:`MongoSource`,
+    or its ``mongodb://`` URI); the place is None when the episode links no
+    designators.  A NEEM (a file, or a live
+    :class:`~memory_builder.neem_sources.NeemCollection`) has none.
+    """
 
     owl: Path | NeemCollection
     designators: Path | MongoSource | str | None
@@ -74,14 +77,16 @@ def _next_to(owl: Path) -> Path | None:
 
 
 def _episode_files(folder: Path) -> list[Path]:
-    """The episode files under a folder: OWL files and NEEMs (:mod:`neem_sources`)."""
+    """Return the episode files under a folder: OWL files and NEEMs (:mod:`neem_sources`)."""
     found = [p for p in folder.rglob("*") if p.suffix.lower() in EPISODE_SUFFIXES or p.name == TRIPLES_DUMP]
     return sorted(p for p in found if p.is_file() or p.is_symlink())
 
 
 def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
-    """OWL files, NEEM files, episode folders or directories of episode folders
-    -> sources, designators found next to each OWL file (a NEEM has none)."""
+    """Return the sources of OWL files, NEEM files, episode folders or directories of episode folders.
+
+    The designators are found next to each OWL file (a NEEM has none).
+    """
     owls: list[Path] = []
     for path in map(Path, paths):
         if path.is_dir():
@@ -97,18 +102,25 @@ def find_episodes(paths: Iterable[str | Path]) -> list[EpisodeSource]:
 
 
 class DocumentCache:
-    """Designator documents per source, read once while its episodes are read
-    (collections are shared by the episodes of an experiment, log format §2.7,
-    which sit side by side); the last ``CACHED_FILES`` files are kept, not
+    """Designator documents per source, read once while its episodes are read.
+
+    Collections are shared by the episodes of an experiment (log format §2.7),
+    which sit side by side; the last ``CACHED_FILES`` files are kept, not
     every file of the call.  A MongoDB server that failed once fails the later
     episodes at once, with the same error, instead of each waiting for it
-    again."""
+    again.
+    """
 
     def __init__(self) -> None:
         self._files: OrderedDict[Path, tuple[dict[str, list[Pairs]], list[str]]] = OrderedDict()
         self._failed: dict[MongoSource, LogError] = {}
 
     def index(self, source: Path | MongoSource | str, ids: set[str]) -> tuple[dict[str, list[Pairs]], list[str]]:
+        """Return the documents of ``source`` by designator ID, and the warnings about them.
+
+        A file is read once while it is cached; a MongoDB server is asked for the
+        documents of ``ids``, and one that failed raises its error again at once.
+        """
         if isinstance(source, str) and source.startswith(("mongodb://", "mongodb+srv://")):
             source = MongoSource(source)
         if isinstance(source, MongoSource):
@@ -152,9 +164,11 @@ def _collapsed_warnings(where: str, docs: list[Pairs]) -> list[str]:
 
 
 def _text(documents: list) -> str:
-    """The documents as text for the episode's hash: their ``repr`` (what
-    memories have always hashed), or for documents too deeply nested for it
-    an equivalent walk with an explicit stack."""
+    """Return the documents as text for the episode's hash.
+
+    That is their ``repr`` (what memories have always hashed), or for documents
+    too deeply nested for it an equivalent walk with an explicit stack.
+    """
     try:
         return repr(documents)
     except RecursionError:
@@ -209,8 +223,10 @@ def read_episode(
     cache: DocumentCache | None = None,
     strict: bool = False,
 ) -> EpisodeResult:
-    """One episode's formula counts; :class:`LogError` if it cannot be learned
-    (with ``strict``, also if a designator link cannot be resolved)."""
+    """Return one episode's formula counts; :class:`LogError` if it cannot be learned.
+
+    With ``strict``, also if a designator link cannot be resolved.
+    """
     where = str(source.owl)
     try:
         with time_limit(where):
@@ -227,7 +243,7 @@ def read_episode(
 
 
 def looks_like_neem(log: OwlLog) -> bool:
-    """An RDF/XML file that is a NEEM: SOMA individuals, or a cram_cloud_logger episode."""
+    """Return whether an RDF/XML file is a NEEM: SOMA individuals, or a cram_cloud_logger episode."""
     return any(ns.startswith(DUL) for ns in log.namespaces) or is_cram_cloud_logger(log)
 
 
@@ -292,7 +308,7 @@ def _read_episode(
 
 
 def _neem_result(episode: NeemEpisode, strict: bool) -> EpisodeResult:
-    """A NEEM's counts; its actions not learned, by type and reason, go with them."""
+    """Return a NEEM's counts; its actions not learned, by type and reason, go with them."""
     record = EpisodeRecord(
         hash=episode.hash, source=episode.source, tasks=0, designators=0, databases=0, warnings=0, run=episode.run
     )
@@ -304,8 +320,10 @@ def _neem_result(episode: NeemEpisode, strict: bool) -> EpisodeResult:
 def _counted(
     roots: list[Task], record: EpisodeRecord, warnings_: list[str], notices: list[str], strict: bool
 ) -> EpisodeResult:
-    """Normalise a joined task tree, drop oversized designators and count its
-    formulas (the steps every kind of episode shares)."""
+    """Normalise a joined task tree, drop oversized designators and count its formulas.
+
+    These are the steps every kind of episode shares.
+    """
     where = record.source
     normalise_values(roots)
     oversized = drop_oversized(roots)  # before any pair is made

@@ -17,6 +17,7 @@ class LogError(ValueError):
         super().__init__(f"{self.path}: {element}: {problem}")
 
     def __reduce__(self):  # survives pickling (episodes are read in worker processes)
+        """Return how to rebuild the error: its class and its path, element and problem."""
         return type(self), (self.path, self.element, self.problem)
 
 

@@ -1,4 +1,4 @@
-"""The one escaping rule for texts in pracmln constants (docs/pracmln-on-python311.md §9).
+r"""The one escaping rule for texts in pracmln constants (docs/pracmln-on-python311.md §9).
 
 Every value text that goes into an ``.mln`` formula, a ``.db`` line, a domain
 declaration or a query string passes through :func:`quote`; nothing else in
@@ -8,7 +8,7 @@ no escape mechanism and no empty constant; ``.db`` parsing treats any line
 with ``{`` as a domain declaration, domain declarations and ``Database.write``
 split on ``,``, ``parse_queries`` counts parentheses without regard to quotes,
 tabs are expanded by column, non-ASCII fails, and the comment stripper treats
-``\\`` inside quotes as an escape.
+``\`` inside quotes as an escape.
 
 The rule:
 
@@ -33,7 +33,7 @@ _ESCAPE = re.compile(r"(?:%[0-9A-F]{2})+")
 
 
 def quote(text: str) -> str:
-    """The pracmln constant (double quotes included) that stands for ``text``."""
+    """Return the pracmln constant (double quotes included) that stands for ``text``."""
     if text == "":
         return EMPTY_TEXT
     out = []
@@ -46,7 +46,7 @@ def quote(text: str) -> str:
 
 
 def unquote(constant: str) -> str:
-    """The text a constant made by :func:`quote` stands for (its inverse)."""
+    """Return the text a constant made by :func:`quote` stands for (its inverse)."""
     if len(constant) < 2 or constant[0] != '"' or constant[-1] != '"':
         raise ValueError(f"not a quoted constant: {constant!r}")
     if constant == EMPTY_TEXT:
@@ -59,14 +59,16 @@ def unquote(constant: str) -> str:
 
 
 def for_terminal(text: str) -> str:
-    """``text`` safe to print on a terminal: control and format characters
-    (ESC sequences, carriage returns, bidirectional overrides), and what is
-    not text (lone surrogates), become visible escapes such as ``\\x1b``; a
-    value read from a log cannot move the cursor, retitle the window or hide
-    what follows.  JSON output needs none of this (``json.dumps`` escapes).
+    r"""Return ``text`` safe to print on a terminal.
 
-    >>> for_terminal("MUG\\x1b]0;owned\\x07 \\u202e")
-    'MUG\\\\x1b]0;owned\\\\x07 \\\\u202e'
+    Control and format characters (ESC sequences, carriage returns,
+    bidirectional overrides), and what is not text (lone surrogates), become
+    visible escapes such as ``\x1b``; a value read from a log cannot move the
+    cursor, retitle the window or hide what follows.  JSON output needs none of
+    this (``json.dumps`` escapes).
+
+    >>> for_terminal("MUG\x1b]0;owned\x07 \u202e")
+    'MUG\\x1b]0;owned\\x07 \\u202e'
     """
     if text.isprintable():
         return text
@@ -74,7 +76,7 @@ def for_terminal(text: str) -> str:
 
 
 def lines_for_terminal(text: str) -> str:
-    """A message of several lines for the terminal: each line :func:`for_terminal`."""
+    """Return a message of several lines for the terminal: each line :func:`for_terminal`."""
     return "\n".join(map(for_terminal, text.split("\n")))
 
 

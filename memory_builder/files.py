@@ -43,9 +43,11 @@ def _kind(mode: int) -> str:
 
 
 def read_regular(path: str | Path, limit: int) -> bytes:
-    """The bytes of the regular file ``path``, at most ``limit`` of them:
+    """Return the bytes of the regular file ``path``, at most ``limit`` of them.
+
     :class:`NotRegularFile` for anything else, :class:`TooLarge` past the limit
-    (both ``OSError`` subclasses with a message naming the file)."""
+    (both ``OSError`` subclasses with a message naming the file).
+    """
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
     try:
         mode = os.fstat(fd).st_mode

@@ -55,7 +55,7 @@ def chunks(items: Sequence, partitions: int) -> list[list]:
 
 
 def _without_counts(results: list) -> list:
-    """What the client needs of a chunk's results: everything but the counts."""
+    """Return what the client needs of a chunk's results: everything but the counts."""
     return [r if isinstance(r, Exception) else dataclasses.replace(r, counts=None) for r in results]
 
 
@@ -71,7 +71,7 @@ def _add(a: EpisodeCounts, b: EpisodeCounts) -> EpisodeCounts:
 
 
 def tree_sum(client: Any, parts: list) -> EpisodeCounts:
-    """The sum of the counts in ``parts`` (futures), added pairwise on the workers."""
+    """Return the sum of the counts in ``parts`` (futures), added pairwise on the workers."""
     if not parts:
         return EpisodeCounts()
     while len(parts) > 1:
@@ -81,10 +81,12 @@ def tree_sum(client: Any, parts: list) -> EpisodeCounts:
 
 
 def connect(address: str, workers: int | None = None) -> Any:
-    """A ``distributed.Client`` of the scheduler at ``address``, or with
-    ``"local"`` of a new local cluster of ``workers`` single-threaded worker
+    """Return a ``distributed.Client`` of the scheduler at ``address``, or of a new local cluster.
+
+    With ``"local"`` the new cluster has ``workers`` single-threaded worker
     processes (default: one per core) listening on the loopback only.  Close it
-    when done (it is a context manager); a local cluster closes with it."""
+    when done (it is a context manager); a local cluster closes with it.
+    """
     try:
         from distributed import Client
     except ImportError as exc:
@@ -117,9 +119,10 @@ def read_on_cluster(
     partitions: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> tuple[list, Callable[[list[int]], EpisodeCounts]]:
-    """Read ``sources`` on ``client``'s cluster, a chunk at a time, with
-    ``read_chunk`` (which returns, per source, a result with ``counts`` or an
-    exception for an unreadable episode).
+    """Read ``sources`` on ``client``'s cluster, a chunk at a time, with ``read_chunk``.
+
+    ``read_chunk`` returns, per source, a result with ``counts`` or an
+    exception for an unreadable episode.
 
     Returns the results in the order of ``sources``, their ``counts`` left on
     the workers (None), and ``fetch(indices)``, the summed counts of the

@@ -1,4 +1,4 @@
-"""Is an OWL file a semrec CRAM log?  (docs/real-logs.md)
+"""Whether an OWL file is a semrec CRAM log (docs/real-logs.md).
 
 Several knowrob formats share semrec's vocabulary (``knowrob:taskContext``,
 ``subAction``, time points) but not its meaning; learned as CRAM logs they
@@ -37,7 +37,7 @@ _OTHER_LOGGERS = (
 
 
 def looks_like_cram_context(context: str) -> bool:
-    """A context name as CRAM's Lisp hooks send it (upper-case symbol)."""
+    """Return whether a context name is one as CRAM's Lisp hooks send it (upper-case symbol)."""
     return bool(_CRAM_CONTEXT.fullmatch(context))
 
 
@@ -46,9 +46,12 @@ def _examples(names, n: int = 3) -> str:
 
 
 def is_cram_cloud_logger(log: OwlLog) -> bool:
-    """The file looks like a cram_cloud_logger NEEM: several tasks, all with one
-    context that is not a CRAM context (the experiment's name), and none of the
-    namespaces of the other loggers (module docstring)."""
+    """Return whether the file looks like a cram_cloud_logger NEEM.
+
+    That is: several tasks, all with one context that is not a CRAM context (the
+    experiment's name), and none of the namespaces of the other loggers (module
+    docstring).
+    """
     contexts = {t.context for t in log.tasks.values()}
     return (
         len(log.tasks) > 1
@@ -59,8 +62,10 @@ def is_cram_cloud_logger(log: OwlLog) -> bool:
 
 
 def check_cram_log(log: OwlLog) -> None:
-    """Raise :class:`LogError` naming the file and what it looks like if
-    ``log`` is not a semrec CRAM log (module docstring)."""
+    """Raise :class:`LogError` if ``log`` is not a semrec CRAM log (module docstring).
+
+    The error names the file and what it looks like.
+    """
     what = "not a semrec CRAM log"
     if not log.tasks:
         classes = [c for c, _ in Counter(log.classes).most_common() if c != "TimePoint"]

@@ -43,8 +43,10 @@ PROGRESS_THRESHOLD = 10
 
 
 class UnresolvedDesignators(UserWarning):
-    """An episode was learned without some of its designators (no document, or
-    conflicting ones); one warning per episode."""
+    """An episode was learned without some of its designators (no document, or conflicting ones).
+
+    There is one warning per episode.
+    """
 
 
 @dataclass
@@ -65,7 +67,7 @@ class LearnSummary:
     stats: dict = field(default_factory=dict)
 
     def line(self) -> str:
-        """The one-line summary of the CLI."""
+        """Return the one-line summary of the CLI."""
         s = self.stats
         return (
             f"learned {len(self.learned)} episode(s) ({self.tasks} tasks, {self.databases} training "
@@ -76,7 +78,7 @@ class LearnSummary:
         )
 
     def to_json(self) -> dict:
-        """The summary as one JSON object (``robot-memory learn --json``)."""
+        """Return the summary as one JSON object (``robot-memory learn --json``)."""
         return {
             "memory": self.memory_dir,
             "learned": self.learned,
@@ -93,8 +95,10 @@ class LearnSummary:
 
 
 def _opened(memory_dir: str | Path, weights: str | None, prior_variance: float | None, lock_timeout: float) -> Memory:
-    """The memory as it is, checked to take the weight mode before any episode
-    is read (ValueError; a damaged memory: MemoryFormatError)."""
+    """Return the memory as it is, checked to take the weight mode before any episode is read.
+
+    ValueError if it cannot; a damaged memory: MemoryFormatError.
+    """
     try:
         memory = Memory.open_or_create(memory_dir)
     except MemoryFormatError:
@@ -106,8 +110,10 @@ def _opened(memory_dir: str | Path, weights: str | None, prior_variance: float |
 
 
 def _settings_changed(memory: Memory, memory_dir: str | Path, summary: LearnSummary, options: LearnOptions) -> bool:
-    """Bring the locked memory's settings to this call's; whether that changed it
-    (a damaged derived file is regenerated; another task filter is refused)."""
+    """Bring the locked memory's settings to this call's; return whether that changed it.
+
+    A damaged derived file is regenerated; another task filter is refused.
+    """
     changed = not memory.memory_path.exists()
     damaged = memory.damaged()
     if damaged:
@@ -131,8 +137,10 @@ def _settings_changed(memory: Memory, memory_dir: str | Path, summary: LearnSumm
 
 
 def _chosen(results: list[EpisodeResult], known: Known, summary: LearnSummary) -> list[int]:
-    """The indices of the results that are new (:mod:`novelty`), each entered in
-    ``summary``; the others are noted as already known."""
+    """Return the indices of the results that are new (:mod:`novelty`), each entered in ``summary``.
+
+    The others are noted as already known.
+    """
     chosen = []
     for index, result in enumerate(results):
         summary.warnings += result.warnings
@@ -173,7 +181,8 @@ class LearnOptions:
     or the workers of ``client``'s Dask cluster in ``partitions`` chunks
     (:mod:`memory_builder.fleet`; the memory is the same either way);
     ``strict`` treats an unresolved designator link as an unreadable
-    episode; another writer's lock is waited for ``lock_timeout`` seconds."""
+    episode; another writer's lock is waited for ``lock_timeout`` seconds.
+    """
 
     constant: float | None = None
     weights: str | None = None
@@ -189,6 +198,7 @@ class LearnOptions:
     partitions: int | None = None
 
     def __post_init__(self) -> None:
+        """Check ``on_error`` and the constant; a prior variance without a weight mode means calibrated weights."""
         if self.on_error not in ("skip", "abort"):
             raise ValueError(f"on_error must be 'skip' or 'abort', not {self.on_error!r}")
         if self.constant is not None:
@@ -197,19 +207,22 @@ class LearnOptions:
             object.__setattr__(self, "weights", CALIBRATED)
 
     def reading(self) -> dict:
-        """The options of :func:`read_episode`."""
+        """Return the options of :func:`read_episode`."""
         return {"keep_goal_perform": self.keep_goal_perform, "contexts": self.contexts, "strict": self.strict}
 
     def dropped(self) -> tuple[str, ...]:
+        """Return the contexts whose tasks are dropped, sorted (:func:`dropped_contexts`)."""
         return tuple(sorted(dropped_contexts(self.keep_goal_perform, self.contexts)))
 
 
 def learn_sources(
     sources: list[EpisodeSource], memory_dir: str | Path, options: LearnOptions | None = None, **changes: Any
 ) -> LearnSummary:
-    """Learn explicit sources (designators given per episode, or a MongoDB
-    collection) with ``options`` (:class:`LearnOptions`; ``changes`` are
-    fields of it, e.g. ``strict=True``)."""
+    """Learn explicit sources (designators given per episode, or a MongoDB collection) with ``options``.
+
+    ``options`` is a :class:`LearnOptions`; ``changes`` are fields of it, e.g.
+    ``strict=True``.
+    """
     options = dataclasses.replace(options or LearnOptions(), **changes)
     learned = _opened(memory_dir, options.weights, options.prior_variance, options.lock_timeout).episodes.values()
     reader: EpisodeReader
@@ -252,15 +265,17 @@ def learn(
     neem_collection: str | None = None,
     **options: Any,
 ) -> LearnSummary:
-    """Learn OWL files, NEEM files, episode folders or directories of them into
-    ``memory_dir`` (created if needed).  Designators are read from the files
+    """Learn OWL files, NEEM files, episode folders or directories of them into ``memory_dir`` (created if needed).
+
+    Designators are read from the files
     next to each OWL file, or with ``mongodb`` (a ``mongodb://`` URI; database
     ``roslog`` unless it names one) from that server's ``mongodb_collection``,
     giving up on an unreachable server after ``mongodb_timeout`` seconds; an
     episode without them is learned from its OWL alone (unless ``strict``).
     With ``neem_collection``, ``mongodb`` names a KnowRob 2 NEEM database
     instead, whose triples collection of that name is learned as one episode
-    (besides ``paths``).  ``options`` are fields of :class:`LearnOptions`."""
+    (besides ``paths``).  ``options`` are fields of :class:`LearnOptions`.
+    """
     paths = list(paths)
     if neem_collection is not None:
         if mongodb is None:

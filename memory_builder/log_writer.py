@@ -96,6 +96,7 @@ class PoseStamped:
     orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
     def document(self) -> Pairs:
+        """Return the pose stamped as a document: a header naming the frame, and the pose."""
         return Pairs(
             [
                 ("header", Pairs([("seq", 0), ("stamp", datetime(1970, 1, 1, tzinfo=UTC)), ("frame_id", self.frame)])),
@@ -199,16 +200,16 @@ class Episode:
         return self._add_document(self.tasks[task], role, designator.kind, description, None)
 
     def fail(self, task: str, label: str, time: float, failure_class: str = "CRAMFailure") -> None:
-        """A failure raised while ``task`` was innermost (eventFailure, taskSuccess false)."""
+        """Record a failure raised while ``task`` was innermost (eventFailure, taskSuccess false)."""
         self.tasks[task].failures.append((label, failure_class, time))
 
     def catch(self, handler: str, failed_task: str) -> None:
-        """``handler`` caught the latest failure of ``failed_task`` (caughtFailure)."""
+        """Record that ``handler`` caught the latest failure of ``failed_task`` (caughtFailure)."""
         index = max(len(self.tasks[failed_task].failures) - 1, 0)
         self.tasks[handler].caught.append(f"{failed_task}_failure_{index}")
 
     def annotate(self, task: str, name: str, value: str) -> None:
-        """An annotated parameter ``name = value`` of ``task`` (module docstring)."""
+        """Record an annotated parameter ``name = value`` of ``task`` (module docstring)."""
         if not _XML_NAME.fullmatch(name):
             raise ValueError(f"an annotated parameter's name must be an XML name, not {name!r}")
         ident = f"object_{self._alnum(14)}"
@@ -216,6 +217,7 @@ class Episode:
         self._designator_ids.append(ident)
 
     def end_task(self, task: str, end: float, success: bool = True) -> None:
+        """Record when ``task`` ended and whether it succeeded."""
         self.tasks[task].end, self.tasks[task].success = end, success
 
     # -- documents -----------------------------------------------------------
@@ -259,7 +261,7 @@ class Episode:
 
     # -- output --------------------------------------------------------------
     def owl_text(self) -> str:
-        """The OWL task tree as semrec writes it (entities, owl:NamedIndividual)."""
+        """Return the OWL task tree as semrec writes it (entities, owl:NamedIndividual)."""
         out = ['<?xml version="1.0" encoding="utf-8"?>', "<!DOCTYPE rdf:RDF ["]
         out += [f'    <!ENTITY {p} "{iri}">' for p, iri in ENTITIES]
         out += ["]>", f'<rdf:RDF xmlns="{LOG}"', '     xml:base="http://knowrob.org/kb/cram_log.owl"']
@@ -358,11 +360,11 @@ class Episode:
         return order
 
     def bson_bytes(self) -> bytes:
-        """The documents as a mongodump file (duplicate keys kept)."""
+        """Return the documents as a mongodump file (duplicate keys kept)."""
         return b"".join(encode_bson(doc) for doc in self.documents)
 
     def json_text(self) -> str:
-        """The documents as mongoexport relaxed Extended JSON, one per line."""
+        """Return the documents as mongoexport relaxed Extended JSON, one per line."""
         return "".join(encode_json(doc) + "\n" for doc in self.documents)
 
     def write(
@@ -382,8 +384,10 @@ class Episode:
 
 @dataclass
 class Goal:
-    """One executed goal for :func:`write_goals`: context, pattern, parameters,
-    and the failure label if it failed (caught by a surrounding handler)."""
+    """One executed goal for :func:`write_goals`: context, pattern, parameters, and the failure label if it failed.
+
+    The failure is caught by a surrounding handler.
+    """
 
     pattern: list
     parameters: dict
@@ -394,8 +398,11 @@ class Goal:
 
 
 def write_goals(folder: str | Path, goals: list[Goal], seed: int = 0) -> Path:
-    """An episode of consecutive goals, each under a ``WITH-FAILURE-HANDLING``
-    that catches its failure (so that log format §5.6 attributes it to the goal)."""
+    """Write an episode of consecutive goals into ``folder`` and return its path.
+
+    Each goal is under a ``WITH-FAILURE-HANDLING`` that catches its failure (so
+    that log format §5.6 attributes it to the goal).
+    """
     ep = Episode(seed=seed)
     t = 0.0
     for goal in goals:
@@ -430,8 +437,10 @@ def _list(pattern: Any) -> Any:
 
 
 def encode_bson(doc: Pairs) -> bytes:
-    """BSON for a :class:`Pairs` document, element by element (pymongo's encoder
-    would look keys up and lose repeated ones)."""
+    """Return BSON for a :class:`Pairs` document, element by element.
+
+    pymongo's encoder would look keys up and lose repeated ones.
+    """
     elements = []
     for key, value in doc.pairs:
         if isinstance(value, Pairs):

@@ -34,8 +34,10 @@ MAX_ITERATIONS = 100
 
 
 class Problem:
-    """The rows of one fit: ``entries[(row, column)] = x`` (columns ``0 .. features - 1``;
-    the intercept column is added), a count and a class label per row."""
+    """The rows of one fit: ``entries[(row, column)] = x``, a count and a class label per row.
+
+    The columns are ``0 .. features - 1``; the intercept column is added.
+    """
 
     def __init__(
         self,
@@ -59,7 +61,7 @@ class Problem:
         self.shape = (classes, features + 1)
 
     def _prior(self, theta: np.ndarray, precision: np.ndarray) -> np.ndarray:
-        """The gradient of the penalty: ``precision * theta`` for slopes, the intercepts' sum for intercepts."""
+        """Return the gradient of the penalty: ``precision * theta`` for slopes, the intercepts' sum for intercepts."""
         out = theta * np.append(precision, 0.0)[None, :]
         out[:, -1] = theta[:, -1].sum()
         return out
@@ -72,6 +74,7 @@ class Problem:
         return logits, np.exp(logits - lse[:, None]), lse
 
     def value_and_gradient(self, flat: np.ndarray, precision: np.ndarray) -> tuple[float, np.ndarray]:
+        """Return the objective at ``flat`` (the penalised negative log likelihood) and its gradient, flattened."""
         theta = flat.reshape(self.shape)
         logits, p, lse = self.probabilities(theta)
         rows = np.arange(len(self.labels))
@@ -84,8 +87,10 @@ class Problem:
         return value, gradient.ravel()
 
     def hessian(self, flat: np.ndarray, precision: np.ndarray):
-        """The Hessian at ``flat`` and the inverse of its diagonal, as linear
-        operators (the probabilities computed once for all products)."""
+        """Return the Hessian at ``flat`` and the inverse of its diagonal, as linear operators.
+
+        The probabilities are computed once for all products.
+        """
         from scipy.sparse import linalg
 
         _, p, _ = self.probabilities(flat.reshape(self.shape))
@@ -107,10 +112,11 @@ class Problem:
         )
 
     def likelihood_blocks(self, theta: np.ndarray) -> np.ndarray:
-        """For every feature column ``j``, the ``K x K`` block of the likelihood's
-        Hessian that belongs to it, ``sum_i n_i x_ij^2 (diag p_i - p_i p_i^T)``:
-        the block-diagonal Laplace approximation empirical Bayes works with
-        (:mod:`memory_builder.backoff`)."""
+        """Return the ``K x K`` block of the likelihood's Hessian that belongs to each feature column ``j``.
+
+        That is ``sum_i n_i x_ij^2 (diag p_i - p_i p_i^T)``: the block-diagonal
+        Laplace approximation empirical Bayes works with (:mod:`memory_builder.backoff`).
+        """
         _, p, _ = self.probabilities(theta)
         classes = self.shape[0]
         squared = self.x[:, :-1].multiply(self.x[:, :-1]).T.tocsr()
@@ -126,13 +132,15 @@ class Problem:
 def fit(
     problem: Problem, precision: np.ndarray, start: np.ndarray | None = None, tolerance: float = GRADIENT_TOLERANCE
 ) -> np.ndarray:
-    """The MAP parameters ``(classes, features + 1)`` (intercepts last), from
-    ``start`` (zeros by default).  Damped Newton steps, each solved by
+    """Return the MAP parameters ``(classes, features + 1)`` (intercepts last), from ``start`` (zeros by default).
+
+    Damped Newton steps, each solved by
     conjugate gradients with the Hessian's diagonal as preconditioner, until
     the gradient's norm is below ``tolerance``; ArithmeticError if it never
     is.  Step halving uses the objective only while its decrease is above
     rounding: near the optimum, where a full Newton step is right, comparing
-    sums over many rows is noise."""
+    sums over many rows is noise.
+    """
     from scipy.sparse.linalg import cg
 
     x = np.zeros(problem.shape).ravel() if start is None else np.array(start, float).ravel()

@@ -10,5 +10,5 @@ import os
 
 
 def usable_cores() -> int:
-    """The cores this process may run on (its CPU affinity, else all)."""
+    """Return the number of cores this process may run on (its CPU affinity, else all)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1

@@ -116,15 +116,20 @@ class Memory:
 
     @staticmethod
     def lock(directory: str | Path, timeout: float = storage.LOCK_TIMEOUT):
-        """The lock serialising writers of the memory in ``directory`` (a context
-        manager; :class:`~memory_builder.storage.StorageError` if it cannot be had)."""
+        """Return the lock serialising writers of the memory in ``directory``.
+
+        It is a context manager; :class:`~memory_builder.storage.StorageError` if it cannot be had.
+        """
         return storage.lock(Path(directory), timeout)
 
     # -- loading -------------------------------------------------------------
     @classmethod
     def open(cls, directory: str | Path) -> Memory:
-        """The memory in ``directory``; :class:`NotAMemoryError` if there is none,
-        :class:`MemoryFormatError` naming the field if ``memory.json`` is damaged."""
+        """Open the memory in ``directory``.
+
+        :class:`NotAMemoryError` if there is none, :class:`MemoryFormatError`
+        naming the field if ``memory.json`` is damaged.
+        """
         directory = Path(directory)
         memory = cls(directory)
         path = memory.memory_path
@@ -148,9 +153,11 @@ class Memory:
 
     @classmethod
     def open_or_create(cls, directory: str | Path) -> Memory:
-        """The memory in ``directory``, or a new empty one if there is none yet;
-        a directory with memory files but no ``memory.json`` is refused, never
-        overwritten."""
+        """Open the memory in ``directory``, or a new empty one if there is none yet.
+
+        A directory with memory files but no ``memory.json`` is refused, never
+        overwritten.
+        """
         directory = Path(directory)
         if directory.exists() and not directory.is_dir():
             raise NotAMemoryError(f"{directory}: not a directory")
@@ -176,12 +183,14 @@ class Memory:
         return True
 
     def known(self) -> Known:
-        """The learned episodes, for :mod:`novelty`'s rule."""
+        """Return the learned episodes, for :mod:`novelty`'s rule."""
         return Known.of(self.episodes.values())
 
     def add_episodes(self, records: list[EpisodeRecord], counts: EpisodeCounts, known: Known | None = None) -> None:
-        """Add new episodes and their summed counts (none repeating a learned one or
-        another); ``known``: :meth:`known`, if the caller has it already."""
+        """Add new episodes and their summed counts (none repeating a learned one or another).
+
+        ``known``: :meth:`known`, if the caller has it already.
+        """
         known = self.known() if known is None else known
         for record in records:
             repeated = known.repeat_of(record)
@@ -197,8 +206,10 @@ class Memory:
         self.forget_derived()
 
     def set_weights(self, mode: str, prior_variance: float | None = None) -> bool:
-        """Use the weight mode ``mode`` (:data:`WEIGHT_MODES`) from now on; True
-        if that changes the memory.  ValueError if it cannot be calibrated."""
+        """Use the weight mode ``mode`` (:data:`WEIGHT_MODES`) from now on; True if that changes the memory.
+
+        ValueError if it cannot be calibrated.
+        """
         if mode not in WEIGHT_MODES:
             raise ValueError(f"the weights must be one of {', '.join(WEIGHT_MODES)}, not {mode!r}")
         variance = self.prior_variance if prior_variance is None else calibration.check_prior_variance(prior_variance)
@@ -233,18 +244,23 @@ class Memory:
 
     @property
     def formula_count(self) -> int:
-        """The formulas of the task MLN (with calibrated weights also those of
-        outcomes never seen with a feature, :mod:`calibration`)."""
+        """The number of formulas of the task MLN.
+
+        With calibrated weights these include those of outcomes never seen with a
+        feature (:mod:`calibration`).
+        """
         return len(self.task_mln.formula_weights())
 
     @property
     def taskless_formula_count(self) -> int:
+        """The number of formulas of the task-less MLN."""
         return len(self.taskless_counts)
 
     def fit(self) -> None:
-        """Fit the parameters of the weight mode for the goals with new tasks
-        (no-op with closed-form weights or when nothing changed;
-        :mod:`weight_modes`)."""
+        """Fit the parameters of the weight mode for the goals with new tasks.
+
+        No-op with closed-form weights or when nothing changed (:mod:`weight_modes`).
+        """
         strategy = STRATEGIES[self.weight_mode]
         if not strategy.fitted or self.stale == set():
             return
@@ -254,7 +270,7 @@ class Memory:
             view.forget_weights()
 
     def stats(self) -> dict[str, Any]:
-        """The summary kept in memory.json and printed by ``robot-memory info``."""
+        """Return the summary kept in memory.json and printed by ``robot-memory info``."""
         task_check, taskless_check = self.constant_checks()
         weights = self.task_mln.formula_weights()
         calibrated = self.weight_mode == CALIBRATED
@@ -279,8 +295,10 @@ class Memory:
 
     # -- files -----------------------------------------------------------------
     def damaged(self, names: tuple[str, ...] = DERIVED_FILES) -> list[str]:
-        """The derived files (of ``names``) that are missing or do not match the
-        digest memory.json holds (memories saved before digests: none)."""
+        """Return the derived files (of ``names``) that are missing or do not match the digest memory.json holds.
+
+        For memories saved before digests: none.
+        """
         out = []
         for name in names:
             if name not in self.digests:
@@ -294,9 +312,11 @@ class Memory:
         return out
 
     def save(self) -> None:
-        """Regenerate every file from the counts as a new generation, in one
-        atomic step (the caller holds :meth:`lock`); raises
-        :class:`~memory_builder.storage.StorageError` with the memory unchanged."""
+        """Regenerate every file from the counts as a new generation, in one atomic step.
+
+        The caller holds :meth:`lock`; raises
+        :class:`~memory_builder.storage.StorageError` with the memory unchanged.
+        """
         texts = {
             **{view.mln_file: view.mln_text() for view in self.views},
             **{view.db_file: view.db_text() for view in self.views},
@@ -311,11 +331,13 @@ class Memory:
 
 
 def merge(memory_a_dir: str | Path, memory_b_dir: str | Path, out_dir: str | Path) -> Memory:
-    """A memory with the episodes and summed counts of two memories (thesis 6.2:
-    adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``).  Episodes or
+    """Return a memory with the episodes and summed counts of two memories (thesis 6.2).
+
+    Adding counts is ``w = c + ln(exp(w1 - c) + exp(w2 - c))``.  Episodes or
     robot runs in both (:mod:`novelty`) are refused; a user-set constant
     is kept (the larger of two), and the first memory's weight mode (calibrated
-    weights are refitted on all tasks)."""
+    weights are refitted on all tasks).
+    """
     a, b = Memory.open(memory_a_dir), Memory.open(memory_b_dir)
     with Memory.lock(out_dir):
         out = Memory(out_dir)

@@ -47,19 +47,19 @@ class EpisodeRecord:
 
 
 def task_key(row: list) -> TaskFormula:
-    """The task formula of a stored row (its count or value last)."""
+    """Return the task formula of a stored row (its count or value last)."""
     name, failure, pattern, parameter, k0, v0, k1, v1 = row[:-1]
     # _make: a memory of 100,000 formulas opens 0.15 s faster than with the keyword constructor
     return TaskFormula._make((name, failure, pattern, parameter, TasklessFormula._make(((k0, v0), (k1, v1)))))
 
 
 def _row_key(row: list) -> tuple:
-    """A stored row without its count or value: what makes it unique."""
+    """Return a stored row without its count or value: what makes it unique."""
     return tuple(row[:-1])
 
 
 def task_row(f: TaskFormula) -> list[str]:
-    """A task formula's fields as memory.json stores them."""
+    """Return a task formula's fields as memory.json stores them."""
     return [f.name, f.failure, f.goal_pattern, f.parameter, *f.properties.first, *f.properties.second]
 
 
@@ -86,7 +86,7 @@ def _example_key(row: list) -> Example:
 
 
 def encode(memory: MemoryState) -> dict[str, Any]:
-    """The JSON object of memory.json (without the digests of the derived files)."""
+    """Return the JSON object of memory.json (without the digests of the derived files)."""
     return {
         "format": FORMAT,
         "version": FORMAT_VERSION,
@@ -174,7 +174,7 @@ def _decode_calibration(memory: MemoryState, data: dict, where: str) -> None:
 
 
 def _decode_backoff(memory: MemoryState, data: dict, where: str) -> None:
-    """The back-off parameters and bins of ``memory.json`` (none in other modes)."""
+    """Decode the back-off parameters and bins of ``memory.json`` into ``memory`` (none in other modes)."""
     try:
         memory.bins = binning.Bins.from_rows(data.get("bins", ()))
     except ValueError as exc:

@@ -166,9 +166,11 @@ def loads(text: str, where: str) -> dict:
 
 
 def validate(data: Any, where: str) -> None:
-    """Raise :class:`MemoryFormatError` naming the first bad field of ``data``
-    (its rows' uniqueness is :func:`refuse_duplicates`'s, checked on the keys
-    the reader builds anyway)."""
+    """Raise :class:`MemoryFormatError` naming the first bad field of ``data``.
+
+    Its rows' uniqueness is :func:`refuse_duplicates`'s, checked on the keys
+    the reader builds anyway.
+    """
     try:
         VALIDATOR(data)
     except fastjsonschema.JsonSchemaValueException as exc:
@@ -191,10 +193,12 @@ def validate(data: Any, where: str) -> None:
 
 
 def refuse_duplicates(where: str, field: str, rows: Sequence, keyed: Sized, key: Callable[[Any], Hashable]) -> None:
-    """Raise :class:`MemoryFormatError` naming the first row of ``field`` that
-    repeats an earlier one, if ``keyed`` (the rows keyed by ``key``, as the
-    reader stores them) holds fewer entries than ``rows``: a repeated row
-    would silently count once."""
+    """Raise :class:`MemoryFormatError` naming the first row of ``field`` that repeats an earlier one.
+
+    It is raised if ``keyed`` (the rows keyed by ``key``, as the reader stores
+    them) holds fewer entries than ``rows``: a repeated row would silently
+    count once.
+    """
     if len(keyed) == len(rows):
         return
     seen = set()

@@ -53,7 +53,7 @@ class MemoryState(Protocol):
         ...
 
     def stats(self) -> dict[str, Any]:
-        """The summary memory.json keeps."""
+        """Return the summary memory.json keeps."""
         ...
 
 
@@ -63,9 +63,9 @@ class WeighedView(Protocol):
     memory: MemoryState
 
     def counts(self) -> Mapping:
-        """The counts of the MLN's formulas as the files show them."""
+        """Return the counts of the MLN's formulas as the files show them."""
         ...
 
     def formula_weights(self) -> Mapping:
-        """Formula key -> weight."""
+        """Return the weight of every formula key."""
         ...

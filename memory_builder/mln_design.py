@@ -10,6 +10,9 @@ Marker constants:
 
 * ``NO_FAILURE = " "`` -- the failure of a successful task (the thesis's
   value; pracmln cannot parse an empty quoted constant, docs/pracmln-on-python311.md §9);
+* ``UNSEEN_FAILURE = "<unseen failure>"`` -- the outcome the back-off weights
+  give a goal that has never failed, so that its success estimate follows the
+  rule of succession (:mod:`memory_builder.backoff`) instead of being 1;
 * ``NO_GOAL_PATTERN = " "`` -- a task without goal pattern (log format §5.2);
 * ``HARD_CODED_POSE = "<hard coded pose>"`` -- replaces poses in the map
   frame (log format §5.9 item 2).  The thesis text spells it ``<hard-coded-pose>``,
@@ -38,6 +41,7 @@ from typing import NamedTuple
 from .escaping import quote
 
 NO_FAILURE = " "
+UNSEEN_FAILURE = "<unseen failure>"
 NO_GOAL_PATTERN = " "
 HARD_CODED_POSE = "<hard coded pose>"
 NO_PARAMETER = " "
@@ -82,9 +86,11 @@ class TaskFormula(NamedTuple):
 
 
 class SingleFormula(NamedTuple):
-    """Task information plus one property: the single-property formula of the
-    back-off weights (:mod:`memory_builder.backoff`), a conjunction like listing
-    4.26 with one property object."""
+    """Task information plus one property: the single-property formula of the back-off weights.
+
+    The back-off weights are :mod:`memory_builder.backoff`'s; the formula is a
+    conjunction like listing 4.26 with one property object.
+    """
 
     name: str
     failure: str
@@ -94,8 +100,10 @@ class SingleFormula(NamedTuple):
 
 
 class GoalFormula(NamedTuple):
-    """A goal and an outcome, ``name(?t,N) ^ failure(?t,F) ^ goalPattern(?t,G)``:
-    the intercept of the calibrated weights (:mod:`memory_builder.calibration`)."""
+    """A goal and an outcome, ``name(?t,N) ^ failure(?t,F) ^ goalPattern(?t,G)``.
+
+    It is the intercept of the calibrated weights (:mod:`memory_builder.calibration`).
+    """
 
     name: str
     failure: str
@@ -114,8 +122,10 @@ def atom_text(atom: Atom) -> str:
 
 
 def property_literals(properties, objects, designator: str) -> list[Atom]:
-    """Three atoms per (key, value) property, the i-th on property object
-    ``objects[i]`` of ``designator`` (listing 4.28)."""
+    """Return three atoms per (key, value) property, the i-th on property object ``objects[i]`` of ``designator``.
+
+    The atoms are those of listing 4.28.
+    """
     atoms: list[Atom] = []
     for obj, (key, value) in zip(objects, properties):
         atoms += [
@@ -142,8 +152,11 @@ def _task_literals(f: TaskFormula | SingleFormula, task: str, designator: str) -
 
 
 def formula_literals(f: TaskFormula | SingleFormula | GoalFormula | TasklessFormula) -> list[Atom]:
-    """The conjunction of a formula of the task MLN (listing 4.26) or of the
-    task-less MLN (thesis 6.2, footnote 4), literal by literal."""
+    """Return the conjunction of a formula of the task MLN or of the task-less MLN, literal by literal.
+
+    The task MLN's formulas are those of listing 4.26, the task-less MLN's those
+    of thesis 6.2, footnote 4.
+    """
     task, designator, objects = VARIABLES
     if isinstance(f, SingleFormula):
         return _task_literals(f, task, designator) + property_literals([f.property], objects, designator)
@@ -159,20 +172,23 @@ def formula_literals(f: TaskFormula | SingleFormula | GoalFormula | TasklessForm
 
 
 def formula_order(f: TaskFormula | SingleFormula | GoalFormula | TasklessFormula) -> tuple:
-    """A sort key for the formulas of one MLN: a single-property formula sorts
-    as a pair formula of its one property would (pair and goal formulas as tuples)."""
+    """Return a sort key for the formulas of one MLN.
+
+    A single-property formula sorts as a pair formula of its one property would
+    (pair and goal formulas as tuples).
+    """
     if isinstance(f, SingleFormula):
         return (*f[:4], (f.property,))
     return f
 
 
 def task_formula(f: TaskFormula | SingleFormula | GoalFormula) -> str:
-    """The formula text (without weight) of listing 4.26."""
+    """Return the formula text (without weight) of listing 4.26."""
     return " ^ ".join(atom_text(a) for a in formula_literals(f))
 
 
 def task_database(f: TaskFormula) -> list[str]:
-    """The training database of listing 4.28, one ground atom per line."""
+    """Return the training database of listing 4.28, one ground atom per line."""
     return [
         atom_text(a)
         for a in _task_literals(f, TASK, DESIGNATOR) + property_literals(f.properties, PROPERTIES, DESIGNATOR)
@@ -180,10 +196,10 @@ def task_database(f: TaskFormula) -> list[str]:
 
 
 def taskless_formula(f: TasklessFormula) -> str:
-    """The task-less formula (thesis 6.2, footnote 4)."""
+    """Return the task-less formula (thesis 6.2, footnote 4)."""
     return " ^ ".join(atom_text(a) for a in formula_literals(f))
 
 
 def taskless_database(f: TasklessFormula) -> list[str]:
-    """The task-less training database."""
+    """Return the task-less training database."""
     return property_atoms(f, PROPERTIES, DESIGNATOR)

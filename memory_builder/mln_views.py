@@ -65,7 +65,7 @@ class MLNView:
     render_database: Callable[[Any], list[str]]
 
     def raw_counts(self) -> Mapping:
-        """The learned counts of the MLN's formulas, numbers as learned."""
+        """Return the learned counts of the MLN's formulas, numbers as learned."""
         return getattr(self.memory, self.counts_field)
 
     @property
@@ -84,8 +84,10 @@ class MLNView:
         self._weights = (None, {})
 
     def counts(self) -> Mapping:
-        """The counts of the MLN's formulas as the files show them: numbers
-        binned under back-off weights (:mod:`binning`)."""
+        """Return the counts of the MLN's formulas as the files show them.
+
+        Numbers are binned under back-off weights (:mod:`binning`).
+        """
         memory = self.memory
         if memory.weight_mode == BACKOFF:
             memory.fit()
@@ -97,23 +99,23 @@ class MLNView:
         return self._counts
 
     def formulas(self) -> Iterable:
-        """The formula keys of the MLN, without computing weights."""
+        """Return the formula keys of the MLN, without computing weights."""
         return self.weighting.formulas(self)
 
     def formula_weights(self) -> Mapping:
-        """Formula key -> weight (thesis 4.3, or the fitted modes')."""
+        """Return the weight of every formula key (thesis 4.3, or the fitted modes')."""
         c = self.memory.constant
         if self._weights[0] != c:
             self._weights = (c, self.weighting.formula_weights(self, c))
         return self._weights[1]
 
     def weights(self) -> dict[str, float]:
-        """Formula text -> weight."""
+        """Return the weight of every formula text."""
         return {self.render_formula(k): w for k, w in self.formula_weights().items()}
 
     # -- files --------------------------------------------------------------------
     def mln_text(self) -> str:
-        """The ``.mln`` file: declarations, then every formula with its weight."""
+        """Return the ``.mln`` file: declarations, then every formula with its weight."""
         memory = self.memory
         memory.fit()  # the bins, which the header names, come with the fit
         rule = self.weighting.rule(memory, memory.constant)
@@ -151,7 +153,7 @@ class MLNView:
         return self.memory.generation / self.db_file
 
     def load_mln(self) -> Any:
-        """The MLN file as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
+        """Load the MLN file as a pracmln ``MLN`` (PRACGrammar, first-order logic)."""
         import pracmln_fastexact  # noqa: F401  (the compatibility layer, before pracmln)
 
         from pracmln import MLN
@@ -159,7 +161,7 @@ class MLNView:
         return MLN.load(str(self.mln_path), logic="FirstOrderLogic", grammar="PRACGrammar")
 
     def load_databases(self) -> list:
-        """The distinct training databases as pracmln ``Database`` objects."""
+        """Load the distinct training databases as pracmln ``Database`` objects."""
         import pracmln_fastexact  # noqa: F401
 
         from pracmln import Database
@@ -178,6 +180,7 @@ class TaskMLN(MLNView):
 
     @property
     def weighting(self) -> ClosedForm:
+        """The strategy of the memory's weight mode."""
         return STRATEGIES[self.memory.weight_mode]
 
 

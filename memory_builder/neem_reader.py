@@ -120,17 +120,17 @@ class NeemEpisode:
 
 
 def cram_key(name: str) -> str:
-    """A NEEM property as a CRAM designator key: ``onPhysical`` -> ``ON-PHYSICAL``."""
+    """Return a NEEM property as a CRAM designator key: ``onPhysical`` -> ``ON-PHYSICAL``."""
     return _CAMEL.sub("-", name).upper()
 
 
 def value_text(value: str) -> str:
-    """An IRI's local name; any other text as it is (``BOWL``, ``(:BOTTOM :TOP)``)."""
+    """Return an IRI's local name; any other text as it is (``BOWL``, ``(:BOTTOM :TOP)``)."""
     return local_name(value) if "://" in value else value
 
 
 def index_triples(neem: NeemTriples) -> Index:
-    """subject -> predicate -> sorted distinct objects."""
+    """Return subject -> predicate -> sorted distinct objects of the NEEM's triples."""
     index: Index = {}
     for s, p, o in neem.triples:
         index.setdefault(s, {}).setdefault(p, []).append(o)
@@ -202,7 +202,7 @@ class _Designators:
                         self.linked[iri].add(value)
 
     def location(self, iri: str, depth: int = 1, seen: frozenset[str] = frozenset()) -> Designator | None:
-        """A region or pose individual as a location designator (module docstring)."""
+        """Return a region or pose individual as a location designator (module docstring)."""
         properties = self.index.get(iri)
         if properties is None or iri in seen or depth > MAX_DEPTH:
             return None
@@ -225,7 +225,7 @@ class _Designators:
         return Designator("location", tuple(pairs)) if pairs else None
 
     def role_names(self, thing: str, action: str, task: str | None) -> list[str]:
-        """The roles of ``thing`` that are linked to the action or its task."""
+        """Return the roles of ``thing`` that are linked to the action or its task."""
         near = {action} | ({task} if task else set())
         return sorted({kind for role, kind in self.roles.get(thing, []) if self.linked.get(role, set()) & near})
 
@@ -329,7 +329,7 @@ def _soma_action(
 
 
 def actions_of(index: Index, neem: NeemTriples, warnings: list[str]) -> tuple[str, dict[str, Action]]:
-    """The NEEM's logger and its action individuals (module docstring)."""
+    """Return the NEEM's logger and its action individuals (module docstring)."""
     designators = _Designators(index)
     soma = {
         s
@@ -397,7 +397,7 @@ def _failure(action: Action, parent: Action | None, source: str, warnings: list[
 
 
 def _episode_hash(roots: list[Task], logger: str) -> str:
-    """The content hash of what is learned from a NEEM: the same in every form."""
+    """Return the content hash of what is learned from a NEEM: the same in every form."""
     digest = hashlib.sha256(f"NEEM\0{logger}\n".encode())
     stack = list(reversed(roots))
     while stack:
@@ -409,8 +409,11 @@ def _episode_hash(roots: list[Task], logger: str) -> str:
 
 
 def read_neem(neem: NeemTriples, dropped: frozenset[str] = frozenset()) -> NeemEpisode:
-    """The task tree of a NEEM (module docstring); ``dropped`` are action types
-    not learned (compared case-insensitively, like semrec's contexts)."""
+    """Read the task tree of a NEEM (module docstring).
+
+    ``dropped`` are action types not learned (compared case-insensitively, like
+    semrec's contexts).
+    """
     warnings: list[str] = []
     logger, actions = actions_of(index_triples(neem), neem, warnings)
     parents = _parents(actions, neem.source, warnings)

@@ -55,14 +55,18 @@ NEEM_COLLECTION = "triples"
 
 @dataclass(frozen=True)
 class NeemCollection:
-    """A live KnowRob 2 ``triples`` collection: a ``mongodb://`` URI naming the
-    NEEM's database, the collection, and how long to look for the server."""
+    """A live KnowRob 2 ``triples`` collection.
+
+    It is given by a ``mongodb://`` URI naming the NEEM's database, the
+    collection, and how long to look for the server.
+    """
 
     uri: str
     collection: str = NEEM_COLLECTION
     timeout: float = 5.0
 
     def __str__(self) -> str:
+        """Return the URI and the collection, as messages name the source."""
         return f"{self.uri} (collection {self.collection})"
 
 
@@ -75,7 +79,7 @@ class NeemTriples:
 
 
 def written(iri: str, base: str) -> str:
-    """What the logger wrote for an IRI a parser resolved against ``base`` (module docstring)."""
+    """Return what the logger wrote for an IRI a parser resolved against ``base`` (module docstring)."""
     if iri.startswith(base):
         return unquote(iri[len(base) :])
     if iri.startswith("file:"):
@@ -88,7 +92,7 @@ def _text(term: Any, base: str) -> str:
 
 
 def from_graph(source: str, graph: Iterable[tuple], base: str) -> NeemTriples:
-    """The text triples of parsed rdflib triples (blank nodes keep their rdflib ids)."""
+    """Return the text triples of parsed rdflib triples (blank nodes keep their rdflib ids)."""
     return NeemTriples(source, [(_text(s, base), _text(p, base), _text(o, base)) for s, p, o in graph])
 
 
@@ -108,13 +112,16 @@ def _remote_contexts(node: Any) -> Iterator[str]:
 
 
 def base_of(path: Path) -> str:
-    """The base IRI a parser resolves the file's relative references against: its folder."""
+    """Return the base IRI a parser resolves the file's relative references against: its folder."""
     return path.absolute().parent.as_uri() + "/"
 
 
 def read_rdf_file(path: str | Path) -> NeemTriples:
-    """A NEEM file in JSON-LD (``.jsonld``) or Turtle (``.ttl``); RDF/XML is read
-    by :func:`memory_builder.owl_reader.read_owl` and passed to :func:`from_graph`."""
+    """Read a NEEM file in JSON-LD (``.jsonld``) or Turtle (``.ttl``).
+
+    RDF/XML is read by :func:`memory_builder.owl_reader.read_owl` and passed to
+    :func:`from_graph`.
+    """
     path = Path(path)
     form = RDF_FORMATS.get(path.suffix.lower())
     if form is None:
@@ -166,9 +173,12 @@ def _scope_is_empty(scope: Any) -> bool:
 
 
 def triples_of_documents(documents: Iterable[Any], where: str) -> NeemTriples:
-    """KnowRob 2 triple documents (``s``, ``p``, ``o``, ``scope``; ``o*``, ``p*``
-    and ``graph`` are not needed) as text triples; :class:`LogError` for a
-    document that is not one, or whose time scope is empty."""
+    """Return KnowRob 2 triple documents as text triples.
+
+    The documents have ``s``, ``p``, ``o``, ``scope`` (``o*``, ``p*`` and
+    ``graph`` are not needed); :class:`LogError` for a document that is not one,
+    or whose time scope is empty.
+    """
     triples = []
     for number, doc in enumerate(documents, 1):
         if not isinstance(doc, dict):
@@ -188,7 +198,7 @@ def triples_of_documents(documents: Iterable[Any], where: str) -> NeemTriples:
 
 
 def read_triples_dump(path: str | Path) -> NeemTriples:
-    """A mongodump ``triples.bson`` (no server needed)."""
+    """Read a mongodump ``triples.bson`` (no server needed)."""
     path = Path(path)
     data = episode_bytes(path)
     try:
@@ -199,7 +209,7 @@ def read_triples_dump(path: str | Path) -> NeemTriples:
 
 
 def read_triples_collection(source: NeemCollection) -> NeemTriples:
-    """A live KnowRob 2 triples collection (the database named by the URI; :func:`query_mongodb`)."""
+    """Read a live KnowRob 2 triples collection (the database named by the URI; :func:`query_mongodb`)."""
     wanted = {"_id": 0, "s": 1, "p": 1, "o": 1, "scope": 1}
     documents = query_mongodb(
         source.uri, source.timeout, None, lambda database: list(database[source.collection].find({}, wanted))
@@ -208,11 +218,11 @@ def read_triples_collection(source: NeemCollection) -> NeemTriples:
 
 
 def is_neem_file(path: Path) -> bool:
-    """A file that can only be a NEEM (``.owl`` files are told apart after parsing)."""
+    """Return whether a file can only be a NEEM (``.owl`` files are told apart after parsing)."""
     return path.name == TRIPLES_DUMP or path.suffix.lower() in RDF_FORMATS
 
 
 def read_neem_file(path: str | Path) -> NeemTriples:
-    """The triples of a NEEM file that is not RDF/XML."""
+    """Read the triples of a NEEM file that is not RDF/XML."""
     path = Path(path)
     return read_triples_dump(path) if path.name == TRIPLES_DUMP else read_rdf_file(path)

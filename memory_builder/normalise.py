@@ -27,7 +27,7 @@ _ROUNDED = re.compile(r"[0-9]\.[0-9]+")
 def dropped_contexts(
     keep_goal_perform: bool = False, contexts: tuple[str, ...] = DEFAULT_DROPPED_CONTEXTS
 ) -> frozenset[str]:
-    """The contexts to drop; ``keep_goal_perform`` keeps GOAL-PERFORM (thesis table 7.4)."""
+    """Return the contexts to drop; ``keep_goal_perform`` keeps GOAL-PERFORM (thesis table 7.4)."""
     chosen = {c.upper() for c in contexts}
     if keep_goal_perform:
         chosen.discard("GOAL-PERFORM")
@@ -36,10 +36,12 @@ def dropped_contexts(
 
 def filter_tasks(roots: list[Task], dropped: frozenset[str], warnings: list[str] | None = None) -> list[Task]:
     """Log format §5.7: remove dropped tasks; their children take their place, in order.
+
     A removed task's designators and failure go with it; its annotated
     parameters move to its nearest kept ancestor (semrec logs them on the
     innermost context, often a ``WITH-FAILURE-HANDLING`` inside the plan they
-    describe).  Annotations of a dropped root are lost, with a warning."""
+    describe).  Annotations of a dropped root are lost, with a warning.
+    """
     kept, lifted = _filter(roots, dropped)
     if lifted and warnings is not None:
         warnings.append(
@@ -49,7 +51,7 @@ def filter_tasks(roots: list[Task], dropped: frozenset[str], warnings: list[str]
 
 
 def _filter(tasks: list[Task], dropped: frozenset[str]) -> tuple[list[Task], list[Designator]]:
-    """The kept tasks of one level, and the annotations their dropped tasks pass up."""
+    """Return the kept tasks of one level, and the annotations their dropped tasks pass up."""
     kept: list[Task] = []
     lifted: list[Designator] = []
     for task in tasks:
@@ -64,8 +66,10 @@ def _filter(tasks: list[Task], dropped: frozenset[str]) -> tuple[list[Task], lis
 
 
 def normalise_text(text: str) -> str:
-    """Log format §5.9: three-decimal rounding of ``d.d…`` texts, then the hard-coded
-    pose marker for poses in the map frame."""
+    """Log format §5.9: round ``d.d…`` texts to three decimals, then mark poses in the map frame.
+
+    A pose in the map frame becomes the hard-coded pose marker.
+    """
     if _ROUNDED.fullmatch(text):
         text = f"{float(text):.3f}"
     return HARD_CODED_POSE if text.startswith("(map,") else text

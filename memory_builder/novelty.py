@@ -28,11 +28,19 @@ class EpisodeRecord(Protocol):
     """What the rule reads of an episode record (:class:`memory_builder.memory.EpisodeRecord`)."""
 
     @property
-    def hash(self) -> str: ...
+    def hash(self) -> str:
+        """The episode's content hash."""
+        ...
+
     @property
-    def source(self) -> str: ...
+    def source(self) -> str:
+        """Where the episode was learned from."""
+        ...
+
     @property
-    def run(self) -> str: ...
+    def run(self) -> str:
+        """The episode's robot run identity (empty if it has none)."""
+        ...
 
 
 @dataclass
@@ -44,13 +52,14 @@ class Known:
 
     @classmethod
     def of(cls, records: Iterable[EpisodeRecord]) -> Known:
+        """Return the episodes of ``records`` as learned ones."""
         known = cls()
         for record in records:
             known.add(record)
         return known
 
     def repeat_of(self, record: EpisodeRecord) -> str | None:
-        """The source of the learned episode ``record`` repeats; None if it is new."""
+        """Return the source of the learned episode ``record`` repeats; None if it is new."""
         found = self.hashes.get(record.hash)
         if found is None and record.run:
             found = self.runs.get(record.run)
@@ -63,7 +72,7 @@ class Known:
             self.runs.setdefault(record.run, record.source)
 
     def notice(self, record: EpisodeRecord) -> str | None:
-        """What a user is told about a repeat (None for the same file learned again)."""
+        """Return what a user is told about a repeat (None for the same file learned again)."""
         if record.hash not in self.hashes:
             return (
                 f"{record.source}: the same robot run as {self.runs[record.run]} (the same task names and "

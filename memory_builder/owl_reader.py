@@ -71,7 +71,7 @@ KNOWN_ENTITIES = {"knowrob_cram": "http://knowrob.org/kb/knowrob_cram.owl#"}
 
 
 def local_name(iri: str) -> str:
-    """The part of an IRI after ``#`` (or after the last ``/``)."""
+    """Return the part of an IRI after ``#`` (or after the last ``/``)."""
     return iri.rsplit("#", 1)[-1] if "#" in iri else iri.rsplit("/", 1)[-1]
 
 
@@ -140,9 +140,11 @@ _CLOSING = re.compile(r"</([\w.-]+:[\w.-]+)\s*>")
 
 
 def _escape_literals(text: str) -> str:
-    """Q4: escape ``&`` and ``<`` in the body of each literal element.  A body
-    ends at its closing tag, looked for only up to the next literal's start
-    tag, so the work is linear in the text whatever is unclosed."""
+    """Q4: escape ``&`` and ``<`` in the body of each literal element.
+
+    A body ends at its closing tag, looked for only up to the next literal's
+    start tag, so the work is linear in the text whatever is unclosed.
+    """
     starts = list(_LITERAL_START.finditer(text))
     out, done = [], 0
     for i, start in enumerate(starts):
@@ -159,8 +161,10 @@ def _escape_literals(text: str) -> str:
 
 
 def repair_xml(text: str) -> str:
-    """Q4: escape ``&``/``<`` inside literal elements; Q6: declare entities and
-    prefixes that are used but not declared (placeholder IRIs)."""
+    """Q4: escape ``&``/``<`` inside literal elements; Q6: declare entities and prefixes used but not declared.
+
+    The undeclared ones get placeholder IRIs.
+    """
     text = _escape_literals(text)
     declared = set(re.findall(r"<!ENTITY\s+([\w.-]+)", text))
     builtin = {"amp", "lt", "gt", "quot", "apos"}
@@ -183,9 +187,11 @@ def repair_xml(text: str) -> str:
 
 
 class _Triples(Graph):
-    """rdflib's parse target, keeping the triples in a list: :func:`read_owl`
-    walks them once, so the indexed store rdflib fills by default (about a
-    tenth of the parse) is not needed."""
+    """rdflib's parse target, keeping the triples in a list.
+
+    :func:`read_owl` walks them once, so the indexed store rdflib fills by
+    default (about a tenth of the parse) is not needed.
+    """
 
     def __init__(self) -> None:
         super().__init__()
@@ -200,10 +206,12 @@ class _Triples(Graph):
 
 
 class _Handler(RDFXMLHandler):
-    """rdflib's RDF/XML handler, remembering the IRIs it made absolute: a
-    semrec file names the same few hundred IRIs (its classes, properties and
+    """rdflib's RDF/XML handler, remembering the IRIs it made absolute.
+
+    A semrec file names the same few hundred IRIs (its classes, properties and
     individuals) over and over, and ``urljoin`` was a third of the parse.
-    The result is a function of the base and the reference alone."""
+    The result is a function of the base and the reference alone.
+    """
 
     def reset(self) -> None:
         super().reset()
@@ -221,9 +229,12 @@ class _Handler(RDFXMLHandler):
 
 @contextmanager
 def quiet_rdflib() -> Iterator[None]:
-    """rdflib logs a warning for every IRI it cannot serialise (a relative
+    """Hold back rdflib's warnings about IRIs it cannot serialise while a file is parsed.
+
+    rdflib logs a warning for every IRI it cannot serialise (a relative
     reference such as ``(:BOTTOM :TOP)``); read, not serialised, they are no
-    problem, so the warnings are held back while a file is parsed."""
+    problem.
+    """
     term_logger = logging.getLogger("rdflib.term")
     level = term_logger.level
     term_logger.setLevel(logging.ERROR)
@@ -234,8 +245,10 @@ def quiet_rdflib() -> Iterator[None]:
 
 
 def _rdf_xml(source: InputSource) -> _Triples:
-    """rdflib's RDF/XML parser driven by defusedxml's hardened expat reader
-    (rdflib's own ``create_parser`` with another reader; :mod:`xml_guard`)."""
+    """Parse ``source`` with rdflib's RDF/XML parser driven by defusedxml's hardened expat reader.
+
+    That is rdflib's own ``create_parser`` with another reader (:mod:`xml_guard`).
+    """
     graph = _Triples()
     reader = DefusedExpatParser(forbid_dtd=False, forbid_entities=False, forbid_external=True)
     reader.start_namespace_decl("xml", "http://www.w3.org/XML/1998/namespace")
@@ -255,9 +268,11 @@ def _rdf_xml(source: InputSource) -> _Triples:
 
 
 def episode_bytes(path: Path) -> bytes:
-    """The bytes of an episode file: a regular file of at most
-    :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes read
-    (:mod:`memory_builder.files`); :class:`LogError` for anything else."""
+    """Return the bytes of an episode file; :class:`LogError` for anything but a regular file small enough.
+
+    The file is read as a regular file of at most
+    :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes (:mod:`memory_builder.files`).
+    """
     try:
         return read_regular(path, xml_guard.MAX_OWL_BYTES)
     except TooLarge as exc:
@@ -271,11 +286,13 @@ def episode_bytes(path: Path) -> bytes:
 
 
 def _parse(path: Path) -> tuple[Graph, bool, Any]:
-    """The file's graph, whether it had to be repaired, and the SHA-256 of its
-    bytes.  The file is read once, as a regular file of at most
+    """Return the file's graph, whether it had to be repaired, and the SHA-256 of its bytes.
+
+    The file is read once, as a regular file of at most
     :data:`~memory_builder.xml_guard.MAX_OWL_BYTES` bytes read
     (:mod:`memory_builder.files`), and parsed from those bytes with the
-    file's own URI as base, as rdflib would give it."""
+    file's own URI as base, as rdflib would give it.
+    """
     data = episode_bytes(path)
     check_entities(data, path)
     digest = hashlib.sha256(data)
@@ -316,7 +333,7 @@ def _annotation_key(name: str) -> str:
 
 
 def _annotations(triples, listed: set[str]) -> list[tuple[str, str]]:
-    """The task's annotated parameters (module docstring), sorted by key and value."""
+    """Return the task's annotated parameters (module docstring), sorted by key and value."""
     names = {str(o) for prop, _, o in triples if prop == "annotatedParameterType" and isinstance(o, Literal)}
     names = {n for n in names | listed if n and not n.startswith("_")}
     found = [(_annotation_key(prop), str(o)) for prop, _, o in triples if prop in names and isinstance(o, Literal)]
@@ -324,8 +341,10 @@ def _annotations(triples, listed: set[str]) -> list[tuple[str, str]]:
 
 
 def _check_single_values(path: Path, name: str, triples) -> None:
-    """A task has one context, goal context, success flag, start and end; two
-    different ones mean two individuals were merged (a duplicated ID)."""
+    """Check that a task has one context, goal context, success flag, start and end.
+
+    Two different ones mean two individuals were merged (a duplicated ID).
+    """
     for prop in SINGLE_VALUED:
         values = sorted({str(o) for p, _, o in triples if p == prop})
         if len(values) > 1:
@@ -350,9 +369,11 @@ Triples = list[tuple[str | None, Node, Node]]
 
 
 def _by_subject(graph) -> tuple[dict[str, Triples], dict[str, set[str]], dict[str, int], set[str]]:
-    """The triples of each named subject (knowrob local name, predicate, object),
-    its classes, the individuals per class and the namespaces of classes and
-    typed individuals."""
+    """Return the triples and classes of each named subject, the individuals per class and the namespaces.
+
+    The triples are (knowrob local name, predicate, object); the namespaces are
+    those of classes and typed individuals.
+    """
     by_subject: dict[str, Triples] = {}
     classes: dict[str, set[str]] = {}
     class_counts: dict[str, int] = {}
@@ -375,7 +396,7 @@ def _by_subject(graph) -> tuple[dict[str, Triples], dict[str, set[str]], dict[st
 def _fill_task(
     task: RawTask, triples: Triples, tasks: dict[str, RawTask], objects: dict[str, str], designators: set[str]
 ) -> None:
-    """A task's literals, times, links and designator links from its triples (§1.4-1.7)."""
+    """Fill in a task's literals, times, links and designator links from its triples (§1.4-1.7)."""
     for prop, predicate, o in sorted(triples, key=lambda t: (str(t[1]), str(t[2]))):
         if isinstance(o, Literal):
             if prop == "goalContext":

@@ -31,7 +31,7 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
 def success_evidence(memory) -> str:
-    """The evidence of a success query (thesis listing 4.30) for ``memory``.
+    """Return the evidence of a success query (thesis listing 4.30) for ``memory``.
 
     The task (name, goal pattern, goal parameter) is that of the memory's most
     frequent formula, preferring tasks that have failed at least once and then
@@ -87,7 +87,7 @@ def success_evidence(memory) -> str:
 
 
 def project_bytes(memory, texts: dict[str, str], mln_file: str, db_file: str) -> bytes:
-    """The ``.pracmln`` archive of ``memory`` holding the files in ``texts``."""
+    """Return the ``.pracmln`` archive of ``memory`` holding the files in ``texts``."""
     common = {
         "grammar": "PRACGrammar",
         "logic": "FirstOrderLogic",

@@ -38,7 +38,7 @@ def _time(value: float | None) -> str:
 
 
 def run_identity(tasks: Iterable[RawTask]) -> str:
-    """The SHA-256 of the sorted ``(task name, start, end)`` of every task individual of a log."""
+    """Return the SHA-256 of the sorted ``(task name, start, end)`` of every task individual of a log."""
     digest = hashlib.sha256()
     for name, start, end in sorted((t.local_name, _time(t.start), _time(t.end)) for t in tasks):
         digest.update(f"{name}\0{start}\0{end}\n".encode())

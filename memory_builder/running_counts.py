@@ -73,8 +73,10 @@ class RunningCounts:
         return dataclasses.replace(result, counts=None)
 
     def fetch(self, positions: list[int], reread: Callable[[list[int]], list[EpisodeResult]]) -> EpisodeCounts:
-        """The summed counts of the results at ``positions``; ``reread(ps)``
-        reads the results at ``ps`` again, counts included."""
+        """Return the summed counts of the results at ``positions``.
+
+        ``reread(ps)`` reads the results at ``ps`` again, counts included.
+        """
         wanted = set(positions)
         if wanted == self._summed:
             return self._total

@@ -51,13 +51,18 @@ _log = logging.getLogger("memory_builder")
 
 
 class StorageError(OSError):
-    """A memory directory that cannot be locked or written; the message says
-    which and why, and that the memory is unchanged."""
+    """A memory directory that cannot be locked or written.
+
+    The message says which and why, and that the memory is unchanged.
+    """
 
 
 def generation(directory: Path) -> Path:
-    """The directory holding the memory's files now: the generation ``current``
-    names, or ``directory`` itself for the layout before generations."""
+    """Return the directory holding the memory's files now.
+
+    That is the generation ``current`` names, or ``directory`` itself for the
+    layout before generations.
+    """
     link = directory / CURRENT
     if link.is_symlink():
         return directory / os.readlink(link)
@@ -65,8 +70,10 @@ def generation(directory: Path) -> Path:
 
 
 def has_generations(directory: Path) -> bool:
-    """Whether a save ever completed a generation here (a killed first save
-    leaves only a ``.partial-`` directory, which is no memory yet)."""
+    """Return whether a save ever completed a generation here.
+
+    A killed first save leaves only a ``.partial-`` directory, which is no memory yet.
+    """
     generations = directory / GENERATIONS
     return generations.is_dir() and any(p.name.isdigit() for p in generations.iterdir())
 
@@ -91,8 +98,10 @@ def _write_named(path: Path, data: bytes) -> None:
 
 
 def _write_unnamed(directory: Path, data: bytes) -> int | None:
-    """An fsynced unnamed file in ``directory`` (its descriptor), or None where
-    the file system has no ``O_TMPFILE``."""
+    """Write an fsynced unnamed file in ``directory`` and return its descriptor.
+
+    None where the file system has no ``O_TMPFILE``.
+    """
     try:
         fd = os.open(directory, getattr(os, "O_TMPFILE", 0) | os.O_WRONLY, _MODE)
     except (OSError, ValueError):
@@ -126,8 +135,10 @@ def _replace_link(link: Path, target: str) -> None:
 
 
 def _own_generations(directory: Path) -> Path:
-    """``directory/generations``, refused (:class:`StorageError`) if it is a
-    symbolic link: a memory keeps its generations in its own directory."""
+    """Return ``directory/generations``, refused (:class:`StorageError`) if it is a symbolic link.
+
+    A memory keeps its generations in its own directory.
+    """
     generations = directory / GENERATIONS
     if generations.is_symlink():
         raise StorageError(
@@ -140,9 +151,11 @@ def _own_generations(directory: Path) -> Path:
 
 
 def _adopt_copied_current(directory: Path, generations: Path, number: int) -> int:
-    """A ``current`` that is a real directory (a copy made with links followed)
-    becomes generation ``number``, kept as the previous one; the number the new
-    generation takes.  A ``current`` that is something else is refused."""
+    """Adopt a ``current`` that is a real directory as generation ``number``; return the new generation's number.
+
+    Such a ``current`` (a copy made with links followed) is kept as the previous
+    generation.  A ``current`` that is something else is refused.
+    """
     current = directory / CURRENT
     if current.is_symlink() or not current.exists():
         return number
@@ -158,9 +171,11 @@ def _adopt_copied_current(directory: Path, generations: Path, number: int) -> in
 
 
 def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
-    """Write ``files`` (in order; the last one is the manifest) as the next
-    generation and make it current (module docstring); the caller holds
-    :func:`lock`.  Raises :class:`StorageError`, the memory unchanged."""
+    """Write ``files`` as the next generation and make it current (module docstring).
+
+    The files are written in order; the last one is the manifest.  The caller
+    holds :func:`lock`.  Raises :class:`StorageError`, the memory unchanged.
+    """
     generations = _own_generations(directory)
     try:
         generations.mkdir(parents=True, exist_ok=True)
@@ -210,8 +225,10 @@ def write_generation(directory: Path, files: dict[str, bytes]) -> Path:
 
 
 def _current_generation(directory: Path, generations: Path) -> str | None:
-    """The name of the generation ``current`` links to, if it is one of the
-    memory's own (a numbered directory right inside ``generations``), else None."""
+    """Return the name of the generation ``current`` links to, if it is one of the memory's own, else None.
+
+    The memory's own are the numbered directories right inside ``generations``.
+    """
     link = directory / CURRENT
     if not link.is_symlink():
         return None
@@ -223,9 +240,11 @@ def _current_generation(directory: Path, generations: Path) -> str | None:
 
 
 def clean(directory: Path) -> None:
-    """Remove what killed saves left and generations older than the previous
-    one (the caller holds :func:`lock`).  Nothing is removed through a link,
-    and no generation unless ``current`` links to one of the memory's own."""
+    """Remove what killed saves left and generations older than the previous one.
+
+    The caller holds :func:`lock`.  Nothing is removed through a link, and no
+    generation unless ``current`` links to one of the memory's own.
+    """
     generations = directory / GENERATIONS
     if generations.is_symlink() or not generations.is_dir():
         return
@@ -254,7 +273,7 @@ def check_timeout(timeout: float | str) -> float:
 
 
 def _refuse_broken_link(directory: Path) -> None:
-    """A clear :class:`StorageError` for a memory directory that is a link loop or a dangling link."""
+    """Raise a clear :class:`StorageError` for a memory directory that is a link loop or a dangling link."""
     if not directory.is_symlink():
         return
     try:
@@ -271,8 +290,10 @@ def _refuse_broken_link(directory: Path) -> None:
 
 @contextlib.contextmanager
 def lock(directory: Path, timeout: float = LOCK_TIMEOUT):
-    """Hold the memory's writer lock; say so while waiting for it, and give a
-    clear :class:`StorageError` for a directory that cannot be locked."""
+    """Hold the memory's writer lock, saying so while waiting for it.
+
+    A directory that cannot be locked gives a clear :class:`StorageError`.
+    """
     path = directory / LOCK_FILE
     check_timeout(timeout)
     _refuse_broken_link(directory)

@@ -1,6 +1,7 @@
-"""The task tree of one episode (log format §4, §5.1-5.3, §5.6): parent/child via
-``subAction``, order via ``nextAction``, failures, goal patterns and goal
-parameters joined from the designator documents by ID (§3).
+"""The task tree of one episode (log format §4, §5.1-5.3, §5.6).
+
+Parent/child via ``subAction``, order via ``nextAction``, failures, goal
+patterns and goal parameters joined from the designator documents by ID (§3).
 
 Real logs come without (or with partial) designator dumps, so a designator
 link whose document is missing, or has conflicting duplicates, is
@@ -77,8 +78,11 @@ def _contains(parent: RawTask, child: RawTask) -> bool:
 
 
 def _parents(log: OwlLog) -> dict[str, str]:
-    """Each task's parent (Q7: a task with two parents keeps the one whose time
-    span contains it, else the first in IRI order); raises on a cycle."""
+    """Return each task's parent; raises on a cycle.
+
+    Q7: a task with two parents keeps the one whose time span contains it, else
+    the first in IRI order.
+    """
     candidates: dict[str, list[str]] = {}
     for name, task in log.tasks.items():
         for child in sorted(set(task.sub_actions)):
@@ -101,8 +105,9 @@ def _parents(log: OwlLog) -> dict[str, str]:
 
 
 def find_cycle(parents: Mapping[str, str]) -> list[str] | None:
-    """The first cycle of a child -> parent map, its first node repeated at its
-    end (``[a, b, a]``); None if there is none.
+    """Return the first cycle of a child -> parent map, its first node repeated at its end (``[a, b, a]``).
+
+    None if there is none.
 
     >>> find_cycle({"a": "b", "b": "a", "c": "a"}), find_cycle({"a": "b"})
     (['a', 'b', 'a'], None)
@@ -138,9 +143,12 @@ def _ordered(names: list[str], log: OwlLog, where: str) -> list[str]:
 
 
 def _failure_name(log: OwlLog, failure: str) -> str:
-    """The failure's label (Q8).  A blank label names no failure: it is left
+    """Return the failure's label (Q8).
+
+    A blank label names no failure: it is left
     out, and a failure with nothing but blank labels is :data:`UNKNOWN_FAILURE`,
-    never the success marker ``" "``."""
+    never the success marker ``" "``.
+    """
     raw = log.failures.get(failure)
     labels = [label for label in raw.labels if label.strip()] if raw else []
     if raw and len(labels) < len(raw.labels):
@@ -160,8 +168,11 @@ def _emitter(failure: str) -> str:
 
 
 def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog, parents: dict[str, str]) -> None:
-    """Log format §5.6 (thesis mode): a failure goes to every task on the path from
-    its emitter up to, excluding, the topmost catcher; uncaught failures to none."""
+    """Log format §5.6 (thesis mode): attribute each failure to the tasks from its emitter to the topmost catcher.
+
+    A failure goes to every task on the path from its emitter up to, excluding,
+    the topmost catcher; uncaught failures to none.
+    """
     post_order = list(reversed(list(iter_tasks(roots))))  # children before parents
     for task in post_order:
         raw = log.tasks[task.local_name]
@@ -187,8 +198,10 @@ def _attribute_failures(roots: list[Task], by_name: dict[str, Task], log: OwlLog
 
 
 def context_pattern(goal_context: str | None) -> str | None:
-    """§5.2 deviation: ``(OBJECT-IN-HAND ?OBJ)`` -> ``OBJECT-IN-HAND ?OBJ`` (the
-    atoms, like a document's ``PATTERN``); None for no or an empty literal."""
+    """§5.2 deviation: ``(OBJECT-IN-HAND ?OBJ)`` -> ``OBJECT-IN-HAND ?OBJ`` (the atoms, like a document's ``PATTERN``).
+
+    None for no or an empty literal.
+    """
     atoms = " ".join((goal_context or "").replace("(", " ").replace(")", " ").split())
     return atoms or None
 
@@ -198,7 +211,7 @@ def _annotation_designator(raw: RawTask) -> list[Designator]:
 
 
 def build_tree(log: OwlLog) -> list[Task]:
-    """The ordered root tasks of an OWL log, with failures attributed."""
+    """Build the ordered root tasks of an OWL log, with failures attributed."""
     parents = _parents(log)
     by_name = {
         n: Task(
@@ -227,8 +240,7 @@ NO_DOCUMENT = "no designator document"
 
 @dataclass(frozen=True)
 class Unresolved:
-    """A designator link that contributes nothing: no document, or several
-    different ones (log format Q1, Q2)."""
+    """A designator link that contributes nothing: no document, or several different ones (log format Q1, Q2)."""
 
     task: str
     ident: str
@@ -236,7 +248,7 @@ class Unresolved:
 
 
 def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, str]:
-    """The one ``designator`` sub-document with this ID, or None and why (log format §3, Q1, Q2)."""
+    """Return the one ``designator`` sub-document with this ID, or None and why (log format §3, Q1, Q2)."""
     docs = index.get(ident, [])
     if not docs:
         return None, NO_DOCUMENT
@@ -249,10 +261,12 @@ def _document(index: dict[str, list[Pairs]], ident: str) -> tuple[Pairs | None, 
 def attach_designators(
     roots: list[Task], index: dict[str, list[Pairs]], path: str, warnings: list[str]
 ) -> list[Unresolved]:
-    """Log format §5.2/5.3: goal pattern and goal parameters of every task from its
-    linked designator documents (the ``goalContext`` pattern where none gives
-    one), then its annotated parameters under :data:`ANNOTATION_KEY`.
-    Returns the links that could not be resolved."""
+    """Log format §5.2/5.3: give every task its goal pattern and goal parameters, then its annotated parameters.
+
+    The goal pattern and parameters come from its linked designator documents
+    (the ``goalContext`` pattern where none gives one), the annotated parameters
+    go under :data:`ANNOTATION_KEY`.  Returns the links that could not be resolved.
+    """
     unresolved: list[Unresolved] = []
     for task in iter_tasks(roots):
         linked = []

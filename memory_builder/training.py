@@ -1,5 +1,6 @@
-"""From the normalised task tree to training databases, one per formula key
-(thesis 4.6 and 6.2; the rules for designators of fewer than two properties are ours).
+"""From the normalised task tree to training databases, one per formula key (thesis 4.6 and 6.2).
+
+The rules for designators of fewer than two properties are ours.
 
 A goal-parameter designator with properties ``L`` (flattened, duplicates of
 the same ``(key, value)`` removed -- two equal properties would let both
@@ -46,9 +47,11 @@ MAX_DESIGNATOR_PROPERTIES = 64
 
 
 def drop_oversized(roots: list[Task]) -> list[tuple[str, str, int]]:
-    """Remove every goal parameter whose designator has more than
-    :data:`MAX_DESIGNATOR_PROPERTIES` distinct flattened properties, before
-    any pair is made; (task, parameter, properties) of each removed."""
+    """Remove every goal parameter whose designator has too many properties, before any pair is made.
+
+    Too many is more than :data:`MAX_DESIGNATOR_PROPERTIES` distinct flattened
+    properties.  Returns (task, parameter, properties) of each removed.
+    """
     dropped = []
     for task in iter_tasks(roots):
         kept = []
@@ -63,7 +66,7 @@ def drop_oversized(roots: list[Task]) -> list[tuple[str, str, int]]:
 
 
 def property_pairs(designator: Designator | None) -> list[TasklessFormula]:
-    """The canonical property pairs of one designator (shapes above)."""
+    """Return the canonical property pairs of one designator (shapes above)."""
     flat = [] if designator is None else list(dict.fromkeys(designator.flatten()))
     if len(flat) == 0:
         flat = [NO_PROPERTY, NO_OTHER_PROPERTY]
@@ -77,9 +80,12 @@ Feature = tuple[str, TasklessFormula]
 
 
 class Example(NamedTuple):
-    """One task as an example for the calibrated weights (:mod:`calibration`): its
-    goal, its outcome and the (parameter key, property pair) of every formula it
-    makes true, sorted (a pair twice if two parameters share key and pair)."""
+    """One task as an example for the calibrated weights (:mod:`calibration`).
+
+    It holds its goal, its outcome and the (parameter key, property pair) of
+    every formula it makes true, sorted (a pair twice if two parameters share
+    key and pair).
+    """
 
     name: str
     goal_pattern: str
@@ -89,8 +95,11 @@ class Example(NamedTuple):
 
 @dataclass
 class EpisodeCounts:
-    """What one episode adds to a memory: formula-key counts of the task MLN
-    and of the task-less MLN, and its tasks as examples (all additive)."""
+    """What one episode adds to a memory (all additive).
+
+    That is the formula-key counts of the task MLN and of the task-less MLN, and
+    its tasks as examples.
+    """
 
     task: Counter = field(default_factory=Counter)
     taskless: Counter = field(default_factory=Counter)
@@ -104,13 +113,15 @@ class EpisodeCounts:
         return self
 
     def __add__(self, other: EpisodeCounts) -> EpisodeCounts:
-        """The counts of both (new counters; associative and commutative, so
-        partial counts merge in any tree)."""
+        """Return the counts of both in new counters.
+
+        Adding is associative and commutative, so partial counts merge in any tree.
+        """
         return EpisodeCounts().update(self).update(other)
 
 
 def count_formulas(roots: list[Task]) -> EpisodeCounts:
-    """The counts of one episode's (normalised, filtered) task tree."""
+    """Return the counts of one episode's (normalised, filtered) task tree."""
     counts = EpisodeCounts()
     for task in iter_tasks(roots):
         failure = task.failure or NO_FAILURE
@@ -128,9 +139,11 @@ def count_formulas(roots: list[Task]) -> EpisodeCounts:
 
 
 def counts_of_examples(examples: Counter) -> EpisodeCounts:
-    """The counts that learning tasks with these examples adds, every parameter
-    a designator (as :func:`count_formulas` counts them): for tests and benchmarks
-    that make examples directly."""
+    """Return the counts that learning tasks with these examples adds, every parameter a designator.
+
+    They are counted as :func:`count_formulas` counts them; for tests and
+    benchmarks that make examples directly.
+    """
     counts = EpisodeCounts(examples=Counter(examples))
     for e, n in examples.items():
         for key, pair in e.features:

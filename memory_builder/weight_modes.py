@@ -39,15 +39,15 @@ class ClosedForm:
         """Fit the parameters of the goals in ``stale`` (None: all); the closed form has none."""
 
     def formulas(self, view: WeighedView) -> Iterable:
-        """The formula keys of ``view``'s MLN, without computing weights."""
+        """Return the formula keys of ``view``'s MLN, without computing weights."""
         return view.counts().keys()
 
     def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
-        """Formula key -> weight of ``view``'s MLN (computed when looked up, here)."""
+        """Return the weight of every formula key of ``view``'s MLN (computed when looked up, here)."""
         return ClosedFormWeights(view.counts(), constant)
 
     def rule(self, memory: MemoryState | None, constant: float) -> str:
-        """The weight rule as the MLN file's header names it."""
+        """Return the weight rule as the MLN file's header names it."""
         return f"c + ln(count) with c = {constant:g}"
 
     def forget(self, memory: MemoryState) -> None:
@@ -63,17 +63,21 @@ class Calibrated(ClosedForm):
     fitted = True
 
     def fit(self, memory: MemoryState, stale: set | None) -> None:
+        """Refit the calibrated parameters of the goals in ``stale`` (None: all)."""
         memory.parameters = calibration.fit(memory.examples, memory.prior_variance, memory.parameters, stale)
 
     def formulas(self, view: WeighedView) -> Iterable:
+        """Return the formula keys of ``view``'s MLN: those of the fitted parameters."""
         view.memory.fit()
         return view.memory.parameters.keys()
 
     def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
+        """Return the calibrated weight of every formula of ``view``'s MLN, fitting first."""
         view.memory.fit()
         return calibration.weights(view.memory.parameters, view.memory.task_counts, constant)
 
     def rule(self, memory: MemoryState | None, constant: float) -> str:
+        """Return the calibrated weight rule, with its constant and prior variance."""
         assert memory is not None
         return (
             f"calibrated, c + ln(count of the property pair) + theta with c = {constant:g}, "
@@ -81,6 +85,7 @@ class Calibrated(ClosedForm):
         )
 
     def forget(self, memory: MemoryState) -> None:
+        """Drop the back-off parameters and bins (when the memory switches to calibrated weights)."""
         memory.backoff, memory.bins = backoff.Parameters(), binning.Bins()
 
 
@@ -91,8 +96,10 @@ class Backoff(ClosedForm):
     fitted = True
 
     def fit(self, memory: MemoryState, stale: set | None) -> None:
-        """Re-derive the numeric bins from all task examples, then refit the goals
-        in ``stale`` and those with a key whose bins moved."""
+        """Re-derive the numeric bins from all task examples, then refit the goals that need it.
+
+        Those are the goals in ``stale`` and those with a key whose bins moved.
+        """
         bins = binning.derive(backoff.observations(memory.examples))
         if bins != memory.bins:
             moved = {k for k in {*bins.cuts, *memory.bins.cuts} if bins.cuts.get(k) != memory.bins.cuts.get(k)}
@@ -102,19 +109,23 @@ class Backoff(ClosedForm):
         memory.backoff = backoff.fit(memory.examples, memory.bins, memory.backoff, stale)
 
     def formulas(self, view: WeighedView) -> Iterable:
+        """Return the formula keys of ``view``'s MLN: those of its (fitted) weights."""
         return view.formula_weights().keys()
 
     def formula_weights(self, view: WeighedView, constant: float) -> Mapping:
+        """Return the back-off weight of every formula of ``view``'s MLN, fitting first."""
         counts = view.counts()  # fits first
         return backoff.formulas(view.memory.backoff, counts, constant)
 
     def rule(self, memory: MemoryState | None, constant: float) -> str:
+        """Return the back-off weight rule, with its constant."""
         return (
             f"back-off, the closed form's success weight (c = {constant:g}) + theta relative to success "
             "(docs/success-estimates.md)"
         )
 
     def forget(self, memory: MemoryState) -> None:
+        """Drop the calibrated parameters (when the memory switches to back-off weights)."""
         memory.parameters = {}
 
 

@@ -56,19 +56,24 @@ def weight(count: int, constant: float) -> float:
 
 
 class ClosedFormWeights(Mapping):
-    """Formula key -> ``c + ln(count)``, computed when looked up (a memory of
-    100,000 formulas opens without computing them all)."""
+    """Formula key -> ``c + ln(count)``, computed when looked up.
+
+    A memory of 100,000 formulas opens without computing them all.
+    """
 
     def __init__(self, counts: Mapping, constant: float) -> None:
         self.counts, self.constant = counts, constant
 
     def __getitem__(self, formula) -> float:
+        """Return the weight ``c + ln(count)`` of ``formula``."""
         return weight(self.counts[formula], self.constant)
 
     def __iter__(self) -> Iterator:
+        """Iterate over the formula keys."""
         return iter(self.counts)
 
     def __len__(self) -> int:
+        """Return the number of formulas."""
         return len(self.counts)
 
 
@@ -87,7 +92,7 @@ def _pair_domains(pairs: Iterable[TasklessFormula]) -> tuple[int, int]:
 
 
 def log_world_count(task_formulas: Iterable[TaskFormula]) -> float:
-    """ln |X| for one training database of the task MLN (condition 1)."""
+    """Return ln |X| for one training database of the task MLN (condition 1)."""
     formulas = list(task_formulas)
     if not formulas:
         return 0.0
@@ -102,13 +107,13 @@ def log_world_count(task_formulas: Iterable[TaskFormula]) -> float:
 
 
 def log_world_count_taskless(pairs: Iterable[TasklessFormula]) -> float:
-    """ln |X| for one training database of the task-less MLN."""
+    """Return ln |X| for one training database of the task-less MLN."""
     keys, values = _pair_domains(pairs)
     return 0.0 if not keys else 2 * math.log(2) + 2 * math.log(keys) + 2 * math.log(values)
 
 
 def choose_constant(ln_worlds: float) -> float:
-    """The automatic c: the smallest integer with ``exp(c) >= MARGIN * |X|``."""
+    """Return the automatic c: the smallest integer with ``exp(c) >= MARGIN * |X|``."""
     return float(math.ceil(ln_worlds + math.log(MARGIN)))
 
 
@@ -121,13 +126,16 @@ class ConstantCheck:
 
     @property
     def ratio_ln(self) -> float:
+        """``c - ln |X|``, the log of ``exp(c) / |X|``."""
         return self.constant - self.ln_worlds
 
     @property
     def ok(self) -> bool:
+        """Whether ``exp(c) / |X|`` is at least :data:`MINIMUM_RATIO`."""
         return self.ratio_ln >= math.log(MINIMUM_RATIO)
 
     def message(self) -> str:
+        """Return a one-line report of whether the condition holds, with c, ln |X| and their ratio."""
         verdict = "holds" if self.ok else "VIOLATED"
         return (
             f"appendix A condition exp(c) >> worlds {verdict}: c = {self.constant:g}, "

@@ -95,9 +95,11 @@ class _Timeout(BaseException):
 
 
 def episode_budget(path: str | Path) -> float | None:
-    """The seconds reading the episode of OWL file ``path`` may take:
-    :data:`EPISODE_SECONDS` plus :data:`SECONDS_PER_MB` per megabyte of a
-    regular file (anything else gets the base and is refused when read)."""
+    """Return the seconds reading the episode of OWL file ``path`` may take.
+
+    That is :data:`EPISODE_SECONDS` plus :data:`SECONDS_PER_MB` per megabyte of a
+    regular file (anything else gets the base and is refused when read).
+    """
     if EPISODE_SECONDS is None:
         return None
     try:
@@ -110,9 +112,11 @@ def episode_budget(path: str | Path) -> float | None:
 
 @contextmanager
 def time_limit(path: str | Path, seconds: float | None = None) -> Iterator[None]:
-    """Raise :class:`LogError` if the block runs longer than ``seconds``
-    (default: :func:`episode_budget` of ``path``).  Uses ``SIGALRM``, so it
-    applies in a process's main thread (the CLI, worker processes) and nowhere else."""
+    """Raise :class:`LogError` if the block runs longer than ``seconds`` (default: :func:`episode_budget` of ``path``).
+
+    Uses ``SIGALRM``, so it
+    applies in a process's main thread (the CLI, worker processes) and nowhere else.
+    """
     seconds = episode_budget(path) if seconds is None else seconds
     if not seconds or threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield

@@ -1,6 +1,8 @@
-"""FastExact: exact inference for conjunctive Markov logic networks (thesis ch. 5),
-as a pracmln inference method, plus the compatibility layer that makes
-pracmln 1.2.4 work on Python 3.11 (:mod:`pracmln_fastexact.compat`).
+"""FastExact: exact inference for conjunctive Markov logic networks (thesis ch. 5).
+
+FastExact is a pracmln inference method; the package also holds the
+compatibility layer that makes pracmln 1.2.4 work on Python 3.11
+(:mod:`pracmln_fastexact.compat`).
 
 Importing this package applies the compatibility layer
 (:func:`pracmln_fastexact.compat.apply`; ``PRACMLN_FASTEXACT_SPEEDUPS=off`` keeps
@@ -23,8 +25,10 @@ METHOD_NAME = "FastExact (exact, conjunctive MLNs)"
 
 
 def example_path(name: str) -> str:
-    """The path of an MLN or database bundled with this package (``pizza.mln``,
-    ``pizza.db``: thesis listing 2.5)."""
+    """Return the path of an MLN or database bundled with this package.
+
+    The bundled files are ``pizza.mln`` and ``pizza.db`` (thesis listing 2.5).
+    """
     from importlib import resources
 
     return str(resources.files(__name__) / "examples" / name)

@@ -107,8 +107,7 @@ def compatibility_graph(space: WorldSpace, formulas: Sequence[WeightedTerm]) -> 
 
 
 def combination_estimate(graph: nx.Graph, cap: float = 1e12) -> float:
-    """An upper bound on the number of combinations: sum over the maximal
-    cliques (networkx) of 2**size."""
+    """Return an upper bound on the number of combinations: sum over the maximal cliques (networkx) of 2**size."""
     import networkx as nx
 
     total = 1.0
@@ -120,8 +119,10 @@ def combination_estimate(graph: nx.Graph, cap: float = 1e12) -> float:
 
 
 def _recount(space: WorldSpace, count: int, term: Term, merged: Term, variables: Iterable[int]) -> int:
-    """Worlds of ``merged`` given the ``count`` of ``term`` it refines on ``variables``
-    (exact: each variable's factor divides the product)."""
+    """Count the worlds of ``merged`` given the ``count`` of ``term`` it refines on ``variables``.
+
+    The result is exact: each variable's factor divides the product.
+    """
     for v in variables:
         count = count // space.count(v, term.get(v)) * space.count(v, merged.get(v))
     return count
@@ -159,8 +160,10 @@ def consistent_combinations(
 
 
 def exact_counts(table: dict, columns: np.ndarray) -> np.ndarray:
-    """Superset Moebius transform: from "worlds where at least combination c
-    holds" to "worlds where exactly c holds" (thesis table 5.4).
+    """Apply the superset Moebius transform (thesis table 5.4).
+
+    It goes from "worlds where at least combination c holds" to "worlds where
+    exactly c holds".
 
     ``columns`` has one row per entry of ``table`` (same order) holding
     integer counts (object dtype); the transform is applied to each column.
@@ -188,8 +191,10 @@ def world_table(space: WorldSpace, formulas: Sequence[WeightedTerm], variables: 
 
 
 def count_with(space: WorldSpace, term: Term, count: int, query: Sequence[Term]) -> int:
-    """Worlds of a combination (``term``, ``count``) that also satisfy a query
-    given as pairwise disjoint terms."""
+    """Count the worlds of a combination (``term``, ``count``) that also satisfy a query.
+
+    The query is given as pairwise disjoint terms.
+    """
     total = 0
     for q in query:
         merged = space.conjoin(term, q)
@@ -205,7 +210,7 @@ def log_sums(
     queries: Sequence[Sequence[Term]],
     graph: nx.Graph | None = None,
 ) -> tuple[float, list[float], int]:
-    """ln of equation 5.3's sum over the component, and of each query's numerator.
+    """Return ln of equation 5.3's sum over the component, and of each query's numerator.
 
     Returns ``(log_z, [log_numerator...], number_of_combinations)``; a
     numerator of no world is ``-inf``.
@@ -223,6 +228,6 @@ def log_sums(
 
 
 def _logsumexp_counts(counts: np.ndarray, logw: np.ndarray) -> float:
-    """ln sum_i counts[i] * exp(logw[i]) for non-negative integer counts."""
+    """Return ln sum_i counts[i] * exp(logw[i]) for non-negative integer counts."""
     terms = [math.log(int(n)) + w for n, w in zip(counts, logw) if n > 0 and w != -math.inf]
     return log_sum(terms)

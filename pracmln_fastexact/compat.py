@@ -222,8 +222,7 @@ class _FrontEndLoader(importlib.abc.Loader):
 
 
 class _FrontEndFinder(importlib.abc.MetaPathFinder):
-    """Finds ``pracmln.mlnlearn`` and ``pracmln.mlnquery`` as usual, loading
-    them with :class:`_FrontEndLoader`."""
+    """Finds ``pracmln.mlnlearn`` and ``pracmln.mlnquery`` as usual, loading them with :class:`_FrontEndLoader`."""
 
     def find_spec(
         self, fullname: str, path: Sequence[str] | None, target: types.ModuleType | None = None
@@ -482,15 +481,17 @@ def _patch_colorize() -> None:
 
 
 def toulbar2_available() -> bool:
-    """True when pracmln's WCSP solver binary can be executed."""
+    """Return True when pracmln's WCSP solver binary can be executed."""
     from pracmln.wcsp import wcsp
 
     return wcsp.is_executable(wcsp._tb2path) is not None
 
 
 def _patch_wcsp() -> None:
-    """WCSPInference: use a toulbar2 from PATH if pracmln's copy is missing, and
-    fail with a clear message before grounding when there is none at all."""
+    """Make WCSPInference use a toulbar2 from PATH if pracmln's copy is missing.
+
+    When there is none at all, it fails with a clear message before grounding.
+    """
     import shutil
 
     from pracmln.mln.inference.wcspinfer import WCSPInference
@@ -529,11 +530,14 @@ def _install_speedups() -> None:
 
 @contextlib.contextmanager
 def _stdout_with_buffer() -> Iterator[None]:
-    """C12: ``pracmln.wcsp`` binds ``sys.stdout.buffer`` as a default argument
+    """C12: give pracmln's import a ``sys.stdout`` with a ``buffer``.
+
+    ``pracmln.wcsp`` binds ``sys.stdout.buffer`` as a default argument
     when it is imported, so importing pracmln fails where ``sys.stdout`` is a
     text stream without one (``io.StringIO``, an IDE's or a notebook's
     console) or None (no console).  Such a stream is swapped for the
-    interpreter's own stdout, or a discarding one, while pracmln imports."""
+    interpreter's own stdout, or a discarding one, while pracmln imports.
+    """
     stream = sys.stdout
     if getattr(stream, "buffer", None) is not None:
         yield
@@ -549,9 +553,12 @@ def _stdout_with_buffer() -> Iterator[None]:
 
 @contextlib.contextmanager
 def _quiet_pracmln_import() -> Iterator[None]:
-    """pracmln logs a toulbar2 error at import when the solver is missing; we
-    report that ourselves, on use, so keep the import silent.  The filter is on
-    the root logger and its handlers only while pracmln imports."""
+    """Keep pracmln's import silent about a missing toulbar2.
+
+    pracmln logs a toulbar2 error at import when the solver is missing; we
+    report that ourselves, on use.  The filter is on the root logger and its
+    handlers only while pracmln imports.
+    """
     import logging
 
     class _DropToulbarNotice(logging.Filter):
@@ -571,14 +578,15 @@ def _quiet_pracmln_import() -> Iterator[None]:
 
 
 def speedups_wanted() -> bool:
-    """False when :data:`SPEEDUPS_VARIABLE` asks to keep pracmln's own hot spots."""
+    """Return False when :data:`SPEEDUPS_VARIABLE` asks to keep pracmln's own hot spots."""
     return os.environ.get(SPEEDUPS_VARIABLE, "on").strip().lower() not in ("off", "0", "no", "false")
 
 
 def apply(speedups: bool | None = None) -> None:
-    """Apply every repair of :data:`REPAIRS` (idempotent); import pracmln's core
-    on the way.  ``speedups`` (default: :func:`speedups_wanted`) installs the
-    speed-ups too."""
+    """Apply every repair of :data:`REPAIRS` (idempotent); import pracmln's core on the way.
+
+    ``speedups`` (default: :func:`speedups_wanted`) installs the speed-ups too.
+    """
     if "C2" in APPLIED:
         return
     APPLIED.clear()

@@ -92,7 +92,7 @@ def solve(
     route: str,
     tally: Tally,
 ) -> tuple[float, list[float]]:
-    """ln Z over ``variables`` and ln of each query's numerator (``-inf``: none).
+    """Return ln Z over ``variables`` and ln of each query's numerator (``-inf``: none).
 
     A query is a list of pairwise disjoint terms.  Its numerator is the sum
     over its terms, and a term's numerator is a product over the components:

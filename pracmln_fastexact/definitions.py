@@ -37,10 +37,11 @@ GroundFormula = Any
 
 
 def split_definition(gf: GroundFormula, evidence: Sequence[float | None]) -> tuple[int, object] | None:
-    """``(atom index, phi)`` when an *unsimplified* ground formula reads
-    ``a <=> phi`` or ``phi <=> a`` with ``a`` unknown in the evidence and not
-    in ``phi`` (``!a <=> phi`` gives ``phi`` negated); ``phi`` is returned
-    simplified by the evidence.  Else None.
+    """Return ``(atom index, phi)`` when an *unsimplified* ground formula defines an atom, else None.
+
+    The formula must read ``a <=> phi`` or ``phi <=> a`` with ``a`` unknown in
+    the evidence and not in ``phi`` (``!a <=> phi`` gives ``phi`` negated);
+    ``phi`` is returned simplified by the evidence.
 
     pracmln's own simplification rewrites a biimplication as a conjunction of
     two disjunctions, so definitions are recognised before it runs.
@@ -64,7 +65,7 @@ def split_definition(gf: GroundFormula, evidence: Sequence[float | None]) -> tup
 
 
 def find(hard_groundings: Sequence[tuple], space: WorldSpace, used_variables: set) -> dict:
-    """The eliminable definitions among non-conjunctive hard ground formulas.
+    """Return the eliminable definitions among non-conjunctive hard ground formulas.
 
     ``hard_groundings`` are ``(simplified ground formula, split_definition
     result or None)`` pairs; ``used_variables`` the variables of every other

@@ -75,7 +75,7 @@ def class_enumeration_cost(
     variables: Iterable[int],
     queries: Sequence[Sequence[Term]],
 ) -> float:
-    """Number of class combinations times the formulas and queries to test."""
+    """Return the number of class combinations times the formulas and queries to test."""
     states = 1.0
     for reps, _ in value_classes(space, formulas, variables, queries):
         states *= len(reps)
@@ -99,9 +99,9 @@ def _satisfied(space: WorldSpace, term: Term, axes: dict, reps: ValueClasses) ->
 def _add_cells(
     formulas: Iterable[WeightedTerm], axes: dict, reps: ValueClasses, logw: np.ndarray, forbidden: np.ndarray
 ) -> list:
-    """Add the formulas whose constraints all fix a value (``(True, code)``)
-    to ``logw`` / ``forbidden`` in place and return the others.
+    """Add the formulas that only fix values to ``logw`` / ``forbidden`` in place and return the others.
 
+    Those are the formulas whose constraints all fix a value (``(True, code)``).
     Such a term holds on one class per variable it mentions, i.e. on one
     cell of the grid of those variables: the formulas are grouped by the
     variables they mention and their weights added into each group's small
@@ -141,7 +141,7 @@ def _add_cells(
 def log_sums_by_classes(
     space: WorldSpace, formulas: Sequence[WeightedTerm], variables: Sequence[int], queries: Sequence[Sequence[Term]]
 ) -> tuple[float, list[float], int]:
-    """Same contract as :func:`pracmln_fastexact.combination.log_sums`."""
+    """Compute what :func:`pracmln_fastexact.combination.log_sums` does (same contract) on a grid of value classes."""
     variables = list(variables)
     reps = value_classes(space, formulas, variables, queries)
     shape = [len(r) for r, _ in reps]
@@ -183,8 +183,10 @@ def log_sums_by_classes(
 
 
 def _single_value(query: Sequence[Term]) -> tuple[int, int] | None:
-    """``(variable, code)`` when the query is the one term "this variable has
-    this value" (a query atom of a functional block, or a binary atom), else None."""
+    """Return ``(variable, code)`` when the query is the one term "this variable has this value", else None.
+
+    Such a query is a query atom of a functional block, or a binary atom.
+    """
     if len(query) != 1 or len(query[0]) != 1:
         return None
     ((v, (fixed, code)),) = query[0].items()

@@ -35,13 +35,17 @@ _CONNECTIVES = (Logic.Conjunction, Logic.Disjunction, Logic.Negation, Logic.Impl
 
 
 class Unsupported(Exception):
-    """A formula template, or a formula type this module does not clone:
-    leave the MLN to pracmln's materialize."""
+    """A formula template, or a formula type this module does not clone.
+
+    Raised to leave the MLN to pracmln's materialize.
+    """
 
 
 def clone(node: Any, mln: MLN, idx: int | None, used: set[str]) -> Any:
-    """What ``node.copy(mln=mln, idx=idx)`` returns, without re-validating each
-    literal; collects the predicate names into ``used``."""
+    """Return what ``node.copy(mln=mln, idx=idx)`` returns, without re-validating each literal.
+
+    The predicate names are collected into ``used``.
+    """
     state = node.__dict__.copy()
     state["_mln"], state["_idx"] = mln, idx
     if isinstance(node, (Logic.Lit, Logic.Equality)):
@@ -63,10 +67,13 @@ def clone(node: Any, mln: MLN, idx: int | None, used: set[str]) -> Any:
 
 
 def conjunction_of_atoms(mln: MLN, atoms: Sequence[tuple[str, Sequence[str]]]) -> Any:
-    """What ``logic.conjunction([logic.lit(False, p, list(args), mln=mln) ...],
-    mln=mln)`` builds for the positive atoms ``(p, args)``, at a fraction of
-    the cost: each predicate and its arity are checked once against ``mln``
-    instead of through pracmln's literal constructor."""
+    """Build the conjunction of the positive atoms ``(p, args)`` as pracmln does, at a fraction of the cost.
+
+    The result is what ``logic.conjunction([logic.lit(False, p, list(args),
+    mln=mln) ...], mln=mln)`` builds, but each predicate and its arity are
+    checked once against ``mln`` instead of through pracmln's literal
+    constructor.
+    """
     if len(atoms) < 2:
         raise ValueError("a conjunction needs at least two atoms (as pracmln's)")
     logic = type(mln.logic)
@@ -84,9 +91,12 @@ def conjunction_of_atoms(mln: MLN, atoms: Sequence[tuple[str, Sequence[str]]]) -
 
 
 def copy_formula(formula: Any, mln: MLN) -> Any:
-    """``formula.copy(mln=mln)``, without re-validating each literal when the
-    formula is made of literals and connectives (a query parsed once and used
-    on many MLNs of the same predicates)."""
+    """Return ``formula.copy(mln=mln)``, without re-validating each literal where possible.
+
+    Literals are not re-validated when the formula is made of literals and
+    connectives (a query parsed once and used on many MLNs of the same
+    predicates).
+    """
     try:
         return clone(formula, mln, None, set())
     except Unsupported:
@@ -96,9 +106,10 @@ def copy_formula(formula: Any, mln: MLN) -> Any:
 def with_formulas(
     template: MLN, formulas: Sequence[Any], weights: Sequence[float], domains: Mapping[str, Sequence[str]]
 ) -> MLN:
-    """``template`` (predicates, no formulas) with ``formulas`` at ``weights``
-    and the template's domains replaced by ``domains`` (a superset of the
-    formulas' constants), materialised: what adding each formula with
+    """Return ``template`` (predicates, no formulas) with ``formulas`` at ``weights`` and ``domains``, materialised.
+
+    The template's domains are replaced by ``domains`` (a superset of the
+    formulas' constants): the result is what adding each formula with
     ``MLN.formula``, replacing the domains and ``materialize()`` give.
 
     Nothing is copied or parsed: the new MLN shares the template's logic and
@@ -106,7 +117,8 @@ def with_formulas(
     or another template-free formula) is *attached* to it -- its and its
     literals' ``mln`` and its ``idx`` set -- so one formula object serves the
     MLNs of many queries, one MLN at a time: the last made with it.
-    Predicates no formula uses are left out, as ``materialize`` does."""
+    Predicates no formula uses are left out, as ``materialize`` does.
+    """
     mln = object.__new__(MLN)
     mln.__dict__ = dict(template.__dict__)
     used: set[str] = set()
@@ -128,8 +140,10 @@ def with_formulas(
 
 
 def _attach(node: Any, mln: MLN, idx: int | None, used: set[str]) -> None:
-    """Tie ``node`` and its sub-formulas to ``mln`` (``idx`` on the root);
-    collect its predicate names into ``used``."""
+    """Tie ``node`` and its sub-formulas to ``mln`` (``idx`` on the root).
+
+    Its predicate names are collected into ``used``.
+    """
     node._mln, node._idx = mln, idx
     if isinstance(node, (Logic.Lit, Logic.Equality)):
         if node._negated == 2 or any(arg[:1] == "+" for arg in node._args):

@@ -70,9 +70,11 @@ class NotConjunctiveError(ValueError):
 
 
 class _Pattern:
-    """A literal ``[!]p(t1..tn)`` whose terms are variables or constants;
+    """A literal ``[!]p(t1..tn)`` whose terms are variables or constants.
+
     ``variables`` are its variable terms with their positions, ``names`` the
-    set of them."""
+    set of them.
+    """
 
     __slots__ = ("predname", "args", "positive", "variables", "names", "key")
 
@@ -117,8 +119,10 @@ class ConjunctionGrounder:
     # -- candidate atoms (table 5.2) -----------------------------------------------
 
     def _matching(self, predname: str, args: tuple) -> list[tuple[int, tuple]]:
-        """Atoms of ``predname`` whose arguments agree with the constants in
-        ``args`` (variables match anything; a repeated variable must repeat)."""
+        """Return the atoms of ``predname`` whose arguments agree with the constants in ``args``.
+
+        Variables match anything; a repeated variable must repeat.
+        """
         isvar = self.logic.isvar
         fixed = [(i, a) for i, a in enumerate(args) if not isvar(a)]
         if fixed:
@@ -203,8 +207,11 @@ class ConjunctionGrounder:
     # -- grounding -------------------------------------------------------------------------
 
     def structure(self, formula: Formula) -> Structure | None:
-        """The formula's literal patterns, equalities, negated existentials and
-        free variables (with domain names), or None if it is constantly false."""
+        """Return the formula's literal patterns, equalities, negated existentials and free variables.
+
+        The free variables come with their domain names.  None if the formula
+        is constantly false.
+        """
         try:
             return _STRUCTURE[formula]
         except KeyError:
@@ -227,12 +234,14 @@ class ConjunctionGrounder:
         return parts
 
     def _falsified(self, formula: Formula) -> bool:
-        """Whether ``formula`` is a conjunction of literals one of which no
-        ground atom can satisfy under the evidence -- checked literal by
-        literal, before (and instead of) analysing the whole formula: in a
+        """Return whether ``formula`` is a conjunction of literals one of which no ground atom can satisfy.
+
+        The ground atoms are those the evidence allows.  This is checked literal
+        by literal, before (and instead of) analysing the whole formula: in a
         memory most formulas are about other tasks and fail on their first
         literal, ``name(?t,"OTHER-TASK")``.  A conjunction that passes has its
-        structure recorded on the way."""
+        structure recorded on the way.
+        """
         known = _FALSIFIER.get(formula)
         if known is not None and not self.candidates(known, {}):
             return True  # the literal that falsified it under the previous evidence
@@ -275,12 +284,14 @@ class ConjunctionGrounder:
         binding: dict[str, str],
         chosen: list[tuple[int, bool]],
     ) -> Iterator[GroundConjunction]:
-        """Extend ``binding`` by the literal with the fewest candidate atoms first;
+        """Extend ``binding`` by the literal with the fewest candidate atoms first.
+
         ``pending`` pairs each literal left with its candidates under
         ``binding``, so only the literals sharing a newly bound variable are
         looked up again.  A literal whose variables are all bound has at most
         one candidate, its ground atom: it is decided on the spot instead of at
-        a level of its own (the same groundings, with fewer levels)."""
+        a level of its own (the same groundings, with fewer levels).
+        """
         if not pending:
             yield from self._bind_free(equalities, negexists, free, binding, chosen)
             return
@@ -338,8 +349,10 @@ class ConjunctionGrounder:
         yield [literal for literal in dict.fromkeys(literals) if truth(literal[0]) != literal[1]]
 
     def _expand_negated_exists(self, ne: _NegatedExists, binding: dict) -> list[tuple[int, bool]] | None:
-        """The negated atoms a negated existential stands for, under ``binding``
-        (None when the evidence makes one of them true)."""
+        """Return the negated atoms a negated existential stands for, under ``binding``.
+
+        None when the evidence makes one of them true.
+        """
         isvar = self.logic.isvar
         pattern = ne.literal
         args = tuple(binding.get(a, a) for a in pattern.args)
@@ -409,7 +422,7 @@ def _eval_equality(f: Formula, binding: dict, isvar: IsVar) -> bool:
 
 
 def _equalities_hold(equalities: Iterable[Formula], binding: dict, isvar: IsVar) -> bool:
-    """False only when an equality whose arguments are bound is violated."""
+    """Return False only when an equality whose arguments are bound is violated."""
     for eq in equalities:
         a, b = (binding.get(x, x) for x in eq.args)
         if isvar(a) or isvar(b):

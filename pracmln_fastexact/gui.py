@@ -70,8 +70,10 @@ class GuiError(RuntimeError):
 
 
 def settings_path() -> Path:
-    """pracmln's GUI settings file, resolved now (pracmln resolves it at import:
-    ``pracmln.mlnquery.DEFAULT_CONFIG``), so a changed ``XDG_DATA_HOME`` is honoured."""
+    """Return pracmln's GUI settings file, resolved now so that a changed ``XDG_DATA_HOME`` is honoured.
+
+    pracmln itself resolves it at import (``pracmln.mlnquery.DEFAULT_CONFIG``).
+    """
     import appdirs
     from pracmln._version import APPAUTHOR, APPNAME
 
@@ -132,7 +134,7 @@ def _check_settings(config: object, kind: str, directory: str | None) -> None:
 
 
 def load_settings(kind: str = "query", directory: str | None = None, path: Path | None = None) -> Settings:
-    """pracmln's GUI settings as the ``PRACMLNConfig`` its GUIs expect.
+    """Return pracmln's GUI settings as the ``PRACMLNConfig`` its GUIs expect.
 
     ``kind`` is ``'query'`` or ``'learn'``; ``directory`` is the folder the GUI
     will start in (its remembered project there is checked).  Unusable
@@ -243,9 +245,12 @@ def _tk_root(master: Tk | None = None) -> Tk:
 
 
 def _prepare(kind: str, project: str | os.PathLike[str] | None, master: Tk | None) -> tuple[Tk, Settings, str | None]:
-    """(root, settings, start directory) with ``project`` remembered for it
-    (absolute, but not resolved: a memory's project is a link into its
-    current generation, and the memory is what is to be remembered)."""
+    """Return (root, settings, start directory) with ``project`` remembered for it.
+
+    The project is remembered absolute, but not resolved: a memory's project
+    is a link into its current generation, and the memory is what is to be
+    remembered.
+    """
     project = Path(os.path.abspath(project)) if project is not None else None
     if project is not None and not project.is_file():
         raise GuiError(f"{project}: no such pracmln project")
@@ -259,9 +264,10 @@ def _prepare(kind: str, project: str | os.PathLike[str] | None, master: Tk | Non
 
 
 def start_query_gui(project: str | os.PathLike[str] | None = None, master: Tk | None = None) -> GUI:
-    """Construct pracmln's query GUI (with results panel) on a ``.pracmln``
-    project and return it; the caller runs ``gui.master.mainloop()`` (or
-    pumps ``update()`` in tests)."""
+    """Construct pracmln's query GUI (with results panel) on a ``.pracmln`` project and return it.
+
+    The caller runs ``gui.master.mainloop()`` (or pumps ``update()`` in tests).
+    """
     root, settings, directory = _prepare("query", project, master)
     return _query_gui_class()(root, settings, directory=directory)
 

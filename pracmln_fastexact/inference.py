@@ -92,6 +92,7 @@ class FastExact(Inference):
 
     @property
     def fallback(self) -> bool:
+        """Whether non-conjunctive MLNs are answered instead of refused (the ``fallback`` parameter)."""
         return bool(self._params.get("fallback", False))
 
     def _run(self) -> dict:
@@ -167,9 +168,11 @@ class GroundProblem:
     # -- step 1: evidence and hard formulas ------------------------------------------
 
     def _apply_hard_formulas(self) -> list:
-        """Restrict the world space by the hard conjunctions; return the other
-        hard ground formulas (each forbids the worlds of its negation), each
-        with its split into a definition ``a <=> phi`` if it is one."""
+        """Restrict the world space by the hard conjunctions; return the other hard ground formulas.
+
+        Each of those forbids the worlds of its negation, and comes with its
+        split into a definition ``a <=> phi`` if it is one.
+        """
         space, evidence = self.space, self.mrf.evidence
         restrictions, others = [], []
         for formula in self.mrf.formulas:
@@ -227,10 +230,12 @@ class GroundProblem:
         return out
 
     def _soft_terms(self, grounder: ConjunctionGrounder, formula: Formula) -> Iterator[Term]:
-        """Terms of the ground conjunctions of a soft formula the evidence allows;
-        with ``split_soft``, a non-conjunctive formula's groundings as pairwise
-        disjoint DNF terms: at most one term of a ground formula holds in any
-        world, so ``w * [g] = sum of w * [term]`` exactly."""
+        """Yield the terms of the ground conjunctions of a soft formula the evidence allows.
+
+        With ``split_soft``, a non-conjunctive formula's groundings are yielded
+        as pairwise disjoint DNF terms: at most one term of a ground formula
+        holds in any world, so ``w * [g] = sum of w * [term]`` exactly.
+        """
         try:
             groundings = list(grounder.groundings(formula))
         except NotConjunctiveError:
@@ -246,15 +251,19 @@ class GroundProblem:
                 yield term
 
     def _disjoint_terms(self, formula: Formula) -> list[Term]:
-        """A ground formula (a query, a split soft grounding, a negated hard
-        formula) as pairwise disjoint DNF terms under the evidence; a defined
-        atom is replaced by its definition."""
+        """Return a ground formula as pairwise disjoint DNF terms under the evidence.
+
+        The formula is a query, a split soft grounding or a negated hard
+        formula; a defined atom is replaced by its definition.
+        """
         terms = [self.space.term(d) for d in self._substitute(_dnf(formula))]
         return self.space.disjoint_terms([t for t in terms if t is not None])
 
     def _substitute(self, dnf: list[list[tuple[int, bool]]]) -> list[list[tuple[int, bool]]]:
-        """The DNF with each literal on a defined atom replaced by the DNF of
-        its definition (or of the negated definition)."""
+        """Return the DNF with each literal on a defined atom replaced by the DNF of its definition.
+
+        A negative literal is replaced by the DNF of the negated definition.
+        """
         defined = self.definitions
         if not defined:
             return dnf
@@ -274,6 +283,7 @@ class GroundProblem:
     # -- steps 3 and 4: components, conditioning and sums --------------------------------
 
     def solve(self, route: str) -> dict:
+        """Return each query's probability, summed along ``route``, and record the run's figures in ``stats``."""
         tally = components.Tally()
         query_terms = [terms for _, terms in self.queries]
         defined = {self.space.var_of_atom[atom] for atom in self.definitions}
@@ -325,7 +335,7 @@ def collector_paused() -> Iterator[None]:
 
 
 def _conjunction_literals(gf: Formula) -> list[tuple[int, bool]] | None:
-    """The literals of a ground conjunction (or single literal), else None."""
+    """Return the literals of a ground conjunction (or single literal), else None."""
     children = gf.children if isinstance(gf, Logic.Conjunction) else [gf]
     out = []
     for c in children:

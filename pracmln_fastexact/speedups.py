@@ -89,7 +89,8 @@ def copy_mln(self: MLN) -> tuple[MLN, set[str]]:
     """``MLN.copy`` for a template-free MLN, and the predicates its formulas use.
 
     Raises :class:`~pracmln_fastexact.formula_builders.Unsupported` for a
-    template or a formula with other node types."""
+    template or a formula with other node types.
+    """
     mln_ = MLN(logic=self.logic.__class__.__name__, grammar=self.logic.grammar.__class__.__name__)
     for pred in self.iterpreds():
         mln_.predicate(copy.copy(pred))
@@ -133,10 +134,13 @@ ORIGINAL_GROUND = MLN.ground
 
 
 def ground(self: MLN, db: Any) -> MRF:
-    """``MLN.ground`` for a materialised MLN: the same MRF -- ground atoms and
+    """Ground a materialised MLN as ``MLN.ground`` does, making and naming each ground atom once.
+
+    The result is the same MRF -- ground atoms and
     variables in pracmln's order, with the same indices, the same evidence --
     with each ground atom made and named once (pracmln makes each twice and
-    names it three times; a memory's question has hundreds of atoms)."""
+    names it three times; a memory's question has hundreds of atoms).
+    """
     if not self._materialized:
         return ORIGINAL_GROUND(self, db)
     mrf = MRF(self, db)
@@ -216,19 +220,22 @@ class EvidenceView(Mapping):
         self._evidence = evidence
 
     def __getitem__(self, index: int) -> float | None:
+        """Return the evidence of the atom at ``index``; raise KeyError for anything but an atom index."""
         if type(index) is not int or not 0 <= index < len(self._evidence):
             raise KeyError(index)
         return self._evidence[index]
 
     def __iter__(self) -> Iterator[int]:
+        """Iterate over the atom indices."""
         return iter(range(len(self._evidence)))
 
     def __len__(self) -> int:
+        """Return the number of atoms."""
         return len(self._evidence)
 
 
 def _holds(mrf: MRF, variable: Any) -> bool:
-    """The variable's atoms all have evidence and form one valid value."""
+    """Return whether the variable's atoms all have evidence and form one valid value."""
     values = [mrf._evidence[atom.idx] for atom in variable.gndatoms]
     if None in values or any(v not in (0, 1) for v in values):
         return False
@@ -242,9 +249,11 @@ def _holds(mrf: MRF, variable: Any) -> bool:
 
 
 def _block_template(variable: Any, atom: Any, value: int) -> list:
-    """What pracmln's ``set_evidence`` derives for every atom of a (soft) mutex
-    block from one atom's 0/1 value: the values all of the block's values
-    consistent with it agree on (None where they differ)."""
+    """Return what pracmln's ``set_evidence`` derives for a (soft) mutex block from one atom's 0/1 value.
+
+    That is, for every atom of the block, the value all of the block's values
+    consistent with the given one agree on (None where they differ).
+    """
     if value == 1:
         return [1 if a is atom else 0 for a in variable.gndatoms]
     if type(variable) is MutexVariable and len(variable.gndatoms) == 2:
@@ -253,9 +262,11 @@ def _block_template(variable: Any, atom: Any, value: int) -> list:
 
 
 def _set_block_evidence(self: MRF, atomvalues: dict) -> bool:
-    """pracmln's ``set_evidence`` for binary atoms and 0/1 values of (soft)
-    mutex blocks, in time linear in the block instead of quadratic; False
-    (nothing done) for anything else."""
+    """Do pracmln's ``set_evidence`` for binary atoms and 0/1 values of (soft) mutex blocks, in linear time.
+
+    The time is linear in the block instead of quadratic.  For anything else
+    nothing is done and the result is False.
+    """
     resolved = {}
     for key, value in dict(atomvalues).items():
         if value in (True, False):
@@ -287,8 +298,10 @@ def _set_block_evidence(self: MRF, atomvalues: dict) -> bool:
 
 
 def set_evidence(self: MRF, atomvalues: dict, erase: bool = False, cw: bool = False) -> None:
-    """``MRF.set_evidence``, returning at once when the evidence already holds,
-    and linear in the size of a functional block where pracmln is quadratic."""
+    """Set evidence as ``MRF.set_evidence`` does, returning at once when the evidence already holds.
+
+    It is linear in the size of a functional block where pracmln is quadratic.
+    """
     if not erase and not cw and not isinstance(self.mln.logic, FuzzyLogic):
         holds, checked = True, set()
         for key, value in atomvalues.items():
@@ -316,8 +329,10 @@ ORIGINAL_ITERVALUES = MRFVariable.itervalues
 def itervalues(
     self: MRFVariable, evidence: Mapping[int, float | None] | list[float | None] | None = None
 ) -> Iterator[tuple[int, tuple]]:
-    """``MRFVariable.itervalues``: an evidence *list* is read through an
-    :class:`EvidenceView` instead of being copied into a dict on every call."""
+    """Yield what ``MRFVariable.itervalues`` yields, reading an evidence *list* through an :class:`EvidenceView`.
+
+    The list is not copied into a dict on every call.
+    """
     if type(evidence) is list:
         evidence = EvidenceView(evidence)
     for values in self._itervalues(evidence):
@@ -330,10 +345,12 @@ ORIGINAL_MUTEX_VALUECOUNT = MutexVariable.valuecount
 def mutex_valuecount(
     self: MutexVariable, evidence: Mapping[int, float | None] | list[float | None] | None = None
 ) -> int:
-    """``MutexVariable.valuecount``: the number of values a functional block
-    can take under ``evidence``, counted from its atoms' evidence in one pass
-    where pracmln builds every value (a tuple per atom, quadratic in the
-    block; ``Inference`` asks it of every variable), with pracmln's errors."""
+    """Count the values a functional block can take under ``evidence``, as ``MutexVariable.valuecount`` does.
+
+    They are counted from its atoms' evidence in one pass where pracmln builds
+    every value (a tuple per atom, quadratic in the block; ``Inference`` asks
+    it of every variable), with pracmln's errors.
+    """
     if evidence is None:
         return len(self.gndatoms)
     if type(evidence) is list:
@@ -351,15 +368,20 @@ def mutex_valuecount(
 
 
 def evidence_dicti(self: MRF) -> EvidenceView:
-    """``MRF.evidence_dicti``: atom index -> evidence (None included), as a
-    read-only view of the evidence vector."""
+    """Return ``MRF.evidence_dicti`` as a read-only view of the evidence vector.
+
+    It maps atom index -> evidence (None included).
+    """
     return EvidenceView(self._evidence)
 
 
 def install() -> None:
-    """Install :func:`materialize`, :func:`ground`, :func:`materialize_weights`,
+    """Install the speed-ups in pracmln.
+
+    They are :func:`materialize`, :func:`ground`, :func:`materialize_weights`,
     :func:`set_evidence`, :func:`evidence_dicti`, :func:`itervalues` and
-    :func:`mutex_valuecount` in pracmln."""
+    :func:`mutex_valuecount`.
+    """
     MLN.materialize = materialize
     MLN.ground = ground
     MRF._materialize_weights = materialize_weights

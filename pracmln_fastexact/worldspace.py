@@ -80,7 +80,7 @@ class WorldSpace:
 
     @classmethod
     def from_blocks(cls, blocks: Sequence[tuple[str, int]], evidence: Sequence) -> WorldSpace:
-        """A space of consecutive atom indices, for tests and examples."""
+        """Build a space of consecutive atom indices, for tests and examples."""
         numbered, next_atom = [], 0
         for kind, n in blocks:
             numbered.append((kind, list(range(next_atom, next_atom + n))))
@@ -123,14 +123,14 @@ class WorldSpace:
     # -- literals and constraints -------------------------------------------------
 
     def literal(self, atom: int, positive: bool) -> tuple[int, Constraint]:
-        """The constraint a ground literal puts on its variable."""
+        """Return the variable of a ground literal and the constraint the literal puts on it."""
         v, code = self.var_of_atom[atom], self.code_of_atom[atom]
         if self.kinds[v] == BINARY:
             return v, (True, code if positive else 0)
         return v, (True, code) if positive else (False, frozenset((code,)))
 
     def count(self, v: int, c: Constraint | None) -> int:
-        """Number of allowed values of variable ``v`` satisfying ``c``."""
+        """Count the allowed values of variable ``v`` satisfying ``c``."""
         allowed = self.allowed[v]
         if c is None:
             return len(allowed)
@@ -139,7 +139,7 @@ class WorldSpace:
         return len(allowed) - len(c[1] & allowed)
 
     def codes(self, v: int, c: Constraint) -> frozenset:
-        """The allowed codes of ``v`` that satisfy ``c``."""
+        """Return the allowed codes of ``v`` that satisfy ``c``."""
         if c[0]:
             return frozenset((c[1],)) & self.allowed[v]
         return self.allowed[v] - c[1]
@@ -164,9 +164,11 @@ class WorldSpace:
         return [(True, code) for code in sorted(c[1])]
 
     def term(self, literals: Iterable[tuple[int, bool]]) -> Term | None:
-        """The term of a conjunction of ground literals, simplified against the
-        allowed values: always-true constraints are dropped; None if the
-        conjunction admits no world."""
+        """Return the term of a conjunction of ground literals, simplified against the allowed values.
+
+        Always-true constraints are dropped; None if the conjunction admits no
+        world.
+        """
         term: Term = {}
         for atom, positive in literals:
             v, c = self.literal(atom, positive)
@@ -220,7 +222,7 @@ class WorldSpace:
         return True
 
     def count_term(self, term: Term, variables: Iterable[int] | None = None) -> int:
-        """Number of worlds over ``variables`` (default: all) satisfying ``term``."""
+        """Count the worlds over ``variables`` (default: all) satisfying ``term``."""
         variables = range(len(self.kinds)) if variables is None else variables
         total = 1
         for v in variables:
@@ -228,9 +230,11 @@ class WorldSpace:
         return total
 
     def total_worlds(self, variables: Iterable[int] | None = None) -> int:
+        """Count the worlds over ``variables`` (default: all)."""
         return self.count_term({}, variables)
 
     def log_total_worlds(self, variables: Iterable[int]) -> float:
+        """Return ln of the number of worlds over ``variables``."""
         return sum(math.log(len(self.allowed[v])) for v in variables)
 
     def restrict(self, term: Term) -> None:

@@ -1,5 +1,6 @@
-"""``robot-memory success|expect|complete|query|serve``: the plan queries from
-the shell, and the service that answers them over HTTP.
+"""``robot-memory success|expect|complete|query|serve``: the plan queries from the shell.
+
+``serve`` is the service that answers them over HTTP.
 
 Designators are written in CRAM notation (:mod:`queries.json_api`).  With
 ``--json`` each command prints one JSON object on stdout, the one the service
@@ -121,6 +122,8 @@ def _serve(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
+    """Add the ``success``, ``expect``, ``complete``, ``query`` and ``serve`` commands to ``subparsers``."""
+
     def common(parser: argparse.ArgumentParser, task_required: bool) -> None:
         parser.add_argument("--memory", required=True, metavar="DIR", help="memory directory")
         parser.add_argument("--task", required=task_required, help="task name, e.g. ACHIEVE")

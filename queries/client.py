@@ -26,8 +26,11 @@ _STALE = (http.client.RemoteDisconnected, BrokenPipeError, ConnectionResetError)
 
 
 class ServiceError(RuntimeError):
-    """The service refused a request (``status`` 4xx: the question; 5xx: the
-    service) or could not be reached (``status`` None)."""
+    """The service refused a request, or could not be reached.
+
+    ``status`` is 4xx when the question was refused, 5xx when the service
+    failed, and None when it could not be reached.
+    """
 
     def __init__(self, status: int | None, message: str) -> None:
         super().__init__(f"{status or 'no answer'}: {message}")
@@ -85,11 +88,13 @@ class MemoryClient:
         return self.request("GET", "/memory")
 
     def success(self, task: str, goal: str, parameters: Mapping[str, str] | None = None) -> dict:
+        """Ask P(success) of ``task`` for goal pattern ``goal`` with these ``parameters`` (``POST /success``)."""
         return self.request("POST", "/success", {"task": task, "goal": goal, "parameters": dict(parameters or {})})
 
     def expect(
         self, location: str, task: str | None = None, goal: str | None = None, property_key: str = "object.TYPE"
     ) -> dict:
+        """Ask which values of ``property_key`` are expected at ``location`` (``POST /expect``)."""
         question = {"location": location, "task": task, "goal": goal, "property": property_key}
         return self.request("POST", "/expect", question)
 
@@ -102,6 +107,7 @@ class MemoryClient:
         success: bool | None = None,
         evidence: Sequence[str] = (),
     ) -> dict:
+        """Ask a general query given a task, goal, parameters, outcome and further evidence (``POST /query``)."""
         question = {
             "queries": [queries] if isinstance(queries, str) else list(queries),
             "task": task,
@@ -115,15 +121,17 @@ class MemoryClient:
     def complete(
         self, parameter: str, designator: str, task: str | None = None, goal: str | None = None, count: int = 5
     ) -> dict:
-        """The ``count`` best completions at once."""
+        """Return the ``count`` best completions at once."""
         question = {"parameter": parameter, "designator": designator, "task": task, "goal": goal, "count": count}
         return self.request("POST", "/complete", question)
 
     def completions(
         self, parameter: str, designator: str, task: str | None = None, goal: str | None = None
     ) -> Iterator[dict]:
-        """Completions one at a time, each asked for when the plan wants the
-        next (a session of the service; ended when the loop ends)."""
+        """Yield completions one at a time, each asked for when the plan wants the next.
+
+        They come from a session of the service, ended when the loop ends.
+        """
         question = {"parameter": parameter, "designator": designator, "task": task, "goal": goal}
         answer = self.request("POST", "/completions", question)
         path = f"/completions/{quote(answer['session'], safe='')}"

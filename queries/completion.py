@@ -54,8 +54,10 @@ from .answers import Completion, CompletionStep, Distribution
 
 
 class Completer(Protocol):
-    """The questions the completion asks (:class:`~queries.RobotMemory` answers them;
-    the memory calls this module, which only calls the memory back)."""
+    """The questions the completion asks; :class:`~queries.RobotMemory` answers them.
+
+    The memory calls this module, which only calls the memory back.
+    """
 
     def other_key(
         self,
@@ -83,7 +85,7 @@ class Completer(Protocol):
     def seen_in_success(
         self, properties: Sequence[Property], task: str | None, goal_pattern: str | None, parameter: str | None
     ) -> frozenset[Property] | None:
-        """The properties successful tasks had beside one of ``properties`` (None: any)."""
+        """Return the properties successful tasks had beside one of ``properties`` (None: any)."""
         ...
 
 
@@ -178,8 +180,10 @@ def with_completed_designator(
     failures: tuple = (Exception,),
     **options: Any,
 ) -> tuple[Designator, T]:
-    """Try completions until ``attempt`` succeeds (returns without raising one of
-    ``failures``); return the designator used and the attempt's result."""
+    """Try completions until ``attempt`` succeeds; return the designator used and the attempt's result.
+
+    An attempt succeeds when it returns without raising one of ``failures``.
+    """
     errors = []
     for tries, candidate in enumerate(complete(memory, designator, task, goal_pattern, parameter, **options), 1):
         try:

@@ -58,8 +58,10 @@ def _fresh(out: Path | None) -> Path:
 
 
 def learn_demo_memory(out: str | Path | None = None, verbose: bool = False) -> Path:
-    """Write the demo's plan executions as a CRAM log and learn them; the
-    memory's directory (``out/memory``)."""
+    """Write the demo's plan executions as a CRAM log and learn them.
+
+    Return the memory's directory (``out/memory``).
+    """
     out = _fresh(None if out is None else Path(out))
     (out / MARKER).write_text("made by queries.demo_memory; replaced by the next demo run\n", encoding="utf-8")
     goals: list[Goal] = []

@@ -80,13 +80,13 @@ class _Group:
 
 
 def _pair_of(formula: TaskFormula | TasklessFormula) -> TasklessFormula:
-    """A formula's property pair, sorted (as a question's pairs are looked up)."""
+    """Return a formula's property pair, sorted (as a question's pairs are looked up)."""
     pair = formula.properties if isinstance(formula, TaskFormula) else formula
     return TasklessFormula(*sorted(pair))
 
 
 def _named(formula: TaskFormula | SingleFormula | TasklessFormula) -> tuple[Property, ...]:
-    """The properties a formula names: two, or one for a single-property formula."""
+    """Return the properties a formula names: two, or one for a single-property formula."""
     if isinstance(formula, SingleFormula):
         return (formula.property,)
     return formula.properties if isinstance(formula, TaskFormula) else formula
@@ -114,7 +114,7 @@ def _pair_fits(formula: TaskFormula | SingleFormula | TasklessFormula, objects: 
 
 
 def _candidates(group: _Group, objects: list[PropertyObject]) -> list[Named]:
-    """A superset of the group's formulas the objects can make true, without repeats."""
+    """Return a superset of the group's formulas the objects can make true, without repeats."""
     named = [(o.key, o.value) for o in objects if o.key is not None and o.value is not None]
     open_objects = len(objects) - len(named)
     if open_objects >= 2:
@@ -131,12 +131,14 @@ def _candidates(group: _Group, objects: list[PropertyObject]) -> list[Named]:
 
 
 def _only_narrows(question: Question, extra: Sequence[Literal]) -> bool:
-    """Whether the further evidence ``extra`` can only leave out worlds of the
-    question's: it names no object the question lacks (a new property object
+    """Return whether the further evidence ``extra`` can only leave out worlds of the question's.
+
+    It can when it names no object the question lacks (a new property object
     could take any property) and sets no atom the question sets (it could undo
     the question's evidence).  Then a formula false in every world of the
     question is false in every world with ``extra`` too, and the question's
-    selection still holds every formula that can be true."""
+    selection still holds every formula that can be true.
+    """
     objects = {TASK} | {d.name for d in question.designators}
     objects |= {p.name for d in question.designators for p in d.properties}
     own = {(predicate, tuple(args)) for _, predicate, args in question.literals()}
@@ -167,13 +169,16 @@ class _Index:
     def domains(
         self, question: Question | None = None, formulas: Iterable[Formula] | None = None
     ) -> dict[str, list[str]]:
-        """Every constant of the MLN's formulas, quoted, by domain: what pracmln's
-        domains hold before the evidence adds its own.  Given the question and
+        """Return every constant of the MLN's formulas, quoted, by domain.
+
+        That is what pracmln's domains hold before the evidence adds its
+        own.  Given the question and
         the formulas chosen for it, the property keys and values are only
         those of these formulas when every property object of the question has
         its key and value: then no atom can take another, and the answer is
         the same (a smaller domain only saves pracmln ground atoms that are
-        false in every world)."""
+        false in every world).
+        """
         if self._domains is None:
             self._domains = {name: sorted(quote(v) for v in values) for name, values in self._constants.items()}
         full = self._domains
@@ -189,10 +194,13 @@ class _Index:
         }
 
     def select(self, question: Question, extra: Sequence[Literal] = ()) -> list[Formula] | None:
-        """The formulas that can be true given the question's evidence, or None
-        if it has evidence the index does not reason about: further atoms
-        (:attr:`Question.extra`, ``extra`` as parsed) that could do more than
-        fix more atoms of the question's own objects (:func:`_only_narrows`)."""
+        """Return the formulas that can be true given the question's evidence, or None.
+
+        None is for a question with evidence the index does not reason about:
+        further atoms (:attr:`Question.extra`, ``extra`` as parsed) that could
+        do more than fix more atoms of the question's own objects
+        (:func:`_only_narrows`).
+        """
         if question.extra and (len(extra) != len(question.extra) or not _only_narrows(question, extra)):
             return None  # atoms not given parsed, or that may do more than narrow
         found = self._candidates(question)
@@ -206,12 +214,14 @@ class _Index:
         raise NotImplementedError
 
     def _witness(self, question: Question) -> Formula | None:
-        """A formula false in every world the question allows, if there is one."""
+        """Return a formula false in every world the question allows, if there is one."""
         raise NotImplementedError
 
     def groundings_without_experience(self, question: Question) -> int:
-        """How many compatible groundings the question allows whatever its
-        designators' named properties are, so no experience of them (none here)."""
+        """Count the compatible groundings the question allows whatever its designators' named properties are.
+
+        These have no experience of those properties; there are none here.
+        """
         return 0
 
 
@@ -225,12 +235,13 @@ class TaskIndex(_Index):
         constants: dict[str, set[str]] = {name: set() for name in TASK_DOMAINS[:4]}
         properties: set[Property] = set()
         for f in formulas:
+            for name, value in zip(TASK_DOMAINS[:3], (f.name, f.failure, f.goal_pattern)):
+                constants[name].add(value)  # a goal formula's outcome may be in no other formula
             if isinstance(f, GoalFormula):
                 self.goals[(f.name, f.goal_pattern)].append(f)
                 continue
             self.groups[(f.name, f.goal_pattern)][f.parameter].add(f)
-            for name, value in zip(TASK_DOMAINS[:4], (f.name, f.failure, f.goal_pattern, f.parameter)):
-                constants[name].add(value)
+            constants[TASK_DOMAINS[3]].add(f.parameter)
             properties.update(_named(f))
         super().__init__(constants, properties)
 
@@ -249,7 +260,7 @@ class TaskIndex(_Index):
         return found
 
     def pairs_with(self, task: str, goal_pattern: str, parameter: str, prop: Property) -> list[TaskFormula]:
-        """The task formulas of a task, goal pattern and parameter key whose pair has ``prop``."""
+        """Return the task formulas of a task, goal pattern and parameter key whose pair has ``prop``."""
         group = self.groups.get((task, goal_pattern), {}).get(parameter)
         return [] if group is None else [f for f in group.by_property.get(prop, ()) if isinstance(f, TaskFormula)]
 
@@ -257,11 +268,13 @@ class TaskIndex(_Index):
         return [f for f in self.goals.get((task.name, task.goal_pattern), ()) if task.failure in (None, f.failure)]
 
     def groundings_without_experience(self, question: Question) -> int:
-        """How many compatible groundings the question allows whatever its
-        designators' named properties are, so no experience of them: one per
-        goal formula the question leaves possible, and one per single-property
-        formula an open property object could take (none for a question with
-        evidence the index does not reason about)."""
+        """Count the compatible groundings the question allows whatever its designators' named properties are.
+
+        These have no experience of those properties: one per goal formula the
+        question leaves possible, and one per single-property formula an open
+        property object could take (none for a question with evidence the index
+        does not reason about).
+        """
         if question.extra:
             return 0
         task = _Task(question)

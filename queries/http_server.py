@@ -51,6 +51,7 @@ class GuardedH11Protocol(H11Protocol):
     """uvicorn's h11 protocol with a request deadline and a bound on connections."""
 
     def connection_made(self, transport: Any) -> None:  # type: ignore[override]
+        """Start a new connection's request deadline; past :data:`MAX_CONNECTIONS`, close the longest idle one."""
         super().connection_made(transport)
         self._read_timer: Any = None
         self.idle_since = time.monotonic()
@@ -66,6 +67,7 @@ class GuardedH11Protocol(H11Protocol):
         return self.conn.their_state is h11.IDLE and not answering
 
     def close_idle(self) -> None:
+        """Close this idle connection to make room, unless it is closing already."""
         if not self.transport.is_closing():
             self.transport.close()
 
@@ -84,6 +86,7 @@ class GuardedH11Protocol(H11Protocol):
             self.transport.close()  # the request did not arrive in time
 
     def data_received(self, data: bytes) -> None:
+        """Receive ``data``; a request must arrive whole within :data:`REQUEST_READ_SECONDS` of its start."""
         if self.conn.their_state is h11.IDLE:
             self._start_read_timer()  # a new request starts: it has REQUEST_READ_SECONDS to arrive
         super().data_received(data)
@@ -91,10 +94,12 @@ class GuardedH11Protocol(H11Protocol):
             self._stop_read_timer()
 
     def on_response_complete(self) -> None:
+        """Note that the connection is idle from now, then let uvicorn finish the response."""
         self.idle_since = time.monotonic()
         super().on_response_complete()
 
     def connection_lost(self, exc: Exception | None) -> None:
+        """Cancel the request deadline, then let uvicorn handle the lost connection."""
         self._stop_read_timer()
         super().connection_lost(exc)
 
@@ -105,17 +110,20 @@ STOP_REQUESTED = threading.Event()
 
 
 def stop_early(signum: int, frame: Any) -> None:
-    """The handler of a process about to serve: remember the signal for the server."""
+    """Remember the signal for the server: the handler of a process about to serve."""
     STOP_REQUESTED.set()
 
 
 class Server(uvicorn.Server):
-    """uvicorn's server that exits normally after SIGTERM or SIGINT instead of
-    raising the signal again once it has shut down, also after one that came
-    while the process was still starting (:func:`stop_early`)."""
+    """uvicorn's server, exiting normally after SIGTERM or SIGINT instead of raising the signal again.
+
+    It does so once it has shut down, also after a signal that came while the
+    process was still starting (:func:`stop_early`).
+    """
 
     @contextlib.contextmanager
     def capture_signals(self) -> Iterator[None]:
+        """Handle SIGINT and SIGTERM while serving, without raising them again; stop at once if one came early."""
         if threading.current_thread() is not threading.main_thread():
             yield
             return
@@ -131,8 +139,10 @@ class Server(uvicorn.Server):
 
 
 def raise_file_limit() -> int:
-    """Raise the soft limit on open files to the hard one (idle sockets each take
-    a descriptor); the limit now."""
+    """Raise the soft limit on open files to the hard one; return the limit now.
+
+    Idle sockets each take a descriptor.
+    """
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
     if hard != resource.RLIM_INFINITY and soft < hard:
         with contextlib.suppress(ValueError, OSError):
@@ -142,7 +152,7 @@ def raise_file_limit() -> int:
 
 
 def make_server(app: Any) -> Server:
-    """The guarded server of ``app`` (module docstring), not yet running."""
+    """Return the guarded server of ``app`` (module docstring), not yet running."""
     config = uvicorn.Config(
         app,
         http=GuardedH11Protocol,

@@ -1,6 +1,8 @@
-"""Questions in CRAM notation in, JSON answers out: what the ``robot-memory``
-query commands and the query service (:mod:`queries.service`) share, so that
-both take the same texts and print the same shapes (docs/queries.md, "Answers").
+"""Questions in CRAM notation in, JSON answers out (docs/queries.md, "Answers").
+
+This is what the ``robot-memory`` query commands and the query service
+(:mod:`queries.service`) share, so that both take the same texts and print
+the same shapes.
 
 Designators are CRAM notation; a bare property list such as
 ``'(:type :mug) (:at ((:on "Cupboard")))'`` is an object designator unless a
@@ -37,9 +39,11 @@ MAX_PARAMETERS = 16
 
 
 def valid_text(value: str, what: str) -> str:
-    """``value`` if it is text that can be written out (UTF-8), else
-    :class:`QueryError`: a lone surrogate (JSON ``"\\ud800"``, a command-line
-    byte that is not UTF-8) can be neither a memory's constant nor printed."""
+    r"""Return ``value`` if it is text that can be written out (UTF-8), else raise :class:`QueryError`.
+
+    A lone surrogate (JSON ``"\ud800"``, a command-line byte that is not
+    UTF-8) can be neither a memory's constant nor printed.
+    """
     try:
         value.encode("utf-8")
     except UnicodeEncodeError as exc:
@@ -63,8 +67,11 @@ def kind_for(parameter: str) -> str:
 
 
 def designator(text: str, kind: str, what: str) -> Designator:
-    """``text`` parsed (:class:`~queries.notation.DesignatorSyntaxError` if it
-    is not CRAM notation), at most :data:`MAX_PROPERTIES` properties."""
+    """Return ``text`` parsed as a designator of at most :data:`MAX_PROPERTIES` properties.
+
+    Raise :class:`~queries.notation.DesignatorSyntaxError` if it is not CRAM
+    notation, and :class:`QueryTooLarge` if it has more properties.
+    """
     parsed = parse_designator(valid_text(text, what), default_kind=kind)
     if len(parsed.flatten()) > MAX_PROPERTIES:
         raise QueryTooLarge(f"{what} has {len(parsed.flatten())} properties, more than the limit of {MAX_PROPERTIES}")
@@ -112,8 +119,10 @@ def query(
     success: bool | None = None,
     evidence: Sequence[str] = (),
 ) -> dict:
-    """``{"experience", "results": [{"atom", "probability"}]}``: a general query
-    (listing 6.1), atoms sorted (pracmln's order changes from run to run)."""
+    """Answer a general query (listing 6.1): ``{"experience", "results": [{"atom", "probability"}]}``.
+
+    The atoms are sorted (pracmln's order changes from run to run).
+    """
     if not queries:
         raise QueryError("a general query needs at least one query (a predicate, an atom or a formula)")
     _task(task, goal)
@@ -125,11 +134,13 @@ def query(
 
 
 class CompletionWalk:
-    """The completions of one goal parameter's designator, best first, one at a
-    time (thesis section 6.3): what a plan asks for again after a failed attempt.
+    """The completions of one goal parameter's designator, best first, one at a time (thesis section 6.3).
+
+    They are what a plan asks for again after a failed attempt.
 
     ``experience`` is that of the walk's start: False when the memory knows
-    nothing of the designator."""
+    nothing of the designator.
+    """
 
     def __init__(
         self,
@@ -150,8 +161,10 @@ class CompletionWalk:
         self.produced = 0
 
     def next(self) -> dict[str, Any] | None:
-        """The next candidate's JSON (``designator``, ``probability``, ``steps``,
-        ``experience``), None when the walk has none left."""
+        """Return the next candidate's JSON, or None when the walk has none left.
+
+        The JSON has ``designator``, ``probability``, ``steps`` and ``experience``.
+        """
         candidate = next(self._candidates, None)
         if candidate is None:
             return None
@@ -161,6 +174,7 @@ class CompletionWalk:
 
     @property
     def experience(self) -> bool:
+        """False when the memory knows nothing of the walk's start (asked of it before the first candidate)."""
         if self._experience is None:  # no candidate yet: ask the walk's first question
             flat = self._designator.flatten()
             self._experience = self.memory.other_key(flat, self._task, self._goal, self._parameter, 0.0).experience

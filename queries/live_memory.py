@@ -1,5 +1,4 @@
-"""A memory kept open while ``robot-memory learn`` adds to it
-(docs/service.md, "Learning while serving").
+"""A memory kept open while ``robot-memory learn`` adds to it (docs/service.md, "Learning while serving").
 
 A save makes a new generation of the memory's directory and switches the
 link ``current`` to it atomically (:mod:`memory_builder.storage`).
@@ -42,8 +41,10 @@ class LiveMemory:
     """The newest saved memory of a directory (module docstring)."""
 
     def __init__(self, directory: str | Path, poll: float = 0.5, **options: Any) -> None:
-        """Open the memory in ``directory`` now (errors as :class:`RobotMemory`);
-        ``options`` go to every :class:`RobotMemory` opened."""
+        """Open the memory in ``directory`` now (errors as :class:`RobotMemory`).
+
+        ``options`` go to every :class:`RobotMemory` opened.
+        """
         if not poll > 0:
             raise ValueError(f"poll must be a positive number of seconds, not {poll}")
         self.directory = Path(directory)
@@ -67,12 +68,15 @@ class LiveMemory:
 
     @property
     def memory(self) -> RobotMemory:
+        """The memory answering now (that of :attr:`loaded`)."""
         return self._loaded.memory
 
     def check(self) -> bool:
-        """Open the memory again if a save made a new generation; True if the
-        new one answers now.  A generation that cannot be opened is logged and
-        not tried again; the memory answering stays."""
+        """Open the memory again if a save made a new generation; return True if the new one answers now.
+
+        A generation that cannot be opened is logged and not tried again; the
+        memory answering stays.
+        """
         current = storage.generation(self.directory)
         if current == self._loaded.generation or (self.failed and self.failed[0] == current):
             return False
@@ -109,6 +113,7 @@ class LiveMemory:
         return self
 
     def stop(self) -> None:
+        """Stop watching the directory and wait for the watcher thread to end."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join()

@@ -1,4 +1,4 @@
-"""CRAM's designator notation: parse and print :class:`~memory_builder.designator.Designator`.
+r"""CRAM's designator notation: parse and print :class:`~memory_builder.designator.Designator`.
 
 Three spellings are read (thesis listings 2.4, 7.1-7.11 and the CLI):
 
@@ -19,7 +19,7 @@ of the line.
 Keys and symbols are upper-cased without their colon (``:type`` → ``TYPE``,
 ``mug`` → ``MUG``), as the logs store them; strings keep their case.  A key
 that is not such a symbol is written as Lisp writes symbols with special
-characters, between bars with ``\\`` escaping ``|`` and ``\\``
+characters, between bars with ``\`` escaping ``|`` and ``\``
 (``|Note "x")|``): it is read back exactly, case included.
 :func:`to_cram` prints the description form, symbols in lower case, so that
 what it prints parses back to the same designator whatever the keys and
@@ -84,7 +84,7 @@ MAX_NESTING = 4 * MAX_DEPTH
 
 
 def _delimited(text: str, i: int, end: str) -> tuple[str, int]:
-    """The text after ``text[i]`` up to the unescaped ``end``, and the position after it."""
+    """Return the text after ``text[i]`` up to the unescaped ``end``, and the position after it."""
     j, buf, n = i + 1, [], len(text)
     while j < n and text[j] != end:
         if text[j] == "\\" and j + 1 < n:
@@ -203,7 +203,7 @@ def _properties_only(items: list) -> bool:
 
 
 def _list_text(items: list) -> str:
-    """A list value as text, e.g. ``((1.0 2.0 0.0) (0 0 0 1))``."""
+    """Return a list value as text, e.g. ``((1.0 2.0 0.0) (0 0 0 1))``."""
     parts = []
     for tok, _ in items:
         if isinstance(tok, list):
@@ -252,7 +252,7 @@ def _is_make_designator(items: list) -> bool:
 
 
 def _kind(text: str, word: str, pos: int) -> str:
-    """A designator kind named by ``word`` (``OBJECT``, ``:location``, ...), or a syntax error."""
+    """Return the designator kind named by ``word`` (``OBJECT``, ``:location``, ...), or raise a syntax error."""
     kind = word.lower()
     if kind not in KINDS:
         raise DesignatorSyntaxError(text, pos, f"unknown designator kind {kind!r}")
@@ -260,7 +260,7 @@ def _kind(text: str, word: str, pos: int) -> str:
 
 
 def _one_list(items: list) -> list:
-    """The items of ``((:type :mug) ...)`` written as one list, or the items as they are."""
+    """Return the items of ``((:type :mug) ...)`` written as one list, or the items as they are."""
     return items[0][0] if len(items) == 1 and isinstance(items[0][0], list) else items
 
 
@@ -273,7 +273,7 @@ def _printed_designator(text: str, items: list, pos: int, default_kind: str | No
 
 
 def _symbol_designator(text: str, items: list, default_kind: str | None) -> Designator:
-    """A designator whose list starts with a symbol: ``make-designator``, ``a``/``an`` or ``:kind``."""
+    """Read a designator whose list starts with a symbol: ``make-designator``, ``a``/``an`` or ``:kind``."""
     head, head_pos = items[0]
     word = _symbol(head)
     if word == "MAKE-DESIGNATOR":
@@ -288,7 +288,7 @@ def _symbol_designator(text: str, items: list, default_kind: str | None) -> Desi
 
 
 def _designator_from(text: str, items: list, pos: int, default_kind: str | None) -> Designator:
-    """A designator from the items of one list (or of the whole text)."""
+    """Read a designator from the items of one list (or of the whole text)."""
     if not items:
         raise DesignatorSyntaxError(text, pos, "empty designator")
     head, head_pos = items[0]
@@ -342,8 +342,10 @@ def _print_key(key: str) -> str:
 
 
 def to_cram(designator: Designator) -> str:
-    """The description form, e.g. ``(an object (type mug))``; it parses back to
-    ``designator`` (module docstring)."""
+    """Print ``designator`` in the description form, e.g. ``(an object (type mug))``.
+
+    What it prints parses back to ``designator`` (module docstring).
+    """
     article = "an" if designator.kind[0] in "aeiou" else "a"
     props = "".join(f" ({_print_key(key)} {_print_value(value)})" for key, value in designator.properties)
     return f"({article} {designator.kind}{props})"

@@ -1,4 +1,4 @@
-"""A question to the memory, as a value (thesis listings 4.27-4.31 and 6.1).
+r"""A question to the memory, as a value (thesis listings 4.27-4.31 and 6.1).
 
 A plan asks about a task -- its name, its goal pattern, perhaps that it
 succeeded -- and the designators of its goal parameters; without a task it
@@ -19,7 +19,7 @@ one escaping rule, so that evidence constants match the learned formulas.
 
     >>> question = Question("ACHIEVE", "OBJECT-IN-HAND ?OBJ", success=True)
     >>> question = question.with_designator("?OBJ", [("object.TYPE", "MUG")])
-    >>> print("\\n".join(question.atoms()))
+    >>> print("\n".join(question.atoms()))
     name(Task,"ACHIEVE")
     failure(Task," ")
     goalPattern(Task,"OBJECT-IN-HAND ?OBJ")
@@ -63,7 +63,7 @@ class PropertyObject:
         return self.key is not None and self.value is not None
 
     def matches(self, prop: Property) -> bool:
-        """The property object can be ``prop``."""
+        """Return whether the property object can be ``prop``."""
         key, value = prop
         return self.key in (None, key) and key not in self.excluded and self.value in (None, value)
 
@@ -80,8 +80,10 @@ class PropertyObject:
 
 @dataclass(frozen=True)
 class DesignatorEvidence:
-    """A designator of the question: its object, goal-parameter key (None in
-    a task-less question) and property objects."""
+    """A designator of the question: its object, goal-parameter key and property objects.
+
+    The key is None in a task-less question.
+    """
 
     name: str
     key: str | None
@@ -118,8 +120,10 @@ class Question:
         return self.task is None
 
     def with_designator(self, key: str | None, properties: Iterable[tuple[str, str]]) -> Question:
-        """One more designator, with these flattened properties named; ``key`` is
-        its goal-parameter key (None in a task-less question)."""
+        """Return the question with one more designator, with these flattened properties named.
+
+        ``key`` is its goal-parameter key (None in a task-less question).
+        """
         if key is None and not self.taskless:
             raise TypeError("a task's goal parameter needs its key")
         index = len(self.designators)
@@ -138,13 +142,16 @@ class Question:
         return self.with_property(index, PropertyObject(name, key))
 
     def with_unnamed_property(self, index: int) -> Question:
-        """Designator ``index`` with one more property object whose key is none of
-        its named keys and whose key and value are open (a partly known designator)."""
+        """Designator ``index`` with one more open property object (a partly known designator).
+
+        The new object's key and value are open, and its key is none of the
+        designator's named keys.
+        """
         named = dict.fromkeys(p.key for p in self.designators[index].properties if p.key is not None and p.named)
         return self.with_property(index, PropertyObject(f"{UNNAMED_PROPERTY}{index}", excluded=tuple(named)))
 
     def with_extra(self, atoms: Sequence[str]) -> Question:
-        """The question with further evidence atoms (text)."""
+        """Return the question with further evidence atoms (text)."""
         return replace(self, extra=(*self.extra, *atoms))
 
     # -- rendering ------------------------------------------------------------------
@@ -163,8 +170,10 @@ class Question:
         return [atom for d in self.designators for atom in d.atoms()]
 
     def literals(self, extra: Sequence[Literal] = ()) -> list[Literal]:
-        """The evidence as pracmln literals: the task's, ``extra`` (the parsed
-        :attr:`extra` atoms), then the designators'."""
+        """Return the evidence as pracmln literals: the task's, ``extra``, then the designators'.
+
+        ``extra`` holds the parsed :attr:`extra` atoms.
+        """
 
         def literal(true: bool, atom: Atom) -> Literal:
             return (true, atom[0], list(atom[1]))
@@ -176,7 +185,7 @@ class Question:
         ]
 
     def atoms(self) -> list[str]:
-        """The evidence as text, in the order of :meth:`literals`."""
+        """Return the evidence as text, in the order of :meth:`literals`."""
 
         def text(true: bool, atom: Atom) -> str:
             return atom_text(atom) if true else "!" + atom_text(atom)

@@ -29,8 +29,11 @@ KEY_DOMAIN, VALUE_DOMAIN = "designatorPropertyKey", "designatorPropertyValue"
 def unused_properties(
     literals: Iterable[Literal], known: frozenset[tuple[str, str]]
 ) -> tuple[set[str], dict[str, list[str]]]:
-    """The property objects to leave out (module docstring) and the key and
-    value constants to keep in the domains for them."""
+    """Return the property objects to leave out (module docstring) and the domain constants to keep for them.
+
+    The constants are the keys and values of the objects left out, which stay
+    in the key and value domains.
+    """
     literals = list(literals)
     uses: dict[str, list[Literal]] = defaultdict(list)
     for literal in literals:

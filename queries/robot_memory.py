@@ -87,8 +87,7 @@ MAX_SELECTED_FORMULAS = 20_000
 
 @dataclass
 class Answer:
-    """Raw result of one inference: probabilities by ground atom, and the value
-    each ground query atom gives its last argument."""
+    """Raw result of one inference: probabilities by ground atom, and each ground query atom's last argument."""
 
     results: dict
     experience: bool
@@ -96,7 +95,7 @@ class Answer:
     values: dict[str, str] = field(default_factory=dict)
 
     def distribution(self, min_probability: float = 0.0) -> Distribution:
-        """The queried atoms' last arguments as a distribution."""
+        """Return the queried atoms' last arguments as a distribution."""
         out = {}
         for atom, p in self.results.items():
             if atom not in self.values:
@@ -108,10 +107,12 @@ class Answer:
 
 @dataclass
 class QueryView:
-    """One of the memory's MLNs as the queries use it: the memory's view
-    (:mod:`memory_builder.mln_views`), its formula index, and what is built
-    once for it (the MLN of its predicates that parses, its whole MLN, its
-    known properties, the queries parsed)."""
+    """One of the memory's MLNs as the queries use it.
+
+    That is the memory's view (:mod:`memory_builder.mln_views`), its formula
+    index, and what is built once for it (the MLN of its predicates that
+    parses, its whole MLN, its known properties, the queries parsed).
+    """
 
     view: MLNView
     index: TaskIndex | TasklessIndex
@@ -134,12 +135,14 @@ class RobotMemory:
         indexed: bool = True,
         **params: Any,
     ) -> None:
-        """Open the memory at ``path`` for queries answered by pracmln's
-        ``method``.  ``indexed=False`` answers on the whole MLN instead of the
+        """Open the memory at ``path`` for queries answered by pracmln's ``method``.
+
+        ``indexed=False`` answers on the whole MLN instead of the
         formulas the evidence can make true (same answers, cost growing with the
         memory; :mod:`queries.formula_index`); ``reduce=False`` keeps property
         objects no formula can use in the evidence (same answers, slower;
-        :mod:`queries.reduction`)."""
+        :mod:`queries.reduction`).
+        """
         import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
 
         from pracmln.mln.methods import InferenceMethods
@@ -164,12 +167,14 @@ class RobotMemory:
     # -- inference --------------------------------------------------------------------
 
     def view_of(self, question: Question) -> QueryView:
-        """The MLN that answers ``question``: the task MLN, or the task-less one without a task."""
+        """Return the MLN that answers ``question``: the task MLN, or the task-less one without a task."""
         return self.taskless_view if question.taskless else self.task_view
 
     def _whole(self, view: QueryView) -> Any:
-        """The view's whole MLN, read from its file and materialised once: the
-        path of ``indexed=False``, checked against memory.json's digests."""
+        """Return the view's whole MLN, read from its file and materialised once.
+
+        It is the path of ``indexed=False``, checked against memory.json's digests.
+        """
         if view.whole is None:
             from pracmln import Database
 
@@ -184,7 +189,7 @@ class RobotMemory:
         return view.whole
 
     def _template(self, view: QueryView) -> Any:
-        """An MLN with the view's predicates and no formula (parses queries and evidence)."""
+        """Return an MLN with the view's predicates and no formula (parses queries and evidence)."""
         if view.template is None:
             from pracmln import MLN
 
@@ -195,10 +200,13 @@ class RobotMemory:
         return view.template
 
     def _sub_mln(self, formulas: list | None, view: QueryView, question: Question) -> Any:
-        """A materialised MLN of ``formulas`` (None: all of them) with the whole memory's domains
-        (:mod:`queries.formula_index`), made of formula objects built once
-        (:meth:`_prototype`) and attached to it: valid until the next query's
-        MLN takes them (queries run one at a time, under :attr:`lock`)."""
+        """Return a materialised MLN of ``formulas`` (None: all of them) with the whole memory's domains.
+
+        The domains are as :mod:`queries.formula_index` gives them.  The MLN is
+        made of formula objects built once (:meth:`_prototype`) and attached to
+        it: valid until the next query's MLN takes them (queries run one at a
+        time, under :attr:`lock`).
+        """
         from pracmln_fastexact.formula_builders import with_formulas
 
         weights = view.view.formula_weights()  # computed on the first query, then kept
@@ -211,8 +219,10 @@ class RobotMemory:
         )
 
     def _prototype(self, formula: Any, view: QueryView) -> Any:
-        """The pracmln formula of a memory formula, built from its atoms (not
-        parsed) once; the most recently used :data:`PROTOTYPES` are kept."""
+        """Return the pracmln formula of a memory formula, built from its atoms (not parsed) once.
+
+        The most recently used :data:`PROTOTYPES` are kept.
+        """
         prototype = self._prototypes.get(formula)
         if prototype is not None:
             self._prototypes.move_to_end(formula)
@@ -226,8 +236,10 @@ class RobotMemory:
         return prototype
 
     def prepare(self) -> RobotMemory:
-        """Build what every question needs (evidence parsers, the index's
-        domains), so that the first question costs what the others do."""
+        """Build what every question needs (evidence parsers, the index's domains).
+
+        Then the first question costs what the others do.
+        """
         for view in (self.task_view, self.taskless_view):
             self._template(view)
             view.index.domains()
@@ -236,15 +248,18 @@ class RobotMemory:
         return self
 
     def _known_properties(self, view: QueryView) -> frozenset[tuple[str, str]]:
-        """The (key, value) constants of every property some formula of the view has."""
+        """Return the (key, value) constants of every property some formula of the view has."""
         if view.known is None:
             view.known = frozenset((quote(k), quote(v)) for k, v in view.index.properties())
         return view.known
 
     @staticmethod
     def _parse(text: str, cache: dict[str, Any], parse: Any) -> Any:
-        """``parse(text)``, each text once (pracmln parses a query for every
-        inference, and raises bare exceptions); ``cache`` starts again when full."""
+        """Return ``parse(text)``, parsing each text once; ``cache`` starts again when full.
+
+        Each text is parsed once because pracmln parses a query for every
+        inference, and raises bare exceptions.
+        """
         parsed = cache.get(text)
         if parsed is None:
             parsed = parse(text)
@@ -254,7 +269,7 @@ class RobotMemory:
         return parsed
 
     def _parse_extra(self, question: Question, view: QueryView) -> list[Literal]:
-        """A general question's further evidence atoms, parsed."""
+        """Parse a general question's further evidence atoms."""
         logic = self._template(view).logic
 
         def parse(atom: str) -> Literal:
@@ -286,8 +301,11 @@ class RobotMemory:
 
     @staticmethod
     def _ground_queries(parsed: list, mln: Any, mrf: Any) -> tuple[list, dict[str, str]]:
-        """The parsed queries' ground formulas in ``mrf``, as pracmln expands a
-        query, and the last argument of each ground atom among them."""
+        """Return the parsed queries' ground formulas in ``mrf`` and the last argument of each ground atom.
+
+        The queries are grounded as pracmln expands a query; the last
+        arguments are those of the ground atoms among the ground formulas.
+        """
         from pracmln_fastexact.formula_builders import copy_formula
 
         grounded: list = []
@@ -305,8 +323,10 @@ class RobotMemory:
         return grounded, values
 
     def _evidence_db(self, mln: Any, literals: list[Literal], view: QueryView) -> Database:
-        """A pracmln database of the evidence literals, without the property
-        objects no formula can use (:mod:`queries.reduction`)."""
+        """Return a pracmln database of the evidence literals, without the property objects no formula can use.
+
+        See :mod:`queries.reduction`.
+        """
         from pracmln import Database
 
         db = Database(mln)
@@ -320,10 +340,12 @@ class RobotMemory:
 
     @contextlib.contextmanager
     def budget(self, seconds: float) -> Iterator[None]:
-        """Give the questions asked in this thread within the block ``seconds``
-        in all: waiting for another question's inference and each inference
-        started after the time is up raise :class:`QueryTimeout` (an inference
-        under way is not interrupted; the limits on a question bound it)."""
+        """Give the questions asked in this thread within the block ``seconds`` in all.
+
+        Waiting for another question's inference and each inference started
+        after the time is up raise :class:`QueryTimeout` (an inference under
+        way is not interrupted; the limits on a question bound it).
+        """
         outer = getattr(self._deadline, "at", None)
         self._deadline.at, self._deadline.seconds = time.monotonic() + seconds, seconds
         try:
@@ -404,16 +426,21 @@ class RobotMemory:
         return Answer(dict(inference.results), compatible > view.index.groundings_without_experience(question), values)
 
     def _flat(self, designator: Designator | Sequence[tuple[str, str]]) -> list[Property]:
-        """A designator's flattened properties as the memory's formulas name
-        them: numbers in their learned intervals (:mod:`memory_builder.binning`)."""
+        """Return a designator's flattened properties as the memory's formulas name them.
+
+        Numbers are in their learned intervals (:mod:`memory_builder.binning`).
+        """
         pairs = designator.flatten() if isinstance(designator, Designator) else tuple((k, v) for k, v in designator)
         return list(self.memory.bins.properties(pairs))
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
     def _ask(self, question: Question, parameters: Mapping[str, Designator], queries: Sequence[str] | str) -> Answer:
-        """``infer`` with the parameters' designators, again with an unnamed open
-        property per designator when no learned formula fits (module docstring)."""
+        """Run ``infer`` with the parameters' designators, again with unnamed open properties if needed.
+
+        The second inference has an unnamed open property per designator, and
+        is run when no learned formula fits (module docstring).
+        """
         for key, designator in parameters.items():
             question = question.with_designator(None if question.taskless else key, self._flat(designator))
         answer = self.infer(question, queries)
@@ -431,8 +458,10 @@ class RobotMemory:
     def success_probability(
         self, task: str, goal_pattern: str, parameters: Mapping[str, Designator] | None = None
     ) -> SuccessEstimate:
-        """P(the task succeeds) given its goal and parameters (listing 4.30);
-        no parameters asks about the task's parameterless executions."""
+        """Return P(the task succeeds) given its goal and parameters (listing 4.30).
+
+        No parameters asks about the task's parameterless executions.
+        """
         question = Question(task, goal_pattern)
         query = f"failure({TASK},?f)"
         if parameters:
@@ -452,10 +481,13 @@ class RobotMemory:
         property_key: str = "object.TYPE",
         min_probability: float = 1e-6,
     ) -> Distribution:
-        """What is expected at ``location`` (listing 4.29): the values of
-        ``property_key`` of an object designator ``(an object (at location))``,
-        ranked; ``min_probability`` drops values the memory has no experience
-        of, and with no experience at all the ranking is empty."""
+        """Return what is expected at ``location`` (listing 4.29).
+
+        These are the values of ``property_key`` of an object designator
+        ``(an object (at location))``, ranked; ``min_probability`` drops values
+        the memory has no experience of, and with no experience at all the
+        ranking is empty.
+        """
         obj = Designator("object", (("AT", location),))
         question = self._completion_question(obj, task, goal_pattern, parameter)
         question = question.with_open_property(0, property_key)  # its one open property: the one asked about
@@ -473,8 +505,10 @@ class RobotMemory:
         success: bool | None = None,
         extra_evidence: Sequence[str] = (),
     ) -> Answer:
-        """A general query; evidence built from task and designators (listing 6.1),
-        partly known designators as in :meth:`success_probability`."""
+        """Answer a general query, with evidence built from task and designators (listing 6.1).
+
+        Partly known designators are asked about as in :meth:`success_probability`.
+        """
         question = _question(task, goal_pattern, success).with_extra(list(extra_evidence))
         return self._ask(question, dict(parameters or {}), queries)
 
@@ -486,8 +520,10 @@ class RobotMemory:
         parameter: str | None = None,
         **options: Any,
     ) -> Iterator[Completion]:
-        """Completions (:class:`~queries.answers.Completion`), best first (thesis
-        section 6.3); see :func:`queries.completion.complete`."""
+        """Return the completions (:class:`~queries.answers.Completion`), best first (thesis section 6.3).
+
+        See :func:`queries.completion.complete`.
+        """
         return complete(self, designator, task, goal_pattern, parameter, **options)
 
     # -- used by the completion ------------------------------------------------------------
@@ -512,7 +548,7 @@ class RobotMemory:
         parameter: str | None,
         min_probability: float,
     ) -> Distribution:
-        """completeKey (figure 6.7, listing 4.27): the key of one more property."""
+        """Return the key of one more property: completeKey (figure 6.7, listing 4.27)."""
         question = self._completion_question(properties, task, goal_pattern, parameter).with_open_property(0)
         answer = self.infer(question, f"propertyKey({OTHER_PROPERTY},?k)")
         return answer.distribution(min_probability)
@@ -520,13 +556,15 @@ class RobotMemory:
     def seen_in_success(
         self, properties: Sequence[Property], task: str | None, goal_pattern: str | None, parameter: str | None
     ) -> frozenset[Property] | None:
-        """The properties successful tasks of this goal and parameter had beside
-        one of ``properties``: what a completion may offer (thesis section 6.3
-        completes from successful executions).  Under the closed form any other
+        """Return the properties successful tasks of this goal and parameter had beside one of ``properties``.
+
+        They are what a completion may offer (thesis section 6.3 completes from
+        successful executions).  Under the closed form any other
         property has no success formula and a probability of about ``exp(-c)``,
         below any completion's threshold; calibrated weights give every outcome
         a formula for every learned pair, so this asks the counts.  None for a
-        task-less completion, which has no outcomes: anything may be offered."""
+        task-less completion, which has no outcomes: anything may be offered.
+        """
         if task is None or goal_pattern is None:
             return None
         parameter = parameter or only_variable(goal_pattern)
@@ -550,15 +588,17 @@ class RobotMemory:
         parameter: str | None,
         min_probability: float,
     ) -> Distribution:
-        """completeValue (figure 6.8, listing 4.31): the value of that property."""
+        """Return the value of that property: completeValue (figure 6.8, listing 4.31)."""
         question = self._completion_question(properties, task, goal_pattern, parameter).with_open_property(0, key)
         answer = self.infer(question, f"propertyValue({OTHER_PROPERTY},?v)")
         return answer.distribution(min_probability)
 
 
 def _last_value(ground: Any) -> str | None:
-    """The last argument of a ground atom (or literal), unquoted; None for a
-    formula or an argument that is not a quoted constant."""
+    """Return the last argument of a ground atom (or literal), unquoted.
+
+    It is None for a formula or an argument that is not a quoted constant.
+    """
     args = getattr(ground, "args", None)
     if not args:
         return None
@@ -574,7 +614,7 @@ def _unknown_predicate(exc: Exception, mln: Any) -> QueryError:
 
 
 def _question(task: str | None, goal_pattern: str | None, success: bool | None) -> Question:
-    """A question naming the task, or none without a task (the task-less MLN answers)."""
+    """Return a question naming the task, or none without a task (the task-less MLN answers)."""
     if task is None:
         return Question()
     if goal_pattern is None:
@@ -583,7 +623,7 @@ def _question(task: str | None, goal_pattern: str | None, success: bool | None) 
 
 
 def only_variable(goal_pattern: str | None) -> str:
-    """The single ``?VAR`` of a goal pattern such as ``A ?OBJ-DESIG``."""
+    """Return the single ``?VAR`` of a goal pattern such as ``A ?OBJ-DESIG``."""
     variables = [w for w in (goal_pattern or "").split() if w.startswith("?")]
     if len(variables) != 1:
         raise QueryError(f"goal pattern {goal_pattern!r} has {len(variables)} variables; name the parameter explicitly")

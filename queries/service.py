@@ -73,12 +73,16 @@ class _Request(BaseModel):
 
 
 class SuccessRequest(_Request):
+    """A ``POST /success`` question: a task, its goal pattern and its goal parameters in CRAM notation."""
+
     task: str = Field(examples=["ACHIEVE"])
     goal: str = Field(examples=["OBJECT-IN-HAND ?OBJ"])
     parameters: dict[str, str] = Field(default_factory=dict, examples=[{"?OBJ": "(an object (type mug))"}])
 
 
 class ExpectRequest(_Request):
+    """A ``POST /expect`` question: a location in CRAM notation, perhaps a task, and the property asked about."""
+
     location: str = Field(examples=["(a location (on counter))"])
     task: str | None = None
     goal: str | None = None
@@ -86,6 +90,8 @@ class ExpectRequest(_Request):
 
 
 class QueryRequest(_Request):
+    """A ``POST /query`` question: the queries, and evidence from a task, its parameters, outcome and atoms."""
+
     queries: list[str] = Field(min_length=1, examples=[["failure(Task,?f)"]])
     task: str | None = None
     goal: str | None = None
@@ -95,6 +101,8 @@ class QueryRequest(_Request):
 
 
 class CompletionRequest(_Request):
+    """A ``POST /completions`` question: a goal parameter's key and its designator to complete, perhaps a task."""
+
     parameter: str = Field(examples=["?OBJ"])
     designator: str = Field(examples=["(an object (type mug))"])
     task: str | None = None
@@ -102,36 +110,50 @@ class CompletionRequest(_Request):
 
 
 class CompleteRequest(CompletionRequest):
+    """A ``POST /complete`` question: a completion question and how many candidates to answer."""
+
     count: int = Field(5, ge=0, le=1000)
 
 
 class Ranked(BaseModel):
+    """A value of a distribution and its probability."""
+
     value: str
     probability: float
 
 
 class SuccessAnswer(BaseModel):
+    """P(success) of a task and the distribution over its failures (listing 4.30)."""
+
     experience: bool
     success: float
     failures: list[Ranked]
 
 
 class DistributionAnswer(BaseModel):
+    """Values with probabilities, most probable first (listing 4.29)."""
+
     experience: bool
     ranking: list[Ranked]
 
 
 class AtomProbability(BaseModel):
+    """A ground query atom and its probability."""
+
     atom: str
     probability: float
 
 
 class QueryAnswer(BaseModel):
+    """The ground atoms of a general query and their probabilities (listing 6.1)."""
+
     experience: bool
     results: list[AtomProbability]
 
 
 class Step(BaseModel):
+    """One property a completion added, with the probabilities of its key and value."""
+
     key: str
     key_probability: float
     value: str
@@ -139,6 +161,8 @@ class Step(BaseModel):
 
 
 class Candidate(BaseModel):
+    """A completed designator in CRAM notation, its probability and the steps that made it."""
+
     designator: str
     probability: float
     steps: list[Step]
@@ -146,11 +170,15 @@ class Candidate(BaseModel):
 
 
 class CompleteAnswer(BaseModel):
+    """The best completions of a designator, best first (thesis 6.3)."""
+
     experience: bool
     candidates: list[Candidate]
 
 
 class SessionAnswer(BaseModel):
+    """A completion session's id and its next candidate."""
+
     session: str
     experience: bool
     #: the next completion; null when the session has none left
@@ -160,6 +188,8 @@ class SessionAnswer(BaseModel):
 
 
 class MemoryAnswer(BaseModel):
+    """Which memory answers (its directory, generation, size, when it was opened) and which worker."""
+
     directory: str
     generation: str
     formulas: int
@@ -174,6 +204,8 @@ class MemoryAnswer(BaseModel):
 
 
 class ErrorAnswer(BaseModel):
+    """A refused or failed request: what is wrong."""
+
     error: str
 
 
@@ -201,6 +233,7 @@ class Sessions:
         self._lock = threading.Lock()
 
     def add(self, session: _Session) -> str:
+        """Keep ``session`` under a new id and return the id; beyond ``limit``, the least recently used goes."""
         key = self.prefix + secrets.token_urlsafe(12)
         with self._lock:
             self._expire()
@@ -210,6 +243,7 @@ class Sessions:
         return key
 
     def get(self, key: str) -> _Session:
+        """Return the session with id ``key``, now the most recently used; raise if it is not kept."""
         with self._lock:
             self._expire()
             session = self._sessions.get(key)
@@ -222,6 +256,7 @@ class Sessions:
             return session
 
     def remove(self, key: str) -> None:
+        """Forget the session with id ``key``; raise if it is not kept."""
         with self._lock:
             if self._sessions.pop(key, None) is None:
                 raise _UnknownSession(f"no completion session {key!r}")
@@ -236,9 +271,11 @@ class Sessions:
 
 
 def _step(session: _Session) -> dict[str, Any]:
-    """The session's next candidate, as :class:`SessionAnswer` without the id,
-    within the request's time budget (a step cut short by it ends the walk:
-    the caller forgets the session)."""
+    """Return the session's next candidate, as :class:`SessionAnswer` without the id.
+
+    The step is taken within the request's time budget (a step cut short by
+    it ends the walk: the caller forgets the session).
+    """
     if not session.lock.acquire(timeout=REQUEST_SECONDS):
         raise QueryTimeout(f"the session was busy with another request for {REQUEST_SECONDS:g} s; ask again")
     try:  # a walk is a generator: one step at a time
@@ -265,8 +302,7 @@ def _validation_message(exc: RequestValidationError) -> str:
 
 
 class _BodyLimit:
-    """Refuse request bodies over ``limit`` bytes, and bodies of unknown length,
-    before they are read (ASGI middleware)."""
+    """Refuse request bodies over ``limit`` bytes and of unknown length before they are read (ASGI middleware)."""
 
     def __init__(self, app: Any, limit: int) -> None:
         self.app, self.limit = app, limit
@@ -308,8 +344,10 @@ class _WorkerHeader:
 def create_app(
     live: LiveMemory, sessions: Sessions | None = None, forwarder: Forwarder | None = None, worker: int = 0
 ) -> FastAPI:
-    """The service's FastAPI application answering from ``live``; as worker
-    ``worker`` of several, with a ``forwarder`` to the others' sessions."""
+    """Return the service's FastAPI application answering from ``live``.
+
+    As worker ``worker`` of several, it has a ``forwarder`` to the others' sessions.
+    """
     sessions = sessions or Sessions()
     app = FastAPI(
         title="robot-memory",
@@ -364,11 +402,11 @@ def _add_error_handlers(app: FastAPI) -> None:
 
 
 def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
-    """The memory's description and the questions answered in one request."""
+    """Add the memory's description and the questions answered in one request."""
 
     @app.get("/memory", response_model=MemoryAnswer)
     def memory_info() -> dict:
-        """The memory answering now: its generation, size and when it was opened."""
+        """Tell which memory answers now: its generation, size and when it was opened."""
         loaded = live.loaded
         memory = loaded.memory.memory
         return {
@@ -393,14 +431,14 @@ def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
 
     @app.post("/expect", response_model=DistributionAnswer)
     def expect(question: ExpectRequest) -> dict:
-        """The objects expected at a location (listing 4.29)."""
+        """Rank the objects expected at a location (listing 4.29)."""
         memory = live.memory
         with memory.budget(REQUEST_SECONDS):
             return json_api.expect(memory, question.location, question.task, question.goal, question.property)
 
     @app.post("/query", response_model=QueryAnswer)
     def query(question: QueryRequest) -> dict:
-        """A general query (listing 6.1)."""
+        """Answer a general query (listing 6.1)."""
         memory = live.memory
         with memory.budget(REQUEST_SECONDS):
             return json_api.query(
@@ -415,7 +453,7 @@ def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
 
     @app.post("/complete", response_model=CompleteAnswer)
     def complete(question: CompleteRequest) -> dict:
-        """The ``count`` best completions of a designator at once (thesis 6.3)."""
+        """Give the ``count`` best completions of a designator at once (thesis 6.3)."""
         memory = live.memory
         with memory.budget(REQUEST_SECONDS):
             return json_api.complete(
@@ -424,8 +462,10 @@ def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
 
 
 def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder: Forwarder | None) -> None:
-    """Completion sessions: one candidate per request, the next after a failed
-    attempt; a session of another worker is asked there."""
+    """Add the completion sessions: one candidate per request, the next after a failed attempt.
+
+    A session of another worker is asked there.
+    """
 
     def elsewhere(session: str, method: str, path: str) -> Response | None:
         answer = forwarder.forward(session, method, path) if forwarder is not None else None
@@ -446,8 +486,10 @@ def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder:
 
     @app.post("/completions/{session}/next", response_model=SessionAnswer)
     def next_completion(session: str) -> Any:
-        """The session's next candidate (the last attempt failed): null when none is left.
-        A session answers from the memory it started with."""
+        """Give the session's next candidate (the last attempt failed): null when none is left.
+
+        A session answers from the memory it started with.
+        """
         forwarded = elsewhere(session, "POST", f"/completions/{quote(session, safe='')}/next")
         if forwarded is not None:
             return forwarded
@@ -468,12 +510,15 @@ def _add_sessions(app: FastAPI, live: LiveMemory, sessions: Sessions, forwarder:
 
 
 def _bind(host: str, port: int, share: bool = False) -> socket.socket:
-    """A listening socket.  Its protocol is named (IPPROTO_TCP), for asyncio sets
+    """Return a socket listening on ``host`` and ``port``.
+
+    Its protocol is named (IPPROTO_TCP), for asyncio sets
     TCP_NODELAY only on the connections of such sockets: without it the body of
     every answer on a kept-alive connection waits 40 ms for the client's
     delayed ACK (Nagle's algorithm; uvicorn writes headers and body apart).
     ``share``: one of several sockets on the port (SO_REUSEPORT), among which
-    the kernel spreads new connections (:mod:`queries.workers`)."""
+    the kernel spreads new connections (:mod:`queries.workers`).
+    """
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     try:
@@ -489,10 +534,13 @@ def _bind(host: str, port: int, share: bool = False) -> socket.socket:
 
 
 def _listeners(host: str, port: int, workers: int) -> list[socket.socket]:
-    """The listening socket of each worker: one each on the port where the
-    kernel can spread connections over them (SO_REUSEPORT), else one for all.
+    """Return the listening socket of each worker.
+
+    There is one each on the port where the kernel can spread connections over
+    them (SO_REUSEPORT), else one for all.
     The port is first taken by a plain socket, so that a port in use -- by
-    another service sharing it, too -- is refused, not joined."""
+    another service sharing it, too -- is refused, not joined.
+    """
     if workers == 1 or not hasattr(socket, "SO_REUSEPORT"):
         return [_bind(host, port)] * workers
     probe = _bind(host, port)
@@ -517,8 +565,10 @@ def serve(
     workers: int = 1,
     **options: Any,
 ) -> int:
-    """Serve the memory in ``directory`` on ``workers`` processes until SIGTERM
-    or SIGINT (``robot-memory serve``); the exit status."""
+    """Serve the memory in ``directory`` on ``workers`` processes until SIGTERM or SIGINT (``robot-memory serve``).
+
+    Return the exit status.
+    """
     from . import http_server  # uvicorn: only when serving
 
     logging.basicConfig(level=logging.WARNING, format="robot-memory serve: %(message)s")

@@ -1,5 +1,4 @@
-"""Serving on every core: worker processes forked after the memory is opened
-(docs/service.md, "Workers").
+"""Serving on every core: worker processes forked after the memory is opened (docs/service.md, "Workers").
 
 ``robot-memory serve --workers N`` opens the memory once, binds the port and
 then forks N workers.  Each is the HTTP server of :mod:`queries.http_server`
@@ -62,12 +61,12 @@ ORPHAN_CHECK_SECONDS = 1.0
 
 
 def session_prefix(index: int) -> str:
-    """The start of the ids of the sessions worker ``index`` keeps."""
+    """Return the start of the ids of the sessions worker ``index`` keeps."""
     return f"w{index}."
 
 
 def owner_of(session: str) -> int | None:
-    """The worker a session id names, or None for an id of no worker."""
+    """Return the worker a session id names, or None for an id of no worker."""
     head, dot, _ = session.partition(".")
     if not dot or not head.startswith("w") or not head[1:].isdigit():
         return None
@@ -99,8 +98,12 @@ class Forwarder:
         return self.directory / f"worker-{index}.sock"
 
     def forward(self, session: str, method: str, path: str) -> tuple[int, bytes] | None:
-        """(status, body) of the owner's answer, or None if the session is this
-        worker's (or names no worker): answer it here."""
+        """Forward a request about another worker's session to it; return (status, body) of its answer.
+
+        Return None if the session is this worker's (or names no worker):
+        answer it here.  None also if the owner is gone (restarted), and with
+        it the session.
+        """
         owner = owner_of(session)
         if owner is None or owner == self.index:
             return None
@@ -123,7 +126,7 @@ def _unix_listener(path: Path) -> socket.socket:
 
 
 def _stop_when_orphaned(parent: int) -> None:
-    """A daemon thread: SIGTERM to this worker once its parent ``parent`` is gone."""
+    """Start a daemon thread that sends SIGTERM to this worker once its parent ``parent`` is gone."""
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -135,8 +138,7 @@ def _stop_when_orphaned(parent: int) -> None:
 
 
 def _worker(index: int, start: Start, sockets: list[socket.socket], directory: Path, parent: int) -> int:
-    """A worker's life: its own socket for forwarded requests, then serve on
-    its listening socket until told to stop."""
+    """Run a worker: its own socket for forwarded requests, then serve on its listening socket until told to stop."""
     from . import http_server  # uvicorn: in the worker
 
     for sig in (signal.SIGTERM, signal.SIGINT):  # until the server installs its own, it is told
@@ -162,9 +164,11 @@ class Supervisor:
     """The parent of the workers (module docstring)."""
 
     def __init__(self, start: Start, sockets: list[socket.socket], stop: threading.Event | None = None) -> None:
-        """Workers that ``start`` serving, worker ``i`` on ``sockets[i]`` (the
-        same socket for all, or one each); ``stop``: set by a signal that came
-        before :meth:`run` listened for them."""
+        """Supervise workers that ``start`` serving, worker ``i`` on ``sockets[i]``.
+
+        ``sockets`` is the same socket for all, or one each; ``stop`` is set by
+        a signal that came before :meth:`run` listened for them.
+        """
         self.workers, self.start, self.sockets = len(sockets), start, sockets
         self.early_stop = stop or threading.Event()
         self.directory = Path(tempfile.mkdtemp(prefix="robot-memory-serve-"))  # mode 0700
@@ -173,8 +177,11 @@ class Supervisor:
         self.stopping = False
 
     def _fork(self, index: int) -> None:
-        """Start worker ``index``.  SIGTERM and SIGINT are held back across the
-        fork, so that the worker gets them only once it has its own handlers."""
+        """Start worker ``index``.
+
+        SIGTERM and SIGINT are held back across the fork, so that the worker
+        gets them only once it has its own handlers.
+        """
         parent = os.getpid()
         held = {signal.SIGTERM, signal.SIGINT}
         signal.pthread_sigmask(signal.SIG_BLOCK, held)

@@ -21,6 +21,7 @@ EXACT_METHODS = ("EnumerationAsk", "FastExact")
 
 
 def pizza_query(method: str) -> dict[str, float]:
+    """Query ``Likes`` on the pizza MLN and evidence of thesis listing 2.5 with ``method``; return P by atom."""
     import pracmln_fastexact
 
     from pracmln import MLN, Database, MLNQuery
@@ -32,6 +33,7 @@ def pizza_query(method: str) -> dict[str, float]:
 
 
 def run(args: argparse.Namespace | None = None) -> int:
+    """Run the demo (module docstring), printing what each step finds; return the exit status."""
     from queries import RobotMemory, parse_designator, to_cram
     from queries.demo_memory import EXPERIENCE, learn_demo_memory
 
@@ -67,6 +69,7 @@ def run(args: argparse.Namespace | None = None) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``demo`` command to ``subparsers``."""
     parser = subparsers.add_parser("demo", help="run the end-to-end demo")
     parser.set_defaults(handler=run)
 

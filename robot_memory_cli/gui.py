@@ -15,9 +15,11 @@ from pathlib import Path
 
 
 def memory_project(memory_dir) -> Path | None:
-    """The ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory
-    given): the link in the memory directory, so that pracmln remembers the
-    memory, not one generation of it (:mod:`memory_builder.storage`)."""
+    """Return the ``.pracmln`` project of the memory in ``memory_dir`` (None: no memory given).
+
+    It is the link in the memory directory, so that pracmln remembers the
+    memory, not one generation of it (:mod:`memory_builder.storage`).
+    """
     if memory_dir is None:
         return None
     from memory_builder import Memory
@@ -54,6 +56,7 @@ def _print_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``gui`` command to ``subparsers``."""
     p = subparsers.add_parser(
         "gui",
         help="inspect a memory in pracmln's query GUI (FastExact selectable)",

@@ -64,6 +64,7 @@ def _command(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    """Add the ``install-pracmln`` command to ``subparsers``."""
     parser = subparsers.add_parser("install-pracmln", help=f"install pracmln {VERSION} (its installer is broken)")
     parser.add_argument("-v", "--verbose", action="store_true", help="show pip's output")
     parser.set_defaults(handler=_command)

@@ -28,6 +28,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Return the ``robot-memory`` argument parser with the subcommands of :data:`SUBCOMMAND_MODULES`."""
     parser = argparse.ArgumentParser(
         prog="robot-memory",
         description="Robot memory for everyday manipulation: learn Markov logic "
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``robot-memory`` command line ``argv`` (None: the process's arguments); return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):

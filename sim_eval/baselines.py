@@ -45,12 +45,12 @@ Predictor = Callable[[Sequence[Cell]], list[float]]
 
 
 def accuracy(probabilities: Sequence[float], actual: Sequence[bool]) -> float:
-    """The share of objects whose probability, binarised at 0.5 (0.5 and above: success), is right."""
+    """Return the share of objects whose probability, binarised at 0.5 (0.5 and above: success), is right."""
     return float(np.mean([(p >= THRESHOLD) == a for p, a in zip(probabilities, actual, strict=True)]))
 
 
 def brier(probabilities: Sequence[float], actual: Sequence[bool]) -> float:
-    """The mean squared difference between probability and outcome (0 is perfect, 0.25 a coin)."""
+    """Return the mean squared difference between probability and outcome (0 is perfect, 0.25 a coin)."""
     p = np.asarray(probabilities, dtype=float)
     return float(np.mean((p - np.asarray(actual, dtype=float)) ** 2))
 
@@ -82,8 +82,10 @@ def reliability(probabilities: Sequence[float], actual: Sequence[bool], bins: in
 
 
 def calibration_error(probabilities: Sequence[float], actual: Sequence[bool], bins: int = 10) -> float:
-    """Expected calibration error: the objects' mean distance between a bin's
-    estimate and its observed success (0 is a diagonal reliability diagram).
+    """Return the expected calibration error of the probabilities.
+
+    That is the objects' mean distance between a bin's estimate and its
+    observed success (0 is a diagonal reliability diagram).
 
     >>> round(calibration_error([0.05, 0.95, 0.97], [False, True, False], bins=2), 4)
     0.3233
@@ -100,7 +102,7 @@ def majority(train: Sequence[Example]) -> Predictor:
 
 
 def frequency(train: Sequence[Example]) -> Predictor:
-    """The (type, location) cell's success share with Laplace smoothing: (s + 1) / (n + 2)."""
+    """Return a predictor of the (type, location) cell's success share with Laplace smoothing: (s + 1) / (n + 2)."""
     successes: Counter[Cell] = Counter()
     counts: Counter[Cell] = Counter()
     for t, loc, s in train:
@@ -110,13 +112,13 @@ def frequency(train: Sequence[Example]) -> Predictor:
 
 
 def location_frequency(train: Sequence[Example]) -> Predictor:
-    """The location's success share with Laplace smoothing, whatever the type."""
+    """Return a predictor of the location's success share with Laplace smoothing, whatever the type."""
     by_location = frequency([("", loc, s) for _, loc, s in train])
     return lambda cells: by_location([("", loc) for _, loc in cells])
 
 
 def decision_tree(train: Sequence[Example], min_samples_leaf: int = 3) -> Predictor:
-    """A CART decision tree on the one-hot encoded type and location (scikit-learn)."""
+    """Return a predictor from a CART decision tree on the one-hot encoded type and location (scikit-learn)."""
     from sklearn.preprocessing import OneHotEncoder
     from sklearn.tree import DecisionTreeClassifier
 
@@ -131,8 +133,10 @@ def decision_tree(train: Sequence[Example], min_samples_leaf: int = 3) -> Predic
 
 
 def ceiling_in_sample(objects: Sequence[Example]) -> float:
-    """The accuracy of each (type, location) cell's own majority outcome: no predictor from
-    these properties can do better on ``objects``."""
+    """Return the accuracy of each (type, location) cell's own majority outcome on ``objects``.
+
+    No predictor from these properties can do better on ``objects``.
+    """
     cells: dict[Cell, list[bool]] = {}
     for t, loc, s in objects:
         cells.setdefault((t, loc), []).append(s)
@@ -140,8 +144,11 @@ def ceiling_in_sample(objects: Sequence[Example]) -> float:
 
 
 def ceiling_leave_one_out(objects: Sequence[Example]) -> float:
-    """Each object predicted by the majority of the other objects of its cell (ties:
-    success), or of all other objects where its cell has no other; the share right."""
+    """Return the share of objects that the majority of the other objects of their cell predicts right.
+
+    Ties count as success; an object whose cell has no other object is
+    predicted by the majority of all other objects.
+    """
     right = 0
     successes = sum(s for _, _, s in objects)
     for i, (t, loc, s) in enumerate(objects):

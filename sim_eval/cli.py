@@ -1,6 +1,8 @@
-"""``robot-memory sim run`` and ``sim report``: the simulated evaluation of thesis section 7.1
-(see :mod:`sim_eval.protocol`, :mod:`sim_eval.report`).  The simulation (pybullet) is
-imported when a subcommand runs, not when the command line is built."""
+"""``robot-memory sim run`` and ``sim report``: the simulated evaluation of thesis section 7.1.
+
+See :mod:`sim_eval.protocol` and :mod:`sim_eval.report`.  The simulation (pybullet) is
+imported when a subcommand runs, not when the command line is built.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ TIMING_TIMEOUT = 120.0
 
 
 def run_command(args: argparse.Namespace) -> int:
+    """Run ``robot-memory sim run``: run or resume the seeds, time table 7.4, print the report; return the exit code."""
     from sim_eval.experiment import format_tallies, run_seeds, seed_folder
     from sim_eval.protocol import Config
     from sim_eval.report import report
@@ -32,6 +35,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def report_command(args: argparse.Namespace) -> int:
+    """Run ``robot-memory sim report``: print the report of a run's folder; return the exit status."""
     from sim_eval.report import report
 
     try:
@@ -50,6 +54,7 @@ def _positive(text: str) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``sim`` command with its ``run`` and ``report`` subcommands to ``subparsers``."""
     sim = subparsers.add_parser("sim", help="the simulated kitchen evaluation (thesis 7.1)")
     commands = sim.add_subparsers(dest="sim_command", metavar="SUBCOMMAND")
     parser = commands.add_parser("run", help="run or resume training, tests, statistics and timing")

@@ -1,5 +1,6 @@
-"""How well the memory's success estimates carry over to kitchens it has not
-seen, measured on the training kitchens alone (thesis 7.1.2's
+"""Measure how well the memory's success estimates carry over to kitchens it has not seen.
+
+The measurement uses the training kitchens alone (thesis 7.1.2's
 "correctly guessed success" without the test objects); run on demand:
 
     .venv/bin/python -m sim_eval.cross_validation OUT [--variances 0.1,0.3,1,3,10] [--folds 5]
@@ -40,7 +41,7 @@ Row = dict[str, str]
 
 
 def estimates(memory_dir: Path, rows: Sequence[Row]) -> list[float]:
-    """The memory's success estimate of each row's training designator."""
+    """Return the memory's success estimate of each row's training designator."""
     memory = RobotMemory(memory_dir)
     return [
         memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: parse_designator(r["designator"])}).success
@@ -80,6 +81,7 @@ def seed_fold_estimates(
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the cross-validation from the command line and print its table; return the exit status."""
     parser = argparse.ArgumentParser(prog="python -m sim_eval.cross_validation", description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path, help="a robot-memory sim run --out folder")
     parser.add_argument("--variances", default="0.1,0.3,1,3,10", help="prior variances, comma-separated")

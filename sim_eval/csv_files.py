@@ -20,5 +20,6 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:
+    """Return the rows of a CSV file as dicts keyed by its header."""
     with path.open(newline="") as f:
         return list(csv.DictReader(f))

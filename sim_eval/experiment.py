@@ -31,12 +31,16 @@ SUCCESS_COLUMN = {"theory": "mln_success"}
 
 
 def seed_folder(out: Path, seed: int) -> Path:
+    """Return the folder of seed ``seed`` in the run folder ``out``."""
     return out / f"seed-{seed}"
 
 
 def seed_folders(out: Path) -> list[Path]:
-    """The seed folders of a run, by seed; a run of the single-seed layout (phase
-    CSVs directly in ``out``) is its own one folder."""
+    """Return the seed folders of a run, by seed.
+
+    A run of the single-seed layout (phase CSVs directly in ``out``) is its
+    own one folder.
+    """
     found = sorted(
         (int(m.group(1)), p) for p in out.glob("seed-*") if (m := SEED_FOLDER.fullmatch(p.name)) and p.is_dir()
     )
@@ -56,8 +60,11 @@ def _run_seed(out: Path, config: Config, progress: bool = False) -> Tally:
 def run_seeds(
     out: Path, config: Config, seeds: int, workers: int | None = None, progress: bool = False
 ) -> dict[int, Tally]:
-    """Run (or resume) ``seeds`` seeds from ``config.seed`` on, ``workers`` at a time
-    (default: one per core); returns each seed's successes per phase."""
+    """Run (or resume) ``seeds`` seeds from ``config.seed`` on, ``workers`` at a time.
+
+    ``workers`` defaults to one per core.  Returns each seed's successes per
+    phase.
+    """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, not {seeds}")
     numbers = [config.seed + i for i in range(seeds)]

@@ -110,6 +110,7 @@ class Site:
 
     @property
     def yaw(self) -> float:
+        """The robot's yaw (radians) when it faces the furniture along ``axis`` in direction ``sign``."""
         return (0.0 if self.sign > 0 else math.pi) if self.axis == 0 else self.sign * math.pi / 2
 
 
@@ -138,9 +139,12 @@ TABLE_HEIGHT = 0.75
 
 @dataclass(frozen=True)
 class Shape:
-    """An object's simple shape: ``kind`` is ``box`` (``size``: half extents),
-    ``cylinder`` (radius, height), ``sphere`` (radius) or ``urdf`` (a
-    pybullet_data path, with its measured ``footprint`` and ``height``)."""
+    """An object's simple shape.
+
+    ``kind`` is ``box`` (``size``: half extents), ``cylinder`` (radius,
+    height), ``sphere`` (radius) or ``urdf`` (a pybullet_data path, with its
+    measured ``footprint`` and ``height``).
+    """
 
     kind: str
     size: tuple = ()
@@ -151,6 +155,7 @@ class Shape:
 
     @property
     def height(self) -> float:
+        """The object's full height (twice a box's z half extent, a sphere's diameter)."""
         if self.kind == "box":
             return 2 * self.size[2]
         if self.kind == "sphere":
@@ -192,7 +197,7 @@ SHAPES: dict[str, Shape] = {
 
 
 def extent(type_name: str, position: Point) -> tuple[Range, Range, Range]:
-    """The axis-aligned box an object of ``type_name`` fills, its bottom centred at ``position``."""
+    """Return the axis-aligned box an object of ``type_name`` fills, its bottom centred at ``position``."""
     shape = SHAPES[type_name]
     (x0, x1), (y0, y1) = shape.footprint
     x, y, z = position
@@ -200,7 +205,7 @@ def extent(type_name: str, position: Point) -> tuple[Range, Range, Range]:
 
 
 def _gap(a: Range, b: Range) -> float:
-    """The distance between two intervals (negative where they overlap)."""
+    """Return the distance between two intervals (negative where they overlap)."""
     return max(a[0] - b[1], b[0] - a[1])
 
 
@@ -212,8 +217,11 @@ def _touching(a: tuple[Range, Range, Range], b: tuple[Range, Range, Range]) -> b
 
 
 def free_of(type_name: str, position: Point, others: Iterable[tuple[str, Point]]) -> bool:
-    """Whether an object at ``position`` keeps :data:`CLEARANCE` from the ``others``
-    (type, position) and touches no furniture but the surface it stands on."""
+    """Return whether an object at ``position`` is clear of the ``others`` and of the furniture.
+
+    It must keep :data:`CLEARANCE` from the ``others`` (type, position) and
+    touch no furniture but the surface it stands on.
+    """
     box = extent(type_name, position)
     if any(_touching(box, extent(t, p)) for t, p in others):
         return False

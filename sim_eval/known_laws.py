@@ -99,7 +99,7 @@ LAWS: dict[str, Callable[[Sample], np.ndarray]] = {
 
 
 def designator(sample: Sample, i: int) -> Designator:
-    """The ``i``-th designator of a sample in CRAM's form."""
+    """Return the ``i``-th designator of a sample in CRAM's form."""
     location = Designator("location", (("ON", VALUES["ON"][sample["ON"][i]]),))
     return Designator(
         "object",
@@ -148,8 +148,11 @@ def _features(sample: Sample) -> np.ndarray:
 
 
 def learners(train: Sample, outcomes: np.ndarray, test: Sample, seed: int = 0) -> dict[str, np.ndarray]:
-    """scikit-learn's decision tree, logistic regression and gradient boosting, each
-    with its main parameter chosen by 5-fold cross-validation (Brier score) on the training goals."""
+    """Return the test estimates of scikit-learn's decision tree, logistic regression and gradient boosting.
+
+    Each has its main parameter chosen by 5-fold cross-validation (Brier
+    score) on the training goals.
+    """
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.linear_model import LogisticRegressionCV
     from sklearn.model_selection import GridSearchCV
@@ -192,17 +195,21 @@ LEARNERS = ("decision tree", "logistic regression", "gradient boosting")
 
 
 def _answer_key(memory, d: Designator) -> tuple:
-    """What the memory's answer for ``d`` depends on: its properties as the
-    formulas name them, a value no formula names standing for every such value
-    (no formula can be true of it, so it changes no probability)."""
+    """Return what the memory's answer for ``d`` depends on: its properties as the formulas name them.
+
+    A value no formula names stands for every such value (no formula can be
+    true of it, so it changes no probability).
+    """
     known = memory.task_view.index.properties()
     return tuple(p if p in known else (p[0], None) for p in memory._flat(d))
 
 
 def memory_estimates(train: Sample, outcomes: np.ndarray, test: Sample, modes: Sequence[str], seed: int = 0):
-    """The memory's success estimates of the test designators in each weight mode:
-    the training goals written as one CRAM episode, learned, then asked (once
-    per distinct answer, :func:`_answer_key`)."""
+    """Return the memory's success estimates of the test designators in each weight mode.
+
+    The training goals are written as one CRAM episode, learned, then asked
+    (once per distinct answer, :func:`_answer_key`).
+    """
     from memory_builder import learn
     from memory_builder.log_writer import Goal, write_goals
     from queries import RobotMemory

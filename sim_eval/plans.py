@@ -99,9 +99,11 @@ class SimClock:
         self._ms = round(start * 1000)
 
     def now(self) -> float:
+        """Return the simulated time in seconds."""
         return self._ms / 1000
 
     def advance(self, seconds: float) -> float:
+        """Advance the clock by ``seconds`` (rounded to whole milliseconds) and return the new time."""
         self._ms += round(seconds * 1000)
         return self.now()
 
@@ -148,7 +150,7 @@ class Plans:
         parameters: Mapping[str, Designator] | None = None,
         **designators: Designator,
     ) -> Iterator[Any]:
-        """A plan context: begun at entry, ended at exit, failed if it raised."""
+        """Open a plan context: begun at entry, ended at exit, failed if it raised."""
         parent = self._stack[-1] if self._stack else None
         handle = self.log.begin_task(
             context,
@@ -177,8 +179,10 @@ class Plans:
         return PlanFailure(label, emitter)
 
     def with_failure_handling(self, attempts: Sequence[T], body: Callable[[T], Any]) -> Any:
-        """``WITH-FAILURE-HANDLING`` that retries ``body`` with the next attempt and
-        rethrows the failure of the last one."""
+        """Run ``body`` in a ``WITH-FAILURE-HANDLING`` that retries it with the next attempt.
+
+        The failure of the last attempt is rethrown.
+        """
         with self.task("WITH-FAILURE-HANDLING") as handler:
             for i, attempt in enumerate(attempts):
                 try:
@@ -223,7 +227,7 @@ class Plans:
 
     # -- perception -------------------------------------------------------
     def candidate_locations(self, obj: Designator) -> list[str]:
-        """The table 7.2 locations an object designator's ``AT`` describes, in table order."""
+        """Return the table 7.2 locations an object designator's ``AT`` describes, in table order."""
         at = obj.get("AT")
         if not isinstance(at, Designator):
             return []
@@ -255,8 +259,10 @@ class Plans:
             raise self.fail(OBJECT_NOT_FOUND)  # the designator names no known location
 
     def find(self, obj: Designator, look_at: Sequence[float]) -> SimObject | None:
-        """The nearest object of the designator's type that the camera sees when
-        looking at ``look_at``, wherever it stands (not in the gripper)."""
+        """Return the nearest object of the designator's type that the camera sees when looking at ``look_at``.
+
+        The object may stand anywhere, but not be in the gripper.
+        """
         symbol = obj.get("TYPE")
         cam = self.robot.camera()
         matches = [
@@ -269,10 +275,11 @@ class Plans:
         return min(matches)[2] if matches else None
 
     def pose_of(self, sim: SimObject) -> PoseStamped:
+        """Return a simulated object's pose in the map frame."""
         return PoseStamped("map", sim.position, sim.sampled.orientation)
 
     def perceived_designator(self, request: Designator, sim: SimObject) -> Designator:
-        """The perception result: the request's properties plus ``POSE`` in the map frame.
+        """Return the perception result: the request's properties plus ``POSE`` in the map frame.
 
         A :class:`Designator` holds only texts, so the pose is the text the
         log readers make of a pose stamped value (log format (docs/log-format.md) 5.5); the
@@ -310,8 +317,7 @@ class Plans:
 
     # -- manipulation -----------------------------------------------------
     def object_in_hand(self, sim: SimObject, obj: Designator) -> None:
-        """``achieve (object-in-hand ?obj)``: from each standing pose near the
-        object in turn, try each grasp."""
+        """Run ``achieve (object-in-hand ?obj)``: from each standing pose near the object in turn, try each grasp."""
         with self.task("GOAL-ACHIEVE", [["OBJECT-IN-HAND", "?OBJ"]], {"?OBJ": obj}):
             where = Designator("location", (("TO", "REACH"), ("OBJ", obj)))
             poses: list[BasePose | None] = list(

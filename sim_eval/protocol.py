@@ -79,8 +79,10 @@ def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
 def run_kitchen(
     kitchen: Kitchen, strategy: Strategy, episode: Episode | None, tables: Tables = THESIS_TABLES
 ) -> list[dict[str, Any]]:
-    """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn;
-    without an ``episode`` no world is spawned and the strategy gets no plans."""
+    """Spawn the kitchen in a fresh world and run ``strategy`` for each object in turn.
+
+    Without an ``episode`` no world is spawned and the strategy gets no plans.
+    """
     from sim_eval.robot import Robot  # pybullet, only where a kitchen is simulated
     from sim_eval.world import KitchenWorld
 
@@ -98,8 +100,11 @@ def run_kitchen(
 
 
 def episode_seed(config: Config, phase: str, index: int) -> int:
-    """The seed of a kitchen's episode writer: distinct per phase and kitchen, so that
-    designator IDs never repeat across the episodes of one experiment (log format Q2)."""
+    """Return the seed of a kitchen's episode writer, distinct per phase and kitchen.
+
+    That way designator IDs never repeat across the episodes of one experiment
+    (log format Q2).
+    """
     return config.seed * 100_000 + PHASES.index(phase) * 1_000 + index
 
 
@@ -113,8 +118,10 @@ def run_phase(
     tables: Tables = THESIS_TABLES,
     progress: bool = False,
 ) -> list[dict[str, Any]]:
-    """Run one phase over ``kitchens``, skipping finished ones; returns all rows.
-    Phases in :data:`INFERENCE_PHASES` run no plans and write no log."""
+    """Run one phase over ``kitchens``, skipping finished ones; return all rows.
+
+    Phases in :data:`INFERENCE_PHASES` run no plans and write no log.
+    """
     rows: list[dict[str, Any]] = []
     for index, kitchen in enumerate(tqdm(kitchens, desc=phase, unit="kitchen", disable=not progress)):
         folder = out / phase / kitchen.name
@@ -153,6 +160,7 @@ def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[K
 
 
 def default_learner(folders: Sequence[Path], memory_dir: Path, weights: str = "backoff") -> Any:
+    """Learn the episodes in ``folders`` into the memory ``memory_dir`` with weight mode ``weights``."""
     from memory_builder import learn
 
     return learn(folders, memory_dir, weights=weights)
@@ -166,9 +174,11 @@ def run(
     tables: Tables = THESIS_TABLES,
     progress: bool = False,
 ) -> dict[str, list[dict[str, Any]]]:
-    """Run (or resume) the phases of the protocol in ``out``; returns each phase's
-    rows.  The default learner learns each training kitchen's episode with the
-    configuration's weight mode."""
+    """Run (or resume) the phases of the protocol in ``out``; return each phase's rows.
+
+    The default learner learns each training kitchen's episode with the
+    configuration's weight mode.
+    """
     kitchens = prepare(out, config, tables)
     learner = learner or functools.partial(default_learner, weights=config.weights)
     results = {}

@@ -1,6 +1,6 @@
-"""The evaluation's report: table 7.3 over the seeds (CSV, PNG, text), success prediction,
-the reliability diagram, and table 7.4.
+"""The evaluation's report: table 7.3, success prediction, the reliability diagram, and table 7.4.
 
+Table 7.3 is given over the seeds (CSV, PNG, text).
 ``robot-memory sim report OUT`` recomputes everything from the CSVs of
 ``OUT/seed-*/`` alone (thesis sections 7.1.2, 7.1.3): each table 7.3 line as
 the mean over the seeds with its 95 % interval and the number of objects
@@ -51,9 +51,12 @@ def _rows(folder: Path) -> dict[str, list[dict[str, str]]]:
 
 
 def summaries_of(folders: Sequence[Path]) -> tuple[list[Summary], list[tuple[float, bool]]]:
-    """Table 7.3 and the prediction lines over the seed folders, the paired
+    """Return the summary lines over the seed folders and every test object's (estimate, outcome), pooled.
+
+    The lines are table 7.3 and the prediction lines, and the paired
     differences between the memory and each baseline on the test objects of
-    all seeds, and every test object's (estimate, outcome) pooled."""
+    all seeds.
+    """
     runs, pairs, objects = [], [], []
     pooled: dict[str, list[float]] = {}
     strata: list[int] = []
@@ -128,17 +131,22 @@ def _pyplot() -> Any:
 
 
 def _error_bar(s: Summary) -> tuple[float, float]:
-    """Distances from the mean down and up to the interval's ends (none without
-    an interval).  A bootstrap percentile interval need not hold the mean of
-    the sample itself; an end on the wrong side is drawn at the mean."""
+    """Return the distances from the mean down and up to the interval's ends (none without an interval).
+
+    A bootstrap percentile interval need not hold the mean of
+    the sample itself; an end on the wrong side is drawn at the mean.
+    """
     if s.mean is None or s.low is None or s.high is None:
         return (0.0, 0.0)
     return (max(s.mean - s.low, 0.0), max(s.high - s.mean, 0.0))
 
 
 def chart(summaries: Sequence[Summary], path: Path) -> None:
-    """Bars of our means with their 95 % intervals beside the thesis's: percentages
-    left, tries, ranks, Brier scores and calibration errors right."""
+    """Draw bars of our means with their 95 % intervals beside the thesis's into ``path``.
+
+    Percentages are on the left; tries, ranks, Brier scores and calibration
+    errors on the right.
+    """
     plt = _pyplot()
     groups = [
         [s for s in summaries if is_share(s.metric)],
@@ -162,7 +170,7 @@ def chart(summaries: Sequence[Summary], path: Path) -> None:
 
 
 def reliability_chart(pairs: Sequence[tuple[float, bool]], path: Path) -> None:
-    """The reliability diagram of the memory's success estimates, with the objects per bin."""
+    """Draw the reliability diagram of the memory's success estimates, with the objects per bin, into ``path``."""
     plt = _pyplot()
     table = baselines.reliability([e for e, _ in pairs], [a for _, a in pairs], RELIABILITY_BINS)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
@@ -227,8 +235,11 @@ def format_table_7_4(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def report(out: Path) -> str:
-    """Recompute the statistics of the run in ``out`` from its CSVs (writing
-    statistics.csv/png and reliability.png); add table 7.4 if measured."""
+    """Recompute the statistics of the run in ``out`` from its CSVs; add table 7.4 if measured.
+
+    This writes statistics.csv/png and reliability.png and returns the
+    report's text.
+    """
     folders = seed_folders(out)
     if not folders:
         raise FileNotFoundError(2, "no run found", str(out / "seed-0" / "informed.csv"))

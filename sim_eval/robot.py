@@ -62,6 +62,8 @@ UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 
 @dataclass(frozen=True)
 class BasePose:
+    """A pose of the robot's base in the world: position ``x``, ``y`` and heading ``yaw`` (radians)."""
+
     x: float
     y: float
     yaw: float
@@ -100,14 +102,16 @@ class Robot:
         self.set_arm(PARK)
 
     def base_collides(self, pose: BasePose) -> bool:
+        """Move the robot to ``pose``; return whether base or arm is within :data:`BASE_CLEARANCE` of an obstacle."""
         self.move_base(pose)
         return self._touches((self.base, self.arm), self.world.obstacles(), BASE_CLEARANCE)
 
     def standing_poses(
         self, site: Site, target: Sequence[float], standoff: float = STANDOFF, count: int = 1
     ) -> list[BasePose]:
-        """The ``count`` cheapest collision-free standing poses facing ``site`` for
-        working at ``target``, at least :data:`STANDING_POSE_SPACING` apart.
+        """Return the ``count`` cheapest collision-free standing poses facing ``site`` for working at ``target``.
+
+        The poses are at least :data:`STANDING_POSE_SPACING` apart.
 
         Like CRAM's reachability costmap, it wants the base ``standoff`` in
         front of the target point and accepts poses shifted sideways or
@@ -139,12 +143,13 @@ class Robot:
         return poses
 
     def standing_pose(self, site: Site, target: Sequence[float], standoff: float = STANDOFF) -> BasePose | None:
-        """The cheapest of :meth:`standing_poses`, or None if there is none."""
+        """Return the cheapest of :meth:`standing_poses`, or None if there is none."""
         poses = self.standing_poses(site, target, standoff)
         return poses[0] if poses else None
 
     # -- perception -------------------------------------------------------
     def camera(self) -> tuple[float, float, float]:
+        """Return the camera's position in the world at the base's current pose."""
         return _to_world(self.pose, CAMERA)
 
     def visible(self, obj: SimObject, look_at: Sequence[float]) -> bool:
@@ -161,6 +166,7 @@ class Robot:
 
     # -- arm --------------------------------------------------------------
     def set_arm(self, joints: Sequence[float]) -> None:
+        """Set the arm's joints to ``joints`` and open the fingers."""
         for j, q in zip(ARM_JOINTS, joints):
             self.client.resetJointState(self.arm, j, q)
         for j in FINGER_JOINTS:
@@ -169,8 +175,10 @@ class Robot:
     def solve_ik(
         self, position: Sequence[float], orientation: Sequence[float], seed: Sequence[float] = READY
     ) -> tuple[float, ...] | None:
-        """Joint angles putting the grasp frame at the pose, searched from ``seed``,
-        or None if out of reach from there."""
+        """Return joint angles putting the grasp frame at the pose, searched from ``seed``.
+
+        None if the pose is out of reach from there.
+        """
         c = self.client
         self.set_arm(seed)
         ranges = [hi - lo for lo, hi in zip(LOWER, UPPER)] + [0.04, 0.04]

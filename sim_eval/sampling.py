@@ -66,7 +66,7 @@ class SampledObject:
     orientation: tuple[float, float, float, float] = ORIENTATION
 
     def training_designator(self, tables: Tables = THESIS_TABLES) -> Designator:
-        """The object designator with its location designator (listings 7.1, 7.2)."""
+        """Return the object designator with its location designator (listings 7.1, 7.2)."""
         return self.test_designator(tables).with_property("AT", location_designator(self.location, tables))
 
     def test_designator(self, tables: Tables = THESIS_TABLES) -> Designator:
@@ -77,6 +77,7 @@ class SampledObject:
         return Designator("object", tuple(props))
 
     def to_json(self) -> dict[str, Any]:
+        """Return the object as a JSON-ready dict (what :meth:`from_json` reads)."""
         return {
             "index": self.index,
             "type": self.type,
@@ -88,6 +89,7 @@ class SampledObject:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> SampledObject:
+        """Rebuild an object from what :meth:`to_json` wrote."""
         # the lengths are those to_json wrote (3, 2 and 4 items); they are not checked here
         return cls(
             index=int(data["index"]),
@@ -108,15 +110,17 @@ class Kitchen:
     objects: tuple[SampledObject, ...] = field(default_factory=tuple)
 
     def to_json(self) -> dict[str, Any]:
+        """Return the kitchen and its objects as a JSON-ready dict (what :meth:`from_json` reads)."""
         return {"name": self.name, "test": self.test, "objects": [o.to_json() for o in self.objects]}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Kitchen:
+        """Rebuild a kitchen and its objects from what :meth:`to_json` wrote."""
         return cls(data["name"], bool(data["test"]), tuple(SampledObject.from_json(o) for o in data["objects"]))
 
 
 def location_designator(name: str, tables: Tables = THESIS_TABLES) -> Designator:
-    """The location designator of a table 7.2 row: ``(ON|IN type)`` [+ ``(NAME name)``]."""
+    """Return the location designator of a table 7.2 row: ``(ON|IN type)`` [+ ``(NAME name)``]."""
     loc = tables.location(name)
     props: list[tuple[str, str]] = [(loc.key, loc.type)]
     if tables.has_several(loc.type):
@@ -154,7 +158,7 @@ def sample_object(
 def sample_kitchens(
     n_train: int = 20, n_test: int = 5, n_objects: int = 10, seed: int = 0, tables: Tables = THESIS_TABLES
 ) -> list[Kitchen]:
-    """The kitchens of the evaluation: ``n_train`` training kitchens, then ``n_test`` test kitchens."""
+    """Sample the kitchens of the evaluation: ``n_train`` training kitchens, then ``n_test`` test kitchens."""
     rng = np.random.default_rng(seed)
     kitchens = []
     for k in range(n_train + n_test):
@@ -168,8 +172,10 @@ def sample_kitchens(
 
 
 def save_kitchens(kitchens: list[Kitchen], path: Path) -> None:
+    """Write the kitchens to ``path`` as JSON (read back by :func:`load_kitchens`)."""
     path.write_text(json.dumps([k.to_json() for k in kitchens], indent=1) + "\n")
 
 
 def load_kitchens(path: Path) -> list[Kitchen]:
+    """Read the kitchens that :func:`save_kitchens` wrote to ``path``."""
     return [Kitchen.from_json(k) for k in json.loads(path.read_text())]

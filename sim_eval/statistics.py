@@ -115,7 +115,7 @@ def outcomes(informed: Sequence[Row], theory: Sequence[Row]) -> list[tuple[float
 
 
 def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[Value]:
-    """The first part of table 7.3: the informed test beside the theoretical estimates."""
+    """Return the first part of table 7.3: the informed test beside the theoretical estimates."""
     pairs = outcomes(informed, theory)
     ranks = [int(r["type_rank"]) for r in theory if r["type_rank"] != ""]
     average, n = _mean(e for e, _ in pairs)
@@ -151,7 +151,7 @@ def is_share(metric: str) -> bool:
 
 
 def interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float | None, float | None]:
-    """The ``confidence`` interval of the mean of ``values`` (Student's t); None for fewer than two.
+    """Return the ``confidence`` interval of the mean of ``values`` (Student's t); None for fewer than two.
 
     >>> interval([1.0, 2.0, 3.0])
     (-0.484..., 4.484...)
@@ -209,9 +209,11 @@ def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
 
 
 def estimates(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> dict[str, list[float]]:
-    """Every predictor's success probability of each test object (the memory's and
-    those of the baselines trained on the same training kitchens), in the
-    theoretical test's order."""
+    """Return every predictor's success probability of each test object, in the theoretical test's order.
+
+    The predictors are the memory and the baselines trained on the same
+    training kitchens.
+    """
     train = examples(training)
     cells = [(r["type"], r["location"]) for r in theory]
     return {
@@ -232,8 +234,11 @@ MEASURES = (
 
 
 def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
-    """Accuracy at 0.5, Brier score and calibration error of the memory's estimates and of the
-    baselines trained on the same training kitchens (:mod:`sim_eval.baselines`), on the test objects."""
+    """Return accuracy at 0.5, Brier score and calibration error of the memory's and the baselines' estimates.
+
+    The baselines are trained on the same training kitchens
+    (:mod:`sim_eval.baselines`); all are measured on the test objects.
+    """
     actual = [a for _, a in outcomes(informed, theory)]
     probabilities = estimates(training, informed, theory)
     thesis = {(GUESSED, "memory"): THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]}
@@ -252,7 +257,7 @@ BOOTSTRAP_REPLICATES = 2000
 
 
 def _calibration_errors(p: np.ndarray, y: np.ndarray, index: np.ndarray, bins: int = 10) -> np.ndarray:
-    """The calibration error of every bootstrap replicate (rows of ``index``), vectorised."""
+    """Return the calibration error of every bootstrap replicate (rows of ``index``), vectorised."""
     which = np.minimum((p * bins).astype(int), bins - 1)[index]
     out = np.zeros(len(index))
     for b in range(bins):  # a bin adds its objects times |mean estimate - mean observed|, over all objects
@@ -266,10 +271,13 @@ def _calibration_errors(p: np.ndarray, y: np.ndarray, index: np.ndarray, bins: i
 def paired_differences(
     probabilities: Mapping[str, Sequence[float]], actual: Sequence[bool], strata: Sequence[int], seed: int = 0
 ) -> list[Summary]:
-    """Every predictor's measures on the test objects pooled, and memory -
-    baseline for every baseline and measure on the same objects, each with a
-    percentile bootstrap interval: objects are resampled with replacement
-    within each stratum (seed), the same objects for all predictors."""
+    """Return every predictor's measures on the pooled test objects, and the memory's differences from the baselines.
+
+    A difference is memory - baseline for every baseline and measure on the
+    same objects.  Each line has a percentile bootstrap interval: objects are
+    resampled with replacement within each stratum (seed), the same objects
+    for all predictors.
+    """
     y = np.asarray(actual, float)
     groups = [np.flatnonzero(np.asarray(strata) == s) for s in sorted(set(strata))]
     rng = np.random.default_rng(seed)
@@ -328,8 +336,10 @@ def verdict(lines: Sequence[Summary], baseline: str = "frequency per location") 
 
 
 def ceilings(objects: Sequence[tuple[str, str, bool]], seeds: int) -> list[Summary]:
-    """The designator-only ceilings (:mod:`sim_eval.baselines`) on the test objects of all
-    seeds pooled, each with its 95 % (Wilson) interval."""
+    """Return the designator-only ceilings (:mod:`sim_eval.baselines`) on the pooled test objects of all seeds.
+
+    Each comes with its 95 % (Wilson) interval.
+    """
     lines = []
     for metric, share in (
         ("Designator-only ceiling, leave-one-out (%)", baselines.ceiling_leave_one_out),

@@ -1,5 +1,6 @@
-"""The strategies of the evaluation (thesis section 7.1.1): what the robot
-does with each object of a kitchen, one CSV row per object.
+"""The strategies of the evaluation (thesis section 7.1.1): what the robot does with each object of a kitchen.
+
+Each strategy gives one CSV row per object.
 
 * **training** and the **informed** test -- displace the object to the
   ``pancake_table`` with its training object designator;
@@ -49,7 +50,7 @@ PERCEIVE = ("PERCEIVE-OBJECT", "A ?OBJ-DESIG")
 
 
 def target_designator() -> Designator:
-    """The location every object is displaced to (section 7.1.1)."""
+    """Return the location every object is displaced to (section 7.1.1)."""
     return Designator("location", (("ON", TARGET_LOCATION_TYPE), ("NAME", TARGET_LOCATION_NAME)))
 
 
@@ -58,11 +59,14 @@ OTHER_OBJECT = "another object displaced"
 
 
 def _outcome_columns(outcome: Outcome, obj: SampledObject, strict: bool) -> dict[str, Any]:
-    """The CSV columns of one displacement.  ``plan_success`` is what the plan
+    """Return the CSV columns of one displacement.
+
+    ``plan_success`` is what the plan
     reported (and its log says); ``success`` also asks that the displaced object
     was the intended one (``strict``) or one the designator equally describes,
     of its type at its location (the informed test's designator cannot tell
-    two mugs on one counter top apart)."""
+    two mugs on one counter top apart).
+    """
     if strict:
         intended = outcome.success and outcome.displaced == obj.index
     else:
@@ -88,7 +92,8 @@ def try_in_turn(plans: Plans, obj: SampledObject, candidates: Iterable[Designato
     """Displace with each candidate designator until a plan succeeds; count the tries.
 
     The robot stops at the first plan that reports success, as a plan would;
-    the row counts a success only if that plan displaced ``obj`` itself."""
+    the row counts a success only if that plan displaced ``obj`` itself.
+    """
     tries, outcome, designator = 0, Outcome(False, "no candidate"), None
     for designator in candidates:
         tries += 1
@@ -100,7 +105,7 @@ def try_in_turn(plans: Plans, obj: SampledObject, candidates: Iterable[Designato
 
 
 def naive_candidates(obj: SampledObject, tables: Tables) -> Iterator[Designator]:
-    """The naive completion: the test designator with each row of table 7.2, in table order."""
+    """Return the naive completion: the test designator with each row of table 7.2, in table order."""
     test = obj.test_designator(tables)
     return (test.with_property("AT", location_designator(loc.name, tables)) for loc in tables.locations)
 
@@ -112,7 +117,7 @@ def naive(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, 
 
 
 def mln_candidates(memory: RobotMemory, obj: SampledObject, tables: Tables) -> Iterator[Designator]:
-    """The memory's completions of the test designator, best first (section 6.3)."""
+    """Return the memory's completions of the test designator, best first (section 6.3)."""
     return (c.designator for c in memory.complete(obj.test_designator(tables), *DISPLACE, OBJECT_PARAMETER))
 
 
@@ -134,7 +139,7 @@ def tries_until(candidates: Iterable[Designator], location: Designator) -> tuple
 
 
 def mln_completion(memory: RobotMemory) -> Strategy:
-    """The MLN completion test: displace with each completion until one succeeds."""
+    """Return the MLN completion test: displace with each completion until one succeeds."""
 
     def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
         assert plans is not None, "the MLN completion test runs plans"
@@ -144,7 +149,7 @@ def mln_completion(memory: RobotMemory) -> Strategy:
 
 
 def theoretical(memory: RobotMemory) -> Strategy:
-    """The theoretical test: inferences only, compared with the training designator."""
+    """Return the theoretical test: inferences only, compared with the training designator."""
 
     def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
         training = obj.training_designator(tables)
@@ -180,7 +185,7 @@ MEMORY_STRATEGIES: dict[str, Callable[[Path], Strategy]] = {
 
 
 def strategy_for(phase: str, memory_dir: Path) -> Strategy:
-    """The strategy of ``phase``; the memory's are made on first use, after the training."""
+    """Return the strategy of ``phase``; the memory's are made on first use, after the training."""
     if phase in STRATEGIES:
         return STRATEGIES[phase]
     make = functools.cache(lambda: MEMORY_STRATEGIES[phase](memory_dir))

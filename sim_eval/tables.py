@@ -50,6 +50,7 @@ class Tables:
     locations: tuple[Location, ...]
 
     def __post_init__(self) -> None:
+        """Check that every object's location types are in table 7.2 (ValueError if not)."""
         known = {loc.type for loc in self.locations}
         for obj in self.objects:
             missing = set(obj.location_types) - known
@@ -57,9 +58,11 @@ class Tables:
                 raise ValueError(f"{obj.name}: location types {sorted(missing)} not in table 7.2")
 
     def locations_of_type(self, location_type: str) -> tuple[Location, ...]:
+        """Return the rows of table 7.2 of type ``location_type``, in table order."""
         return tuple(loc for loc in self.locations if loc.type == location_type)
 
     def location(self, name: str) -> Location:
+        """Return the row of table 7.2 named ``name`` (KeyError if there is none)."""
         for loc in self.locations:
             if loc.name == name:
                 return loc
@@ -70,6 +73,7 @@ class Tables:
         return len(self.locations_of_type(location_type)) > 1
 
     def object_type(self, name: str) -> ObjectType:
+        """Return the row of table 7.1 named ``name`` (KeyError if there is none)."""
         for obj in self.objects:
             if obj.name == name:
                 return obj

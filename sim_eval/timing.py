@@ -44,9 +44,11 @@ THESIS_SECONDS = {
 
 
 def learn_perform_memory(out: Path) -> Path:
-    """``OUT/memory-perform``: the training logs learned with ``keep_goal_perform=True``
-    and the weights of ``OUT/memory`` (episodes learned already are recognised,
-    so this can be redone)."""
+    """Learn ``OUT/memory-perform`` from the training logs with ``keep_goal_perform=True``; return its path.
+
+    It has the weights of ``OUT/memory``.  Episodes learned already are
+    recognised, so this can be redone.
+    """
     from memory_builder import Memory, learn
 
     weights = Memory.open(out / MEMORY).weight_mode

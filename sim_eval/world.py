@@ -47,6 +47,7 @@ class SimObject:
 
     @property
     def centre(self) -> tuple[float, float, float]:
+        """The centre of the object: half its height above ``position``."""
         x, y, z = self.position
         return (x, y, z + self.height / 2)
 
@@ -122,8 +123,10 @@ class KitchenWorld:
         return list(self.furniture) + [o.body for o in self.objects if o.body != exclude]
 
     def contacts(self, clearance: float = 0.0) -> list[tuple[str, str]]:
-        """Pairs (object, object or furniture part) closer than ``clearance``, an
-        object's contact with the surface it stands on aside."""
+        """Return the pairs (object, object or furniture part) closer than ``clearance``.
+
+        An object's contact with the surface it stands on is left aside.
+        """
         names = {o.body: f"{o.sampled.type}#{o.sampled.index}" for o in self.objects}
         names.update(self.furniture)
         found = []
@@ -137,6 +140,7 @@ class KitchenWorld:
         return found
 
     def close(self) -> None:
+        """Disconnect the world's pybullet client."""
         self.client.disconnect()
 
 
@@ -155,7 +159,7 @@ _GEOMETRY = {
 
 
 def _visual(collision_arguments: dict) -> dict:
-    """createVisualShape names a cylinder's height ``length``."""
+    """Return ``collision_arguments`` for createVisualShape, which names a cylinder's height ``length``."""
     arguments = dict(collision_arguments)
     if "height" in arguments:
         arguments["length"] = arguments.pop("height")

@@ -84,7 +84,10 @@ def test_query_gui_shows_memory_and_fastexact_gives_python_api_results(root, mem
     got = app.last_results
     expected = python_api_results(memory_dir / "memory.pracmln")
     assert set(got) == set(expected)
-    assert len(got) == 3  # success and the two failures of the episodes
+    # success and the two failures of the episodes; the domain also holds the
+    # never-failed PERCEIVE-OBJECT goal's <unseen failure>, which no formula of this goal supports
+    assert len([p for p in got.values() if p > 1e-12]) == 3
+    assert got['failure(Task,"<unseen failure>")'] < 1e-12
     for atom, p in expected.items():
         assert got[atom] == pytest.approx(p, abs=1e-9), atom
     assert sum(got.values()) == pytest.approx(1.0, abs=1e-9)  # failure is functional

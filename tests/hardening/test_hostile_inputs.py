@@ -439,7 +439,11 @@ def test_query_size_is_bounded(goods, tmp_path, capsys):
     memory = RobotMemory(tmp_path / "memory")
     many = Designator("object", (("TYPE", "MUG"), ("COLOR", "RED")) + tuple((f"K{i}", f"v{i}") for i in range(400)))
     estimate = memory.success_probability("ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": many})
-    assert estimate.experience and estimate.success == pytest.approx(1.0, abs=1e-6)
+    plain = memory.success_probability(
+        "ACHIEVE", "OBJECT-IN-HAND ?OBJ", {"?OBJ": Designator("object", many.properties[:2])}
+    )
+    assert estimate.experience and 0.5 < estimate.success < 1.0  # never failed: the rule of succession
+    assert estimate.success == pytest.approx(plain.success, abs=1e-9)  # 400 unknown properties cost nothing
     too_many = "(an object " + " ".join(f"(k{i} v)" for i in range(65)) + ")"
     assert main(["success", "--memory", str(tmp_path / "memory"), *IN_HAND, "--parameter", f"?OBJ={too_many}"]) == 2
     assert "65 properties, more than the limit of 64" in capsys.readouterr().err

@@ -13,7 +13,7 @@ import pytest
 from memory_builder import learn
 from memory_builder.designator import Designator
 from memory_builder.log_writer import Goal
-from memory_builder.mln_design import NO_FAILURE
+from memory_builder.mln_design import NO_FAILURE, UNSEEN_FAILURE
 from queries import RobotMemory, parse_designator
 from tests.helpers.designators import obj
 from tests.helpers.query_episodes import experience, write_episode
@@ -162,3 +162,32 @@ def test_a_number_never_seen_is_answered_from_its_interval(tmp_path):
     assert f'propertyValue(?p0,"< {cut!r}")' in mln and '"0.212"' not in mln
     completion = next(memory.complete(parse_designator("(an object (type mug))"), TASK, GOAL))
     assert completion.designator.get("DISTANCE") == f"< {cut!r}"  # an interval, as learned
+
+
+@pytest.mark.parametrize("tasks", [1, 3, 12])
+def test_a_goal_with_one_outcome_gets_the_rule_of_succession(tmp_path, tasks):
+    """``n`` grasps that all succeeded, ``n`` placings that all failed: through
+    FastExact, P(success) is Laplace's (n + 1) / (n + 2) and 1 / (n + 2), not 1
+    and exp(-c); the closed form keeps the thesis's answers."""
+    mug = obj("mug", "Cupboard", "cupboard_1")
+    placed = [["OBJECT-PLACED", "?OBJ"]]
+    experiences = [experience(OIH, {"?OBJ": mug}) for _ in range(tasks)]
+    experiences += [experience(placed, {"?OBJ": mug}, failure=LOST) for _ in range(tasks)]
+    episode = write_episode(tmp_path / "episode", experiences)
+    learn([episode], tmp_path / "backoff")
+    learn([episode], tmp_path / "closed", weights="closed-form")
+    memory, closed = RobotMemory(tmp_path / "backoff"), RobotMemory(tmp_path / "closed")
+    for asked in (mug, obj("plate", "CounterTop", "countertop_1")):  # learned, and never seen
+        grasp = memory.success_probability(TASK, GOAL, {"?OBJ": parse_designator(asked)})
+        assert grasp.success == pytest.approx((tasks + 1) / (tasks + 2), abs=1e-9)
+        assert grasp.failures.best == UNSEEN_FAILURE
+        assert grasp.failures.probability(UNSEEN_FAILURE) == pytest.approx(1 / (tasks + 2), abs=1e-9)
+        placing = memory.success_probability(TASK, "OBJECT-PLACED ?OBJ", {"?OBJ": parse_designator(asked)})
+        assert placing.success == pytest.approx(1 / (tasks + 2), abs=1e-9)
+        assert placing.failures.probability(LOST) == pytest.approx((tasks + 1) / (tasks + 2), abs=1e-9)
+    asked = {"?OBJ": parse_designator(mug)}
+    assert closed.success_probability(TASK, GOAL, asked).success > 1 - 1e-6
+    assert closed.success_probability(TASK, "OBJECT-PLACED ?OBJ", asked).success < 1e-6
+    # a completion still only ranks successful executions, as under the closed form
+    ours = [c.designator for c in memory.complete(parse_designator("(an object (type mug))"), TASK, GOAL)]
+    assert ours == [c.designator for c in closed.complete(parse_designator("(an object (type mug))"), TASK, GOAL)]

@@ -7,6 +7,7 @@ import pytest
 
 from memory_builder import NotAMemoryError
 from memory_builder.log_writer import Goal
+from memory_builder.mln_design import UNSEEN_FAILURE
 from queries import QueryError, RobotMemory, parse_designator, to_cram, with_completed_designator
 from queries.completion import NoCompletionLeft
 from tests.helpers.designators import obj
@@ -220,8 +221,11 @@ def test_cli_json(walkthrough, ask_cli, capsys):
     mem = str(walkthrough.memory.directory)
     asked = ("--memory", mem, "--task", TASK, "--goal", GOAL)
     out = ask_cli("success", *asked, "--parameter", '?OBJ=(:type :mug) (:at ((:on "Cupboard")))')
-    assert out["success"] == pytest.approx(1.0, abs=TOL) and out["experience"] is True
-    assert all(f["probability"] < TOL for f in out["failures"])
+    # the goal never failed in its 7 tasks: the rule of succession's (7 + 1) / (7 + 2) (memory_builder.backoff)
+    assert out["success"] == pytest.approx(8 / 9, abs=TOL) and out["experience"] is True
+    unseen = {f["value"]: f["probability"] for f in out["failures"]}.pop(UNSEEN_FAILURE)
+    assert unseen == pytest.approx(1 / 9, abs=TOL)
+    assert all(f["probability"] < TOL for f in out["failures"] if f["value"] != UNSEEN_FAILURE)
     ranking = ask_cli("expect", *asked, "--location", '(:on "Cupboard") (:name "pancake_table")')["ranking"]
     assert {r["value"] for r in ranking} == {"MUG", "PLATE"}
     assert sum(r["probability"] for r in ranking) == pytest.approx(1.0, abs=TOL)
