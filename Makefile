@@ -23,7 +23,7 @@ demo: $(STAMP)
 # style first (seconds), then the whole suite, doctests included, on every core (pytest-xdist)
 test: $(STAMP) lint
 	bash tools/ensure_xvfb.sh
-	$(BIN)/python -m pytest -q -n auto --durations=15
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup --durations=15
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -32,7 +32,7 @@ lint: $(STAMP)
 
 # what a developer runs between changes: everything but the tests marked slow
 fast: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto -m "not slow"
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/fastexact_vs_enumeration.py

@@ -22,6 +22,8 @@ C9     GibbsSampler resampling evidence atoms.
 C10    mpmath is a hard dependency (checked with a clear message).
 C11    ``colorize`` printing ``{''}`` with colored >= 2.
 C12    ``import pracmln`` failing where ``sys.stdout`` has no ``buffer``.
+C13    ``Exist.copy`` sharing its formula with the source (materialising
+       re-ties the source's quantified literals to the copy).
 =====  ===============================================================
 
 Also: WCSPInference fails with a clear message when toulbar2 is absent, and
@@ -89,7 +91,7 @@ class Repair:
 
 
 _COMPAT_TESTS = "tests/test_compat.py::"
-#: Every patch :func:`apply` makes (docs/pracmln-on-python311.md §3 lists C1-C12 in this order).
+#: Every patch :func:`apply` makes (docs/pracmln-on-python311.md §3 lists C1-C13 in this order).
 REPAIRS: tuple[Repair, ...] = (
     Repair("C1", "tkinter.filedialog.StringVar", _COMPAT_TESTS + "test_the_import_repairs_hold"),
     Repair("C2", "pracmln.utils.project.collections", _COMPAT_TESTS + "test_gui_config_dump_creates_its_folder"),
@@ -106,6 +108,9 @@ REPAIRS: tuple[Repair, ...] = (
     Repair("C11", "pracmln.mln.util.colorize", _COMPAT_TESTS + "test_colorize_prints_no_set_braces"),
     Repair(
         "C12", "sys.stdout while pracmln imports", _COMPAT_TESTS + "test_pracmln_imports_where_stdout_has_no_buffer"
+    ),
+    Repair(
+        "C13", "pracmln.logic.common.Logic.Exist.copy", _COMPAT_TESTS + "test_copying_an_existential_copies_its_formula"
     ),
     Repair(
         "wcsp",
@@ -450,6 +455,31 @@ def _patch_gibbs() -> None:
     APPLIED.append("C9")
 
 
+def _patch_exist_copy() -> None:
+    """C13: ``Exist.copy`` hands its formula to the copy instead of copying it.
+
+    Every other node copies its children.  The shared formula ends up tied to
+    whichever MLN copied it last, so after ``materialize`` the source MLN's
+    quantified literals belong to the materialised copy.
+    """
+    from pracmln.logic.common import Logic
+    from pracmln.mln.constants import inherit
+
+    original = Logic.Exist.copy
+    if getattr(original, "_robot_memory_patched", False):
+        return
+
+    @functools.wraps(original)
+    def copy(self: Formula, mln: Any = None, idx: Any = inherit) -> Formula:
+        mln = self.mln if mln is None else mln
+        formula = self.formula.copy(mln=mln, idx=None)
+        return self.mln.logic.exist(list(self.vars), formula, mln=mln, idx=self.idx if idx is inherit else idx)
+
+    copy._robot_memory_patched = True  # type: ignore[attr-defined]  # the stubs give functions no attributes
+    Logic.Exist.copy = copy
+    APPLIED.append("C13")
+
+
 def _patch_colorize() -> None:
     """C11: colored >= 2 changed ``stylize``; build the escape codes ourselves."""
     import colored
@@ -607,6 +637,7 @@ def apply(speedups: bool | None = None) -> None:
     _patch_maxwalksat()
     _patch_gibbs()
     _patch_colorize()
+    _patch_exist_copy()
     _patch_wcsp()
     if speedups_wanted() if speedups is None else speedups:
         _install_speedups()

@@ -108,7 +108,7 @@ def test_the_import_leaves_no_filter_on_the_root_logger():
 
 
 def test_every_repair_is_in_the_docs_table_and_has_its_test():
-    """compat.REPAIRS is the one list: the docs' table C1-C12 names the same
+    """compat.REPAIRS is the one list: the docs' table C1-C13 names the same
     repairs in the same order, each names a test that exists, and after the
     import every repair that applies in this interpreter has run."""
     from pathlib import Path
@@ -243,6 +243,28 @@ def test_colorize_prints_no_set_braces():
 
     text = colorize("hello", (None, "red", True), True)
     assert "{" not in text and "hello" in text
+
+
+def test_copying_an_existential_copies_its_formula():
+    """C13: materialising leaves the source's quantified literal tied to the source."""
+    mln = MLN(grammar="StandardGrammar")
+    mln << "p(dom)"
+    mln << "q(dom,dom)"
+    mln << "1.0 p(x) ^ !(EXIST y (q(x,y)))"
+    db = Database(mln)
+    db << "q(A,B)"
+
+    def quantified(m: MLN):
+        exist = m.formulas[0].children[1].children[0]
+        assert type(exist).__name__ == "Exist"
+        return exist.formula
+
+    source = quantified(mln)
+    copies = [mln.materialize(db), mln.materialize(db)]
+    assert quantified(mln) is source and source.mln is mln
+    for copy in copies:
+        assert quantified(copy) is not source and quantified(copy).mln is copy
+    assert str(copies[0].formulas[0]) == str(mln.formulas[0])
 
 
 @pytest.mark.parametrize("stdout", ["io.StringIO()", "None"])

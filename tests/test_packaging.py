@@ -46,7 +46,7 @@ def test_a_fresh_non_editable_install_works_without_pracmln(wheel, tmp_path):
     env = tmp_path / "venv"
     venv.create(env, with_pip=True)
     python, command = env / "bin" / "python", env / "bin" / "robot-memory"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], check=True)
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-compile", str(wheel)], check=True)
     assert subprocess.run([str(command), "--help"], capture_output=True, text=True, check=True).stdout
     script = (
         "import sys\nfrom memory_builder import learn\nfrom memory_builder.designator import Designator\n"

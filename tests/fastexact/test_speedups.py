@@ -20,6 +20,7 @@ from pracmln.mln.database import parse_db
 from pracmln.utils import locs
 
 from tests.fastexact.test_thesis_examples import LISTING_4_31_EVIDENCE, final_design_mln
+from tests.helpers import pracmln_examples as examples
 
 
 def describe(mln: MLN) -> dict:
@@ -70,8 +71,10 @@ def example_projects():
                 conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
                 dbs = sorted(m[4:] for m in z.namelist() if m.startswith('dbs/'))
             db = conf['db'] if conf['db'] in dbs else dbs[0]
-            slow = [pytest.mark.slow] if name in ("meals", "object-recognition", "vegetarians") else []
-            yield pytest.param(path, conf, db, id=name, marks=slow)
+            marks = [pytest.mark.slow] if name in ("meals", "object-recognition", "vegetarians") else []
+            if name == "meals":
+                marks.append(pytest.mark.xdist_group(examples.MEALS))
+            yield pytest.param(path, conf, db, id=name, marks=marks)
 
 
 def test_the_patch_is_installed():
@@ -81,9 +84,10 @@ def test_the_patch_is_installed():
 @pytest.mark.parametrize('path,conf,dbname', list(example_projects()))
 def test_pracmln_examples(path, conf, dbname):
     grammar, logic = conf.get('grammar', 'PRACGrammar'), conf.get('logic', 'FirstOrderLogic')
-    mln = MLN.load('%s:%s' % (path, conf['mln']), grammar=grammar, logic=logic)
-    dbs = Database.load(mln, '%s:%s' % (path, dbname))
+    mln, dbs = examples.load(path, conf['mln'], dbname, grammar, logic)
+    before = describe(mln)
     assert_same_materialization(mln, dbs[0])
+    assert describe(mln) == before  # materialising copies (the loaded MLN is shared)
 
 
 def test_final_design_memory_takes_the_fast_path(monkeypatch):

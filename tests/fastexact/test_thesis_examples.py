@@ -15,9 +15,9 @@ import pracmln_fastexact
 import numpy as np
 import pytest
 from pracmln import MLN, Database
-from pracmln.utils import locs
 
 from memory_builder.mln_design import PREDICATES as FINAL_DESIGN
+from tests.helpers import pracmln_examples as examples
 from tests.helpers.fe_support import TOL, assert_same, enumeration_ask, make_db, make_mln, query
 from tests.helpers.oracle import oracle
 
@@ -237,16 +237,12 @@ def test_hard_implication_with_soft_conjunctions():
 # --------------------------------------------------------------------------- tweety (pracmln example)
 
 
-def _project(name):
-    return '%s/%s/%s.pracmln' % (locs.examples, name, name)
-
-
 def test_tweety_matches_enumeration_ask():
     """pracmln's tweety example with its own query.conf (tweety-noisyor.mln,
     query1.db, all non-evidence atoms queried; a hard biimplication with a
     disjunction and a hard implication): FastExact must equal EnumerationAsk to
     1e-9 (the thesis's implementation was off by 0.008)."""
-    path = _project('tweety')
+    path = examples.project('tweety')
     with zipfile.ZipFile(path) as z:
         conf = json.loads(z.read('query.conf'))
     assert (conf['mln'], conf['db'], conf['queries']) == ('tweety-noisyor.mln', 'query1.db', '')
@@ -317,20 +313,20 @@ def _meals_expected(mln_text: str, names: dict) -> dict:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group(examples.MEALS)
 def test_meals_definitions_make_it_countable():
     """pracmln's meals example with its query.conf (query1.db; consumesAnyIn
     and usesAnyIn for three persons at one meal): 19,591 formulas over ~450
     open atoms, far beyond any enumeration.  FastExact eliminates the 27 hard
     definitions usesAnyIn(p,u,m) <=> EXIST g usesAnyForIn(p,u,g,m), and its
     answers equal the closed form of the Bayesian network the MLN encodes."""
-    path = _project('meals')
+    path = examples.project('meals')
     with zipfile.ZipFile(path) as z:
         conf = eval(z.read('query.conf').decode())  # pracmln reads it with eval, too
         mln_text = z.read('mlns/' + conf['mln']).decode()
     assert (conf['mln'], conf['db'], conf['queries']) == ('meals_any_for.mln', 'query1.db', 'consumesAnyIn,usesAnyIn')
-    mln = MLN.load(path + ':' + conf['mln'], grammar=conf['grammar'], logic=conf['logic'])
-    db = Database.load(mln, path + ':' + conf['db'])[0]
-    inf = query(mln, db, conf['queries'])
+    mln, dbs = examples.load(path, conf['mln'], conf['db'], conf['grammar'], conf['logic'])
+    inf = query(mln, dbs[0], conf['queries'])
     assert inf.stats['definitions'] == 27, inf.stats
     expected = _meals_expected(mln_text, {'P1': 'Anna', 'P2': 'Bert', 'P3': 'Dorothy'})
     assert len(expected) == 3 * (13 + 9)
