@@ -16,6 +16,13 @@ With ``--real`` it learns the public semrec runs instead:
 per run the OWL tasks, the tasks learned, their formulas and unresolved
 designator links, then all runs together with one process and one per core.
 
+With ``--baseline REV`` the throughput is measured for the git revision REV
+too, in the same run and on the same episode files: each version learns them
+in its own process (a ``git worktree`` of REV, with this checkout's venv),
+alternately, three times; the best of each counts and their ratio is
+printed.  Learning must be no slower than before the restructuring of December 2026:
+``--baseline caf6937``.
+
 With ``--neems`` it learns the public NEEMs: per NEEM its
 actions, the tasks learned, those dropped by reason, the failures and the
 seconds (target: the 2020 JSON-LD NEEM in <= 5 s), then tasks per second
@@ -25,7 +32,9 @@ beside the same figure for the semrec runs, measured in the same run.
 from __future__ import annotations
 
 import argparse
+import json
 import random
+import subprocess
 import sys
 import tempfile
 import time
@@ -177,6 +186,58 @@ def neems(folder: Path, semrec: Path) -> None:
             )
 
 
+#: one timed learn() in a fresh process, importing memory_builder from argv[1]
+THROUGHPUT = """
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+from memory_builder import learn
+owls, target, jobs = json.loads(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+start = time.perf_counter()
+learn(owls, target, jobs=jobs)
+print(time.perf_counter() - start)
+"""
+
+
+def compare_with(revision: str, owls: list[Path], root: Path, tasks: int, jobs: int) -> None:
+    """Learn ``owls`` with this checkout and with ``revision`` alternately, each in a fresh process.
+
+    The best of three runs of each counts.
+    """
+    checkout = Path(__file__).resolve().parents[1]
+    worktree = root / "baseline"
+    subprocess.run(
+        ["git", "-C", str(checkout), "worktree", "add", "-q", "--detach", str(worktree), revision], check=True
+    )
+    try:
+        best = {"this checkout": float("inf"), revision: float("inf")}
+        for round_ in range(3):
+            for name, code in (("this checkout", checkout), (revision, worktree)):
+                target = root / f"compare-{round_}-{name.replace(' ', '-')}"
+                done = subprocess.run(
+                    [
+                        sys.executable,
+                        "-c",
+                        THROUGHPUT,
+                        str(code),
+                        json.dumps([str(o) for o in owls]),
+                        str(target),
+                        str(jobs),
+                    ],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                    cwd=root,
+                )
+                best[name] = min(best[name], float(done.stdout.strip().splitlines()[-1]))
+        print(f"  same episodes, {jobs} process(es), best of 3 alternating runs:")
+        for name, seconds in best.items():
+            print(f"    {name:>14}: {seconds:.2f} s = {tasks / seconds:,.0f} OWL tasks/s")
+        ratio = best[revision] / best["this checkout"]
+        print(f"    this checkout is {ratio:.2f}x {revision}'s rate ({'no slower' if ratio >= 0.95 else 'SLOWER'})")
+    finally:
+        subprocess.run(["git", "-C", str(checkout), "worktree", "remove", "--force", str(worktree)], check=False)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     reallogs = Path(__file__).resolve().parents[2] / "shared" / "reallogs"
@@ -197,6 +258,7 @@ def main() -> None:
         "the worker processes and writing the memory are amortised)",
     )
     parser.add_argument("--sizes", default="10,100,1000")
+    parser.add_argument("--baseline", metavar="REV", help="also measure git revision REV's throughput, in this run")
     args = parser.parse_args()
     if args.real:
         real_logs(Path(args.real))
@@ -226,6 +288,9 @@ def main() -> None:
             )
         best = max(rates.values())
         print(f"  target >= 2,000 OWL tasks/s: {'met' if best >= 2000 else 'MISSED'} ({best:,.0f})")
+        if args.baseline:
+            for jobs in (1, usable_cores()):
+                compare_with(args.baseline, owls, root, owl_tasks, jobs)
         cache = DocumentCache()
         results = [
             read_episode(EpisodeSource(owl, owl.parent / "logged_designators.bson"), cache=cache) for owl in owls

@@ -1,19 +1,25 @@
-"""Cost of a growing memory: open, success, completion.
+"""Cost of a growing memory: open, success, completion, disk and memory.
 
-    .venv/bin/python benchmarks/memory_scale.py [--sizes 1000,10000,100000] [--timeout 900]
+    .venv/bin/python benchmarks/memory_scale.py [--sizes 10000,100000,1000000]
+                     [--whole-up-to 100000] [--timeout 900]
 
-Memories of about 1,000, 10,000 and 100,000 formulas are generated the way
-the issue measured them (four tasks, goal patterns and parameters; 120
+Memories of about 10,000, 100,000 and 1,000,000 formulas are generated the
+way the performance review measured them (four tasks, goal patterns and parameters; 120
 object types, 30 places, 40 location names, five failure labels; every pair
-of a designator's four properties), written once per size into
-``out/bench-scale``.  Each path runs in its own process: the *whole MLN*
-(``RobotMemory(indexed=False)``, the path before the formula index) and the *indexed*
-one (:mod:`queries.formula_index`).  Per process: opening the memory, the
-first success query (the whole path parses and materialises its MLN there),
-the median of 20 success queries about different designators, and one
-completion of ``(an object (type T..))`` up to its first candidate (median
-of 3).  Targets at 100,000 formulas, indexed: open <= 2 s, success <= 20 ms,
-completion <= 0.2 s.  A path that exceeds ``--timeout`` is reported as such.
+of a designator's four properties; those values give at most about 157,000
+formulas, so a size of k x 100,000 has k times as many types and places),
+written once per size into ``out/bench-scale``.  Each path runs in its own process: the *whole MLN*
+(``RobotMemory(indexed=False)``, the path before the formula index; only up
+to ``--whole-up-to`` formulas) and the *indexed* one
+(:mod:`queries.formula_index`).  Per process: opening the memory, the first
+success query (the whole path parses and materialises its MLN there), the
+median of 20 success queries about different designators, one completion of
+``(an object (type T..))`` up to its first candidate (median of 3), and the
+process's peak resident memory; per memory, the size of its generation on
+disk.  The targets for the indexed path: open <= 0.5 s at 100,000
+formulas and <= 2 s at 1,000,000; success <= 5 ms; completion <= 0.1 s at
+100,000 (<= 0.3 s at 1,000,000).  A path that exceeds ``--timeout`` is
+reported as such.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import resource
 import statistics
 import subprocess
 import sys
@@ -50,14 +57,17 @@ def generate(directory: Path, formulas: int, seed: int = 0) -> None:
     from memory_builder.mln_design import TaskFormula, TasklessFormula
 
     rng = random.Random(seed)
+    scale = max(1, formulas // 100_000)  # 16 contexts x ~9,800 pairs of 120 x 30 x 40 values hold ~157,000
+    types = [f"T{i}" for i in range(120 * scale)]
+    places = [f"P{i}" for i in range(30 * scale)]
     memory = Memory(directory)
     memory.dropped_contexts = ()
     memory.task_counts, memory.taskless_counts = Counter(), Counter()
     while len(memory.task_counts) < formulas:
         name, pattern, parameter = rng.choice(TASKS)
         properties = [
-            ("object.TYPE", rng.choice(TYPES)),
-            ("object.AT::location.ON", rng.choice(PLACES)),
+            ("object.TYPE", rng.choice(types)),
+            ("object.AT::location.ON", rng.choice(places)),
             ("object.AT::location.NAME", rng.choice(NAMES)),
             ("object.POSE", "<hard coded pose>"),
         ]
@@ -102,6 +112,7 @@ def worker(directory: str, indexed: bool) -> None:
         "first": first,
         "success": statistics.median(successes),
         "complete": statistics.median(completions),
+        "peak MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
     print(json.dumps(result))
 
@@ -118,12 +129,24 @@ def measure(directory: Path, indexed: bool, timeout: float) -> dict:
 
 
 def _cell(result: dict, key: str) -> str:
-    return f"{result[key]:.3f}" if key in result else result["note"]
+    if key not in result:
+        return result["note"]
+    return f"{result[key]:,.0f}" if key == "peak MB" else f"{result[key]:.3f}"
+
+
+def disk_size(directory: Path) -> int:
+    """Bytes of the memory's current generation (the files a query may read)."""
+    return sum(f.stat().st_size for f in (directory / "current").resolve().rglob("*") if f.is_file())
+
+
+#: the targets for the indexed path: size -> (open, success, completion) in seconds
+TARGETS = {100_000: (0.5, 0.005, 0.1), 1_000_000: (2.0, 0.005, 0.3)}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="1000,10000,100000", help="formula counts, comma-separated")
+    parser.add_argument("--sizes", default="10000,100000,1000000", help="formula counts, comma-separated")
+    parser.add_argument("--whole-up-to", type=int, default=100_000, help="largest size the whole-MLN path runs at")
     parser.add_argument("--timeout", type=float, default=900, help="seconds per process")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench-scale", help="where the memories go")
     parser.add_argument("--worker", choices=("whole", "indexed"), help=argparse.SUPPRESS)
@@ -134,8 +157,8 @@ def main() -> int:
         return 0
     from memory_builder import Memory
 
-    keys = ("open", "first", "success", "complete")
-    print(f"{'formulas':>9} {'path':>8} " + " ".join(f"{k + ' s':>12}" for k in keys))
+    keys = ("open", "first", "success", "complete", "peak MB")
+    print(f"{'formulas':>9} {'path':>8} " + " ".join(f"{k if k == 'peak MB' else k + ' s':>12}" for k in keys))
     verdicts = []
     for size in (int(s) for s in args.sizes.split(",")):
         directory = args.out / f"memory-{size}"
@@ -144,21 +167,21 @@ def main() -> int:
             generate(directory, size)
             print(f"  (generated {directory} in {time.perf_counter() - start:.1f} s)", flush=True)
         formulas = Memory.open(directory).formula_count
+        print(f"{formulas:>9} {'disk':>8} {disk_size(directory) / 1e6:>11,.1f} MB", flush=True)
         results = {}
-        for indexed in (False, True):
+        for indexed in (False, True) if size <= args.whole_up_to else (True,):
             results[indexed] = r = measure(directory, indexed, args.timeout)
             path = "indexed" if indexed else "whole"
             print(f"{formulas:>9} {path:>8} " + " ".join(f"{_cell(r, k):>12}" for k in keys), flush=True)
-        whole, fast = results[False], results[True]
-        if all(k in whole and k in fast for k in keys):
-            print(f"{'':>9} {'ratio':>8} " + " ".join(f"{whole[k] / fast[k]:>11.1f}x" for k in keys))
-        if size >= 100_000 and "open" in fast:
-            for key, target in (("open", 2.0), ("success", 0.02), ("complete", 0.2)):
-                verdicts.append(
-                    f"{key} <= {target:g} s: {'met' if fast[key] <= target else 'MISSED'} ({fast[key]:.3f} s)"
-                )
+        whole, fast = results.get(False, {}), results[True]
+        if all(k in whole and k in fast for k in keys[:4]):
+            print(f"{'':>9} {'ratio':>8} " + " ".join(f"{whole[k] / fast[k]:>11.1f}x" for k in keys[:4]))
+        if size in TARGETS and "open" in fast:
+            for key, target in zip(("open", "success", "complete"), TARGETS[size]):
+                verdict = "met" if fast[key] <= target else "MISSED"
+                verdicts.append(f"{formulas} formulas, indexed, {key} <= {target:g} s: {verdict} ({fast[key]:.3f} s)")
     for verdict in verdicts:
-        print(f"  target at {formulas} formulas, indexed, {verdict}")
+        print(f"  target at {verdict}")
     return 0
 
 

@@ -77,16 +77,31 @@ def example_projects():
             yield pytest.param(path, conf, db, id=name, marks=marks)
 
 
+#: the examples the one-copy path leaves to pracmln's materialize (they have existentials)
+HANDED_OVER = {"hmm.pracmln", "meals.pracmln"}
+
+
 def test_the_patch_is_installed():
     assert MLN.materialize is fast.materialize
 
 
 @pytest.mark.parametrize('path,conf,dbname', list(example_projects()))
-def test_pracmln_examples(path, conf, dbname):
+def test_pracmln_examples(path, conf, dbname, monkeypatch):
+    """Each example is materialised as pracmln does: by the one-copy path, or
+    handed to pracmln's own (hmm's and meals' existentials), whose result is returned."""
     grammar, logic = conf.get('grammar', 'PRACGrammar'), conf.get('logic', 'FirstOrderLogic')
     mln, dbs = examples.load(path, conf['mln'], dbname, grammar, logic)
     before = describe(mln)
-    assert_same_materialization(mln, dbs[0])
+    handed_over = []
+    original = fast.ORIGINAL
+    monkeypatch.setattr(fast, 'ORIGINAL', lambda *a: handed_over.append(original(*a)) or handed_over[-1])
+    got = mln.materialize(dbs[0])
+    assert bool(handed_over) == (os.path.basename(path) in HANDED_OVER)
+    if handed_over:
+        assert len(handed_over) == 1 and handed_over[0] is got and got is not mln
+    else:
+        assert got is not mln
+        assert describe(got) == describe(original(mln, dbs[0]))
     assert describe(mln) == before  # materialising copies (the loaded MLN is shared)
 
 
