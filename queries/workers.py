@@ -48,8 +48,10 @@ _log = logging.getLogger("queries.service")
 #: How a worker serves: its index, its listening sockets and its forwarder to the others' sessions.
 Start = Callable[[int, list[socket.socket], "Forwarder"], None]
 
-#: Seconds after SIGTERM before a worker that has not exited is killed (its grace period and a margin).
-STOP_SECONDS = 15.0
+#: Seconds after SIGTERM before a worker that has not exited is killed: its grace period, a
+#: margin, and its start-up (a worker told to stop while it starts first finishes starting, to
+#: answer what reached its socket meanwhile; on a loaded 2-core machine that took over 15 s).
+STOP_SECONDS = 45.0
 #: A worker that dies within this many seconds of its start is restarted only after as long again ...
 RESTART_PAUSE = 1.0
 #: ... and when it has done so this many times in a row, the service stops (exit status 1).
