@@ -256,8 +256,7 @@ def _one_sided(found: GoalFit, examples: Mapping[Example, int]) -> GoalFit:
     unseen = UNSEEN_FAILURE if succeeded else NO_FAILURE
     n = sum(examples.values())
     seen = np.array([found.intercepts[F] for F in found.classes])
-    top = float(seen.max())
-    intercept = top + math.log(float(np.exp(seen - top).sum())) - math.log(n + 1)
+    intercept = float(np.logaddexp.reduce(seen)) - math.log(n + 1)
     return GoalFit(
         sorted([*found.classes, unseen]), {**found.intercepts, unseen: intercept}, found.slopes, found.variances
     )
