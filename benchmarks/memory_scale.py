@@ -10,13 +10,17 @@ of a designator's four properties; those values give at most about 157,000
 formulas, so a size of k x 100,000 has k times as many types and places),
 written once per size into ``out/bench-scale``.  Each path runs in its own process: the *whole MLN*
 (``RobotMemory(indexed=False)``, the path before the formula index; only up
-to ``--whole-up-to`` formulas) and the *indexed* one
-(:mod:`queries.formula_index`).  Per process: opening the memory, the first
+to ``--whole-up-to`` formulas), the *built* index
+(:mod:`queries.formula_index`, built from memory.json on opening,
+``saved_index=False``) and the *saved* one (:mod:`queries.saved_index`, read
+from the generation's ``formulas.sqlite``; the default).  Per process:
+importing pracmln and FastExact (the first memory a process opens pays it),
+opening the memory, the first
 success query (the whole path parses and materialises its MLN there), the
 median of 20 success queries about different designators, one completion of
 ``(an object (type T..))`` up to its first candidate (median of 3), and the
 process's peak resident memory; per memory, the size of its generation on
-disk.  The targets for the indexed path: open <= 0.5 s at 100,000
+disk.  The targets for the default (saved) path: open <= 0.5 s at 100,000
 formulas and <= 2 s at 1,000,000; success <= 5 ms; completion <= 0.1 s at
 100,000 (<= 0.3 s at 1,000,000).  A path that exceeds ``--timeout`` is
 reported as such.
@@ -80,14 +84,22 @@ def generate(directory: Path, formulas: int, seed: int = 0) -> None:
         memory.save()
 
 
-def worker(directory: str, indexed: bool) -> None:
-    """Child process: time opening, success queries and a completion."""
+#: the paths measured: RobotMemory's options
+PATHS = {"whole": {"indexed": False}, "built": {"saved_index": False}, "saved": {}}
+
+
+def worker(directory: str, path: str) -> None:
+    """Child process: time importing pracmln, opening, success queries and a completion."""
+    start = time.perf_counter()
+    import pracmln_fastexact  # noqa: F401  (what opening the first memory of a process imports)
+
+    imported = time.perf_counter() - start
     from queries import RobotMemory
     from queries.notation import parse_designator
 
     rng = random.Random(1)
     start = time.perf_counter()
-    memory = RobotMemory(directory, indexed=indexed).prepare()
+    memory = RobotMemory(directory, **PATHS[path]).prepare()
     opened = time.perf_counter() - start
     task, goal, parameter = TASKS[0]
 
@@ -108,6 +120,7 @@ def worker(directory: str, indexed: bool) -> None:
         next(memory.complete(designator, task, goal, parameter))
         completions.append(time.perf_counter() - start)
     result = {
+        "import": imported,
         "open": opened,
         "first": first,
         "success": statistics.median(successes),
@@ -117,8 +130,8 @@ def worker(directory: str, indexed: bool) -> None:
     print(json.dumps(result))
 
 
-def measure(directory: Path, indexed: bool, timeout: float) -> dict:
-    cmd = [sys.executable, __file__, "--worker", "indexed" if indexed else "whole", "--memory", str(directory)]
+def measure(directory: Path, path: str, timeout: float) -> dict:
+    cmd = [sys.executable, __file__, "--worker", path, "--memory", str(directory)]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
     except subprocess.TimeoutExpired:
@@ -149,15 +162,16 @@ def main() -> int:
     parser.add_argument("--whole-up-to", type=int, default=100_000, help="largest size the whole-MLN path runs at")
     parser.add_argument("--timeout", type=float, default=900, help="seconds per process")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench-scale", help="where the memories go")
-    parser.add_argument("--worker", choices=("whole", "indexed"), help=argparse.SUPPRESS)
+    parser.add_argument("--worker", choices=tuple(PATHS), help=argparse.SUPPRESS)
     parser.add_argument("--memory", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        worker(args.memory, args.worker == "indexed")
+        worker(args.memory, args.worker)
         return 0
     from memory_builder import Memory
+    from memory_builder.formula_store import FORMULA_STORE_FILE
 
-    keys = ("open", "first", "success", "complete", "peak MB")
+    keys = ("import", "open", "first", "success", "complete", "peak MB")
     print(f"{'formulas':>9} {'path':>8} " + " ".join(f"{k if k == 'peak MB' else k + ' s':>12}" for k in keys))
     verdicts = []
     for size in (int(s) for s in args.sizes.split(",")):
@@ -166,20 +180,27 @@ def main() -> int:
             start = time.perf_counter()
             generate(directory, size)
             print(f"  (generated {directory} in {time.perf_counter() - start:.1f} s)", flush=True)
-        formulas = Memory.open(directory).formula_count
+        memory = Memory.open(directory)
+        if not (memory.generation / FORMULA_STORE_FILE).exists():  # generated before the store: save again
+            with Memory.lock(directory):
+                memory.save()
+        formulas = memory.formula_count
+        del memory
         print(f"{formulas:>9} {'disk':>8} {disk_size(directory) / 1e6:>11,.1f} MB", flush=True)
         results = {}
-        for indexed in (False, True) if size <= args.whole_up_to else (True,):
-            results[indexed] = r = measure(directory, indexed, args.timeout)
-            path = "indexed" if indexed else "whole"
+        for path in PATHS if size <= args.whole_up_to else ("built", "saved"):
+            results[path] = r = measure(directory, path, args.timeout)
             print(f"{formulas:>9} {path:>8} " + " ".join(f"{_cell(r, k):>12}" for k in keys), flush=True)
-        whole, fast = results.get(False, {}), results[True]
-        if all(k in whole and k in fast for k in keys[:4]):
-            print(f"{'':>9} {'ratio':>8} " + " ".join(f"{whole[k] / fast[k]:>11.1f}x" for k in keys[:4]))
+        fast = results["saved"]
+        for slower in ("whole", "built"):
+            other = results.get(slower, {})
+            if all(k in other and k in fast for k in keys[:5]):
+                ratios = " ".join(f"{other[k] / fast[k]:>11.1f}x" for k in keys[:5])
+                print(f"{'':>9} {slower[:5] + '/saved':>8} {ratios}")
         if size in TARGETS and "open" in fast:
             for key, target in zip(("open", "success", "complete"), TARGETS[size]):
                 verdict = "met" if fast[key] <= target else "MISSED"
-                verdicts.append(f"{formulas} formulas, indexed, {key} <= {target:g} s: {verdict} ({fast[key]:.3f} s)")
+                verdicts.append(f"{formulas} formulas, saved, {key} <= {target:g} s: {verdict} ({fast[key]:.3f} s)")
     for verdict in verdicts:
         print(f"  target at {verdict}")
     return 0

@@ -98,7 +98,7 @@ def main() -> int:
 
     objects = designators(memory_dir)
     memory = RobotMemory(memory_dir).prepare()
-    print(f"memory {memory_dir}: {memory.memory.formula_count} formulas; {len(objects)} designators in turn")
+    print(f"memory {memory_dir}: {memory.formula_count} formulas; {len(objects)} designators in turn")
     rows = {}
     success = {"in process": lambda d: json_api.success(memory, TASK, GOAL, {PARAMETER: d})}
     complete = {"in process": lambda d: json_api.complete(memory, PARAMETER, d, TASK, GOAL, 1)}

@@ -27,7 +27,8 @@ Its modules, in the order data flows through them (ARCHITECTURE.md draws it):
 * the memory -- :mod:`~memory_builder.memory` (its state), :mod:`~memory_builder.memory_codec`
   (memory.json), :mod:`~memory_builder.mln_views` (the task and the task-less MLN),
   :mod:`~memory_builder.memory_schema`, :mod:`~memory_builder.storage`,
-  :mod:`~memory_builder.project`, :mod:`~memory_builder.escaping`;
+  :mod:`~memory_builder.project`, :mod:`~memory_builder.formula_store` (formulas.sqlite, what queries open),
+  :mod:`~memory_builder.escaping`;
 * driving -- :mod:`~memory_builder.learning`, :mod:`~memory_builder.fleet`,
   :mod:`~memory_builder.cli`, :mod:`~memory_builder.machine` (the cores to use);
 * writing logs -- :mod:`~memory_builder.log_writer`.

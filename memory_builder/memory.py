@@ -14,6 +14,9 @@ A memory is a directory::
     training.db            one training database per distinct formula key,
     training-taskless.db   preceded by a "// count: N" comment, separated by ---
     memory.pracmln         ZIP project: mlns/, dbs/, learn.conf, query.conf
+    formulas.sqlite        both MLNs' formulas, weights and counts, looked up by
+                           task and property, for opening without memory.json
+                           (memory_builder.formula_store)
     .lock                  filelock serialising writers
 
 The pracmln files are regenerated from the counts on every save, and each
@@ -33,9 +36,10 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from . import backoff, binning, calibration, memory_codec, memory_schema, storage
+from . import backoff, binning, calibration, formula_store, memory_codec, memory_schema, storage
 from .errors import MemoryFormatError, NotAMemoryError
 from .files import read_regular
+from .formula_store import FORMULA_STORE_FILE
 from .memory_codec import FORMAT, FORMAT_VERSION, EpisodeRecord
 from .mln_design import GoalFormula, TaskFormula
 from .mln_views import (
@@ -64,7 +68,7 @@ PROJECT_FILE = "memory.pracmln"
 #: the largest memory.json read (a memory of a million formulas writes about 300 MB)
 MAX_MEMORY_BYTES = 4 * 2**30
 #: the files derived from memory.json, in the order a save writes them (memory.json last)
-DERIVED_FILES = (MLN_FILE, TASKLESS_MLN_FILE, DB_FILE, TASKLESS_DB_FILE, PROJECT_FILE)
+DERIVED_FILES = (MLN_FILE, TASKLESS_MLN_FILE, DB_FILE, TASKLESS_DB_FILE, PROJECT_FILE, FORMULA_STORE_FILE)
 
 
 class Memory:
@@ -124,14 +128,22 @@ class Memory:
 
     # -- loading -------------------------------------------------------------
     @classmethod
-    def open(cls, directory: str | Path) -> Memory:
-        """Open the memory in ``directory``.
+    def open(cls, directory: str | Path, generation: Path | None = None) -> Memory:
+        """Open the memory in ``directory``, at its current generation or at ``generation``.
 
         :class:`NotAMemoryError` if there is none, :class:`MemoryFormatError`
-        naming the field if ``memory.json`` is damaged.
+        naming the field if ``memory.json`` is damaged, or if ``generation`` is
+        gone (saves remove old generations).
         """
         directory = Path(directory)
         memory = cls(directory)
+        if generation is not None and generation != memory.generation:
+            if not (generation / MEMORY_FILE).is_file():
+                raise MemoryFormatError(
+                    f"{directory}: the generation {generation.name} opened before is gone (later saves removed it); "
+                    f"open the memory again"
+                )
+            memory.generation = generation
         path = memory.memory_path
         if not path.is_file():
             if (directory / storage.CURRENT).is_symlink():
@@ -294,6 +306,16 @@ class Memory:
         }
 
     # -- files -----------------------------------------------------------------
+    def store_meta(self) -> dict:
+        """Return what ``formulas.sqlite`` holds besides the formulas (:mod:`formula_store`)."""
+        return {
+            "weight_mode": self.weight_mode,
+            "formulas": self.formula_count,
+            "taskless_formulas": self.taskless_formula_count,
+            "episodes": len(self.episodes),
+            "bins": self.bins.rows(),
+        }
+
     def damaged(self, names: tuple[str, ...] = DERIVED_FILES) -> list[str]:
         """Return the derived files (of ``names``) that are missing or do not match the digest memory.json holds.
 
@@ -323,6 +345,9 @@ class Memory:
         }
         files = {name: text.encode("utf-8") for name, text in texts.items()}
         files[PROJECT_FILE] = project_bytes(self, texts, MLN_FILE, DB_FILE)
+        files[FORMULA_STORE_FILE] = formula_store.store_bytes(
+            [(view.formula_weights(), view.counts()) for view in self.views], self.store_meta()
+        )
         digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
         manifest = dict(memory_codec.encode(self), files=digests)
         files[MEMORY_FILE] = (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode("utf-8")

@@ -9,6 +9,7 @@
 
 Inside: :mod:`~queries.question` (a question as a value, rendered as
 evidence), :mod:`~queries.formula_index` (the formulas it can make true),
+:mod:`~queries.saved_index` (the same, read from the generation's formulas.sqlite),
 :mod:`~queries.reduction` (property objects no formula can use),
 :mod:`~queries.completion` (section 6.3's backtracking),
 :mod:`~queries.json_api`, :mod:`~queries.cli`, :mod:`~queries.live_memory`,

@@ -78,6 +78,23 @@ class _Group:
         for prop in set(_named(formula)):
             self.by_property[prop].append(formula)
 
+    # what the selection reads of a group (queries.saved_index reads the same of a saved one)
+    def every(self) -> Sequence[Named]:
+        """Return every formula of the group."""
+        return self.formulas
+
+    def with_property(self, prop: Property) -> Sequence[Named]:
+        """Return the formulas that name ``prop``."""
+        return self.by_property.get(prop, ())
+
+    def with_pair(self, key: TasklessFormula | Property) -> Sequence[Named]:
+        """Return the formulas of a sorted property pair, or the single-property formulas of a property."""
+        return self.by_pair.get(key, ())
+
+    def single_formulas(self) -> Sequence[SingleFormula]:
+        """Return the single-property formulas of the back-off weights."""
+        return self.singles
+
 
 def _pair_of(formula: TaskFormula | TasklessFormula) -> TasklessFormula:
     """Return a formula's property pair, sorted (as a question's pairs are looked up)."""
@@ -113,20 +130,20 @@ def _pair_fits(formula: TaskFormula | SingleFormula | TasklessFormula, objects: 
     return any(a is not b and a.matches(first) and b.matches(second) for a in objects for b in objects)
 
 
-def _candidates(group: _Group, objects: list[PropertyObject]) -> list[Named]:
+def _candidates(group: _Group, objects: list[PropertyObject]) -> Sequence[Named]:
     """Return a superset of the group's formulas the objects can make true, without repeats."""
     named = [(o.key, o.value) for o in objects if o.key is not None and o.value is not None]
     open_objects = len(objects) - len(named)
     if open_objects >= 2:
-        return group.formulas
+        return group.every()
     if not open_objects:  # every pair the designator has, and its properties: looked up directly
         keys: list[TasklessFormula | Property] = [
             TasklessFormula(*sorted((a, b))) for i, a in enumerate(named) for b in named[i + 1 :] if a != b
         ]
-        return [f for key in [*keys, *named] for f in group.by_pair.get(key, ())]
-    found = {id(f): f for prop in named for f in group.by_property.get(prop, ())}
-    if open_objects:  # it may take the property of any single-property formula
-        found.update((id(f), f) for f in group.singles)
+        return [f for key in [*keys, *named] for f in group.with_pair(key)]
+    found = {f: f for prop in named for f in group.with_property(prop)}
+    # it may take the property of any single-property formula
+    found.update((f, f) for f in group.single_formulas())
     return list(found.values())
 
 
@@ -166,6 +183,20 @@ class _Index:
         """Every (key, value) some formula has (raw texts)."""
         return self._properties
 
+    def knows(self, prop: Property) -> bool:
+        """Return whether some formula has the property ``prop`` (raw texts)."""
+        return prop in self._properties
+
+    def keys(self) -> set[str]:
+        """Return every property key some formula has."""
+        return {key for key, _ in self._properties}
+
+    def _full_domains(self) -> dict[str, list[str]]:
+        """Return every constant of the MLN's formulas, quoted, by domain (computed once)."""
+        if self._domains is None:
+            self._domains = {name: sorted(quote(v) for v in values) for name, values in self._constants.items()}
+        return self._domains
+
     def domains(
         self, question: Question | None = None, formulas: Iterable[Formula] | None = None
     ) -> dict[str, list[str]]:
@@ -179,9 +210,7 @@ class _Index:
         the same (a smaller domain only saves pracmln ground atoms that are
         false in every world).
         """
-        if self._domains is None:
-            self._domains = {name: sorted(quote(v) for v in values) for name, values in self._constants.items()}
-        full = self._domains
+        full = self._full_domains()
         if question is None or formulas is None or question.extra:
             return full
         if any(not o.named for d in question.designators for o in d.properties):
@@ -208,7 +237,7 @@ class _Index:
             # pracmln drops the predicates no formula uses: keep a formula with all of them that cannot be true
             witness = self._witness(question)
             return None if witness is None else [*found, witness]
-        return list({id(f): f for f in found}.values())  # a formula once, even if two designators fit it
+        return list(dict.fromkeys(found))  # a formula once, even if two designators fit it
 
     def _candidates(self, question: Question) -> list[Formula]:
         raise NotImplementedError
@@ -245,12 +274,19 @@ class TaskIndex(_Index):
             properties.update(_named(f))
         super().__init__(constants, properties)
 
+    def _group(self, task: str, goal_pattern: str, parameter: str) -> _Group | None:
+        """Return the formulas of a task, goal pattern and parameter key, if there are any."""
+        return self.groups.get((task, goal_pattern), {}).get(parameter)
+
+    def _goals(self, task: str, goal_pattern: str) -> Sequence[GoalFormula]:
+        """Return the goal formulas (intercepts) of a task and goal pattern."""
+        return self.goals.get((task, goal_pattern), ())
+
     def _candidates(self, question: Question) -> list[Formula]:
         task = _Task(question)
-        groups = self.groups.get((task.name, task.goal_pattern), {})
         found: list[Formula] = list(self._goal_formulas(task))
         for key, objects in task.by_designator:
-            group = groups.get(key)
+            group = self._group(task.name, task.goal_pattern, key)
             if group is not None:
                 found += [
                     f
@@ -261,11 +297,11 @@ class TaskIndex(_Index):
 
     def pairs_with(self, task: str, goal_pattern: str, parameter: str, prop: Property) -> list[TaskFormula]:
         """Return the task formulas of a task, goal pattern and parameter key whose pair has ``prop``."""
-        group = self.groups.get((task, goal_pattern), {}).get(parameter)
-        return [] if group is None else [f for f in group.by_property.get(prop, ()) if isinstance(f, TaskFormula)]
+        group = self._group(task, goal_pattern, parameter)
+        return [] if group is None else [f for f in group.with_property(prop) if isinstance(f, TaskFormula)]
 
     def _goal_formulas(self, task: _Task) -> list[GoalFormula]:
-        return [f for f in self.goals.get((task.name, task.goal_pattern), ()) if task.failure in (None, f.failure)]
+        return [f for f in self._goals(task.name, task.goal_pattern) if task.failure in (None, f.failure)]
 
     def groundings_without_experience(self, question: Question) -> int:
         """Count the compatible groundings the question allows whatever its designators' named properties are.
@@ -278,16 +314,15 @@ class TaskIndex(_Index):
         if question.extra:
             return 0
         task = _Task(question)
-        groups = self.groups.get((task.name, task.goal_pattern), {})
         count = len(self._goal_formulas(task))
         for key, objects in task.by_designator:
-            group = groups.get(key)
             open_objects = [o for o in objects if not o.named]
-            if group is None or not open_objects:
+            group = self._group(task.name, task.goal_pattern, key) if open_objects else None
+            if group is None:
                 continue
             count += sum(
                 1
-                for f in group.singles
+                for f in group.single_formulas()
                 if task.failure in (None, f.failure)
                 for o in open_objects
                 if o.matches(f.property)
@@ -323,4 +358,4 @@ class TasklessIndex(_Index):
 
     def _witness(self, question: Question) -> Formula | None:
         designators = [list(d.properties) for d in question.designators]
-        return next((f for f in self.group.formulas if not any(_pair_fits(f, o) for o in designators)), None)
+        return next((f for f in self.group.every() if not any(_pair_fits(f, o) for o in designators)), None)

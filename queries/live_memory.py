@@ -59,7 +59,7 @@ class LiveMemory:
 
     def _open(self) -> Loaded:
         memory = RobotMemory(self.directory, **self._options).prepare()
-        return Loaded(memory, memory.memory.generation, time.time())
+        return Loaded(memory, memory.generation, time.time())
 
     @property
     def loaded(self) -> Loaded:
@@ -93,7 +93,7 @@ class LiveMemory:
             "%s: now answering from %s (%d formulas, opened in %.2f s)",
             self.directory,
             loaded.generation.name,
-            loaded.memory.memory.formula_count,
+            loaded.memory.formula_count,
             time.perf_counter() - started,
         )
         return True

@@ -20,14 +20,14 @@ fast as one with a few.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Container, Iterable
 
 Literal = tuple[bool, str, list[str]]
 KEY_DOMAIN, VALUE_DOMAIN = "designatorPropertyKey", "designatorPropertyValue"
 
 
 def unused_properties(
-    literals: Iterable[Literal], known: frozenset[tuple[str, str]]
+    literals: Iterable[Literal], known: Container[tuple[str, str]]
 ) -> tuple[set[str], dict[str, list[str]]]:
     """Return the property objects to leave out (module docstring) and the domain constants to keep for them.
 

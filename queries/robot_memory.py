@@ -31,17 +31,20 @@ designator it was learned with (:mod:`memory_builder.training`).
 from __future__ import annotations
 
 import contextlib
+import logging
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from memory_builder import Memory, MemoryFormatError
+from memory_builder import Memory, MemoryFormatError, storage
+from memory_builder.binning import Bins
 from memory_builder.designator import Designator
-from memory_builder.escaping import quote, unquote
+from memory_builder.escaping import unquote
+from memory_builder.formula_store import FORMULA_STORE_FILE
 from memory_builder.memory import BACKOFF
 from memory_builder.mln_design import (
     NO_FAILURE,
@@ -52,16 +55,19 @@ from memory_builder.mln_design import (
     formula_literals,
     formula_order,
 )
-from memory_builder.mln_views import MLNView
+from memory_builder.mln_views import MEMORY_FILE, MLNView, TasklessMLN, TaskMLN
 
 from .answers import Completion, Distribution, SuccessEstimate
 from .completion import complete
 from .formula_index import TaskIndex, TasklessIndex
 from .question import OTHER_PROPERTY, TASK, Literal, Question
 from .reduction import unused_properties
+from .saved_index import FormulaStore, SavedTaskIndex, SavedTasklessIndex
 
 if TYPE_CHECKING:  # pracmln is imported when a memory is opened
     from pracmln import Database
+
+_log = logging.getLogger("queries")
 
 #: How many formula objects a memory keeps for building those MLNs (about 3 kB each).
 PROTOTYPES = 20_000
@@ -109,19 +115,39 @@ class Answer:
 class QueryView:
     """One of the memory's MLNs as the queries use it.
 
-    That is the memory's view (:mod:`memory_builder.mln_views`), its formula
-    index, and what is built once for it (the MLN of its predicates that
-    parses, its whole MLN, its known properties, the queries parsed).
+    That is its design (the memory's view class, :mod:`memory_builder.mln_views`:
+    predicates and file names), its number among the memory's views, its
+    formula index (saved with the generation, or built from memory.json), the
+    weights and counts of the formulas the index selects, and what is built
+    once for it (the MLN of its predicates that parses, its whole MLN, the
+    queries parsed).
     """
 
-    view: MLNView
+    design: type[MLNView]
+    number: int
     index: TaskIndex | TasklessIndex
+    #: the weights of formulas the index selected for the question asked last
+    weights_of: Callable[[Sequence[Any]], list[float]]
+    #: the learned count of a formula the index gave (0 if none)
+    count_of: Callable[[Any], int]
     template: Any = None
     whole: Any = None
-    known: frozenset[tuple[str, str]] | None = None
     #: queries and evidence atoms as pracmln parsed them, by text
     queries: dict[str, Any] = field(default_factory=dict)
     atoms: dict[str, Any] = field(default_factory=dict)
+
+
+class _Known:
+    """The quoted (key, value) pairs some formula of an index has, asked one at a time (:mod:`queries.reduction`)."""
+
+    def __init__(self, index: TaskIndex | TasklessIndex) -> None:
+        self.index = index
+
+    def __contains__(self, prop: object) -> bool:
+        if not isinstance(prop, tuple) or len(prop) != 2:
+            return False
+        key, value = prop
+        return self.index.knows((unquote(key), unquote(value)))
 
 
 class RobotMemory:
@@ -133,13 +159,17 @@ class RobotMemory:
         method: str = "FastExact",
         reduce: bool = True,
         indexed: bool = True,
+        saved_index: bool = True,
         **params: Any,
     ) -> None:
         """Open the memory at ``path`` for queries answered by pracmln's ``method``.
 
         ``indexed=False`` answers on the whole MLN instead of the
         formulas the evidence can make true (same answers, cost growing with the
-        memory; :mod:`queries.formula_index`); ``reduce=False`` keeps property
+        memory; :mod:`queries.formula_index`); ``saved_index=False`` builds the
+        index from memory.json instead of reading the generation's
+        ``formulas.sqlite`` (same answers, opening cost growing with the memory;
+        :mod:`queries.saved_index`); ``reduce=False`` keeps property
         objects no formula can use in the evidence (same answers, slower;
         :mod:`queries.reduction`).
         """
@@ -148,7 +178,6 @@ class RobotMemory:
         from pracmln.mln.methods import InferenceMethods
 
         self.path = path
-        self.memory = Memory.open(path)
         self.reduce, self.indexed = reduce, indexed
         try:
             self._method = InferenceMethods.clazz(method)
@@ -157,14 +186,63 @@ class RobotMemory:
             raise QueryError(f"unknown inference method {method!r}; pracmln knows {known}") from None
         self.method = method
         self.params = {"multicore": False, "verbose": False, **params}
-        task, taskless = self.memory.task_mln, self.memory.taskless_mln
-        self.task_view = QueryView(task, TaskIndex(task.formulas()))
-        self.taskless_view = QueryView(taskless, TasklessIndex(taskless.formulas()))
+        self._memory: Memory | None = None
+        store = _saved_store(Path(path)) if indexed and saved_index else None
+        if store is None:
+            self._open_memory(storage.generation(Path(path)))
+        else:
+            self._open_store(store)
         self._prototypes: OrderedDict[Any, Any] = OrderedDict()
         self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
         self._deadline = threading.local()  # the time budget of the question asked in this thread
 
+    def _open_store(self, store: FormulaStore) -> None:
+        """Answer from the formulas saved with the generation (:mod:`queries.saved_index`)."""
+        meta = store.meta
+        self.generation = store.path.parent
+        self.weight_mode: str = meta["weight_mode"]
+        self.bins = Bins.from_rows(meta["bins"])
+        self.formula_count: int = meta["formulas"]
+        self.taskless_formula_count: int = meta["taskless_formulas"]
+        self.episode_count: int = meta["episodes"]
+        task, taskless = SavedTaskIndex(store), SavedTasklessIndex(store)
+        self.task_view = QueryView(TaskMLN, 0, task, task.weights, task.count)
+        self.taskless_view = QueryView(TasklessMLN, 1, taskless, taskless.weights, store.count)
+
+    def _open_memory(self, generation: Path) -> None:
+        """Answer from an index built from the generation's memory.json (:mod:`queries.formula_index`)."""
+        memory = self._memory = Memory.open(self.path, generation)
+        self.generation = memory.generation
+        self.weight_mode = memory.weight_mode
+        self.bins = memory.bins
+        self.formula_count = memory.formula_count
+        self.taskless_formula_count = memory.taskless_formula_count
+        self.episode_count = len(memory.episodes)
+        views = []
+        for number, (view, index) in enumerate(((memory.task_mln, TaskIndex), (memory.taskless_mln, TasklessIndex))):
+            weights, counts = view.formula_weights, view.counts
+            views.append(
+                QueryView(
+                    type(view),
+                    number,
+                    index(view.formulas()),
+                    lambda formulas, weights=weights: [weights()[f] for f in formulas],  # type: ignore[misc]
+                    lambda formula, counts=counts: counts().get(formula, 0),  # type: ignore[misc]
+                )
+            )
+        self.task_view, self.taskless_view = views
+
+    @property
+    def memory(self) -> Memory:
+        """The memory as memory.json holds it, at the generation opened (read when first needed)."""
+        if self._memory is None:
+            self._memory = Memory.open(self.path, self.generation)
+        return self._memory
+
     # -- inference --------------------------------------------------------------------
+
+    def _formula_count(self, view: QueryView) -> int:
+        return self.taskless_formula_count if view.number else self.formula_count
 
     def view_of(self, question: Question) -> QueryView:
         """Return the MLN that answers ``question``: the task MLN, or the task-less one without a task."""
@@ -178,13 +256,13 @@ class RobotMemory:
         if view.whole is None:
             from pracmln import Database
 
-            name = view.view.mln_file
+            name = view.design.mln_file
             if self.memory.damaged((name,)):
                 raise MemoryFormatError(
                     f"{self.path}: {name} does not match memory.json (damaged or edited); "
                     f"run 'robot-memory learn --memory {self.path}' to regenerate it from memory.json"
                 )
-            mln = view.view.load_mln()
+            mln = self.memory.views[view.number].load_mln()
             view.whole = mln.materialize(Database(mln))
         return view.whole
 
@@ -194,7 +272,7 @@ class RobotMemory:
             from pracmln import MLN
 
             mln = MLN(logic="FirstOrderLogic", grammar="PRACGrammar")
-            for declaration in view.view.predicates:
+            for declaration in view.design.predicates:
                 mln << declaration
             view.template = mln
         return view.template
@@ -209,12 +287,17 @@ class RobotMemory:
         """
         from pracmln_fastexact.formula_builders import with_formulas
 
-        weights = view.view.formula_weights()  # computed on the first query, then kept
-        chosen = sorted(weights if formulas is None else formulas, key=formula_order)
+        if formulas is None:  # every formula: those of memory.json
+            every = self.memory.views[view.number].formula_weights()
+            chosen = sorted(every, key=formula_order)
+            weights = [every[f] for f in chosen]
+        else:
+            chosen = sorted(formulas, key=formula_order)
+            weights = view.weights_of(chosen)
         return with_formulas(
             self._template(view),
             [self._prototype(f, view) for f in chosen],
-            [weights[f] for f in chosen],
+            weights,
             view.index.domains(question, chosen if formulas is not None else None),
         )
 
@@ -243,15 +326,9 @@ class RobotMemory:
         for view in (self.task_view, self.taskless_view):
             self._template(view)
             view.index.domains()
-            self._known_properties(view)
-            view.view.formula_weights()
+            if self._memory is not None:  # the weights an index built from memory.json needs
+                self._memory.views[view.number].formula_weights()
         return self
-
-    def _known_properties(self, view: QueryView) -> frozenset[tuple[str, str]]:
-        """Return the (key, value) constants of every property some formula of the view has."""
-        if view.known is None:
-            view.known = frozenset((quote(k), quote(v)) for k, v in view.index.properties())
-        return view.known
 
     @staticmethod
     def _parse(text: str, cache: dict[str, Any], parse: Any) -> Any:
@@ -331,7 +408,7 @@ class RobotMemory:
 
         db = Database(mln)
         logic = mln.logic
-        unused, domains = unused_properties(literals, self._known_properties(view)) if self.reduce else (set(), {})
+        unused, domains = unused_properties(literals, _Known(view.index)) if self.reduce else (set(), {})
         for true, predname, args in literals:
             if not unused.intersection(args):
                 db.add(logic.gnd_lit(logic.gnd_atom(predname, args, mln), not true, mln))
@@ -392,7 +469,7 @@ class RobotMemory:
         parsed = self._parse_queries(queries, view)
         if self.indexed:  # never reads a file: the generation opened may be gone after two saves
             selected = view.index.select(question, extra)
-            chosen = len(view.view.formula_weights()) if selected is None else len(selected)
+            chosen = self._formula_count(view) if selected is None else len(selected)
             if chosen > MAX_SELECTED_FORMULAS:
                 raise QueryTooLarge(
                     f"the question can make {chosen:,} formulas true, more than the limit of "
@@ -431,7 +508,7 @@ class RobotMemory:
         Numbers are in their learned intervals (:mod:`memory_builder.binning`).
         """
         pairs = designator.flatten() if isinstance(designator, Designator) else tuple((k, v) for k, v in designator)
-        return list(self.memory.bins.properties(pairs))
+        return list(self.bins.properties(pairs))
 
     # -- the use cases of thesis figure 1.1 ----------------------------------------------
 
@@ -444,9 +521,9 @@ class RobotMemory:
         for key, designator in parameters.items():
             question = question.with_designator(None if question.taskless else key, self._flat(designator))
         answer = self.infer(question, queries)
-        if answer.experience or (self.memory.weight_mode == BACKOFF and not question.taskless):
+        if answer.experience or (self.weight_mode == BACKOFF and not question.taskless):
             return answer  # back-off weights have a formula per single property: nothing to sum over
-        keys = {k for k, _ in self.view_of(question).index.properties()}
+        keys = self.view_of(question).index.keys()
         unnamed = question
         for i, d in enumerate(question.designators):
             if keys - {p.key for p in d.properties}:  # only where a key is left for it
@@ -568,13 +645,12 @@ class RobotMemory:
         if task is None or goal_pattern is None:
             return None
         parameter = parameter or only_variable(goal_pattern)
-        learned = self.memory.task_mln.counts()
-        index = self.task_view.index
+        index, count = self.task_view.index, self.task_view.count_of
         assert isinstance(index, TaskIndex)
         found = set()
         for known in self._flat(properties):
             for f in index.pairs_with(task, goal_pattern, parameter, known):
-                if f.failure == NO_FAILURE and learned.get(f):
+                if f.failure == NO_FAILURE and count(f):
                     first, second = f.properties
                     found.add(second if first == known else first)
         return frozenset(found)
@@ -592,6 +668,23 @@ class RobotMemory:
         question = self._completion_question(properties, task, goal_pattern, parameter).with_open_property(0, key)
         answer = self.infer(question, f"propertyValue({OTHER_PROPERTY},?v)")
         return answer.distribution(min_probability)
+
+
+def _saved_store(directory: Path) -> FormulaStore | None:
+    """Return the formula store of the memory's current generation.
+
+    None where there is none (a memory saved before it, or no memory) or it
+    cannot be read: then memory.json answers, and says what is wrong with it.
+    """
+    generation = storage.generation(directory)
+    path = generation / FORMULA_STORE_FILE
+    if not (path.is_file() and (generation / MEMORY_FILE).is_file()):
+        return None
+    try:
+        return FormulaStore(path)
+    except MemoryFormatError as exc:
+        _log.warning("%s; the memory answers from memory.json", exc)
+        return None
 
 
 def _last_value(ground: Any) -> str | None:

@@ -408,13 +408,13 @@ def _add_questions(app: FastAPI, live: LiveMemory, worker: int) -> None:
     def memory_info() -> dict:
         """Tell which memory answers now: its generation, size and when it was opened."""
         loaded = live.loaded
-        memory = loaded.memory.memory
+        memory = loaded.memory
         return {
             "directory": str(live.directory),
             "generation": loaded.generation.name,
             "formulas": memory.formula_count,
             "taskless_formulas": memory.taskless_formula_count,
-            "episodes": len(memory.episodes),
+            "episodes": memory.episode_count,
             "loaded_at": loaded.loaded_at,
             "reloads": live.reloads,
             "method": loaded.memory.method,
@@ -585,7 +585,7 @@ def serve(
         signal.signal(sig, http_server.stop_early)
     print(
         for_terminal(
-            f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.memory.formula_count} formulas) "
+            f"robot-memory serve: {directory} ({info.generation.name}, {info.memory.formula_count} formulas) "
             f"on http://{bound_host}:{bound_port} with {workers} worker(s) (schema: /openapi.json, /docs)"
         ),
         flush=True,

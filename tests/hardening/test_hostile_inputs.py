@@ -297,11 +297,17 @@ def test_a_damaged_memory_json_names_the_field(goods, tmp_path, capsys, case):
     for argv in (
         ["learn", str(episodes[1]), "--memory", str(tmp_path / "memory")],
         ["info", "--memory", str(tmp_path / "memory")],
-        ["success", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal", "X"],
     ):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err
+    # questions read the generation's formulas.sqlite, not memory.json: they are still answered ...
+    success = ["success", "--memory", str(tmp_path / "memory"), "--task", "ACHIEVE", "--goal", "X"]
+    assert main(success) == 0
+    # ... and where memory.json is needed, the damage is named
+    with pytest.raises(MemoryFormatError, match="field") as info:
+        RobotMemory(tmp_path / "memory").memory  # noqa: B018
+    assert message in str(info.value)
     assert snapshot(tmp_path / "memory") == before
 
 

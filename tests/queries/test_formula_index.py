@@ -86,7 +86,8 @@ def questions(draw, task_counts: dict):
 
 def _open_both(task_counts: dict, taskless_counts: dict, weights: str = CLOSED_FORM):
     """The memory of these counts in a weight mode (fitted weights: each count a
-    task with one feature), opened indexed and whole, and its scratch folder."""
+    task with one feature), opened with its saved index, with an index built from
+    memory.json and whole, and its scratch folder."""
     scratch = tempfile.TemporaryDirectory()
     directory = Path(scratch.name) / "memory"
     memory = Memory(directory)
@@ -98,7 +99,12 @@ def _open_both(task_counts: dict, taskless_counts: dict, weights: str = CLOSED_F
     memory.set_weights(weights)
     with Memory.lock(directory):
         memory.save()
-    return RobotMemory(directory), RobotMemory(directory, indexed=False), scratch
+    return (
+        RobotMemory(directory),
+        RobotMemory(directory, saved_index=False),
+        RobotMemory(directory, indexed=False),
+        scratch,
+    )
 
 
 def _assert_same(indexed, whole) -> None:
@@ -154,10 +160,14 @@ def _answers(memory: RobotMemory, question) -> dict:
 @settings(max_examples=40, deadline=None)
 @given(memories, st.sampled_from(WEIGHT_MODES), st.data())
 def test_indexed_answers_equal_the_whole_mln(memory_counts, weights, data):
-    indexed, whole, scratch = _open_both(*memory_counts, weights)
+    """The index saved with the generation, the one built from memory.json and the whole MLN answer alike."""
+    saved, built, whole, scratch = _open_both(*memory_counts, weights)
     with scratch:
+        assert saved._memory is None and built._memory is not None  # the saved index never read memory.json
         for question in data.draw(st.lists(questions(memory_counts[0]), min_size=1, max_size=3)):
-            _assert_same(_answers(indexed, question), _answers(whole, question))
+            expected = _answers(whole, question)
+            _assert_same(_answers(saved, question), expected)
+            _assert_same(_answers(built, question), expected)
 
 
 def test_selection_leaves_out_formulas_of_other_tasks_keys_and_values():

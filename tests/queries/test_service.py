@@ -283,7 +283,7 @@ def test_a_generation_that_cannot_be_opened_leaves_the_memory_answering(tmp_path
     with storage.lock(tmp_path / "memory"):  # repaired: a good generation after the bad one is picked up
         storage.write_generation(tmp_path / "memory", good)
     learn(episodes[:2], tmp_path / "memory")
-    assert live.check() is True and live.memory is not before and len(live.memory.memory.episodes) == 2
+    assert live.check() is True and live.memory is not before and live.memory.episode_count == 2
 
 
 @pytest.mark.slow
