@@ -86,6 +86,8 @@ def generate(directory: Path, formulas: int, seed: int = 0) -> None:
 
 #: the paths measured: RobotMemory's options
 PATHS = {"whole": {"indexed": False}, "built": {"saved_index": False}, "saved": {}}
+#: every question is inferred: none is answered from the answers kept
+UNCACHED = {"cached_answers": 0}
 
 
 def worker(directory: str, path: str) -> None:
@@ -99,7 +101,7 @@ def worker(directory: str, path: str) -> None:
 
     rng = random.Random(1)
     start = time.perf_counter()
-    memory = RobotMemory(directory, **PATHS[path]).prepare()
+    memory = RobotMemory(directory, **PATHS[path], **UNCACHED).prepare()
     opened = time.perf_counter() - start
     task, goal, parameter = TASKS[0]
 
@@ -125,9 +127,24 @@ def worker(directory: str, path: str) -> None:
         "first": first,
         "success": statistics.median(successes),
         "complete": statistics.median(completions),
-        "peak MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak MB": peak_resident_mb(),
     }
     print(json.dumps(result))
+
+
+def peak_resident_mb() -> float:
+    """The process's peak resident memory since it was started (``VmHWM``).
+
+    Not ``getrusage``'s ``ru_maxrss``: Linux keeps that across ``execve``, so a
+    child started by a parent holding a memory of a million formulas would
+    report the parent's size.
+    """
+    status = Path("/proc/self/status")
+    if status.exists():
+        for line in status.read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def measure(directory: Path, path: str, timeout: float) -> dict:

@@ -16,8 +16,11 @@ p99 of each, then the throughput of one client and of ``--clients``
 concurrent clients.  Target: success p50 <= 10 ms through the service.
 
 Then the service on every core: ``--clients`` clients, each with its own
-kept-alive connection, ask successes (and then completions) for
-``--seconds`` each, of ``robot-memory serve --workers 1`` and of
+kept-alive connection, ask successes (the designators in turn, as a plan
+asks them again: answered from the answers a memory keeps after the first
+round), then successes that are all new (each designator with a property of
+a value never seen, which changes no answer but makes every question one to
+infer), then completions, for ``--seconds`` each, of ``robot-memory serve --workers 1`` and of
 ``--workers N`` (default: one per core), one after the other on the same
 memory; throughput, p50 and p99 of each, and the ratio.  Targets on 2 cores:
 throughput >= 1.8x one worker's, and success p99 <= 50 ms under 16 clients.
@@ -27,6 +30,7 @@ The clients run in this process (threads) on the same cores.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import statistics
 import subprocess
@@ -157,6 +161,11 @@ def main() -> int:
     return 0
 
 
+#: what the clients ask under load: the designators in turn (a plan asks them again; after the first
+#: round each worker has their answers), each with a new property (inferred every time), completions
+QUESTIONS = ("success", "new success", "completion")
+
+
 def under_load(url: str, ask_name: str, objects: list[str], clients: int, seconds: float) -> tuple[float, float, float]:
     """(answers per second, p50 ms, p99 ms) of ``clients`` threads asking for ``seconds``."""
     from queries.client import MemoryClient
@@ -164,8 +173,12 @@ def under_load(url: str, ask_name: str, objects: list[str], clients: int, second
     def ask(c: MemoryClient, d: str) -> None:
         if ask_name == "success":
             c.success(TASK, GOAL, {PARAMETER: d})
+        elif ask_name == "new success":  # a property the memory never saw, of a new value: never asked before
+            c.success(TASK, GOAL, {PARAMETER: f"{d[:-1]} (serial s{next(serials)}))"})
         else:
             c.complete(PARAMETER, d, TASK, GOAL, 1)
+
+    serials = itertools.count()
 
     times: list[list[float]] = [[] for _ in range(clients)]
     stop = time.perf_counter() + seconds
@@ -202,21 +215,22 @@ def workers(memory_dir: Path, objects: list[str], args: argparse.Namespace) -> N
         process, url = start_service(memory_dir, count)
         try:
             time.sleep(1.0)  # every worker up
-            for question in ("success", "completion"):
+            for question in QUESTIONS:
                 results[(question, count)] = under_load(url, question, objects, args.clients, args.seconds)
         finally:
             process.terminate()
             process.wait(30)
     print(f"under {args.clients} clients, {args.seconds:g} s each:")
-    print(f"{'question':<11} {'workers':>7} {'answers/s':>10} {'p50 ms':>9} {'p99 ms':>9}")
+    print(f"{'question':<12} {'workers':>7} {'answers/s':>10} {'p50 ms':>9} {'p99 ms':>9}")
     for (question, count), (rate, p50, p99) in results.items():
-        print(f"{question:<11} {count:>7} {rate:>10.1f} {p50:>9.2f} {p99:>9.2f}")
-    for question in ("success", "completion"):
+        print(f"{question:<12} {count:>7} {rate:>10.1f} {p50:>9.2f} {p99:>9.2f}")
+    for question in QUESTIONS:
         ratio = results[(question, n)][0] / results[(question, 1)][0]
         print(f"  {question}: {n} workers / 1 worker = {ratio:.2f}x throughput (target >= 1.8x on 2 cores)")
-    p99 = results[("success", n)][2]
-    verdict = "met" if p99 <= 50 else "MISSED"
-    print(f"  target success p99 <= 50 ms under {args.clients} clients: {verdict} ({p99:.1f} ms)")
+    for question in ("success", "new success"):
+        p99 = results[(question, n)][2]
+        verdict = "met" if p99 <= 50 else "MISSED"
+        print(f"  target {question} p99 <= 50 ms under {args.clients} clients: {verdict} ({p99:.1f} ms)")
 
 
 if __name__ == "__main__":

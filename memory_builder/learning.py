@@ -32,6 +32,7 @@ from .designator_reader import DESIGNATOR_COLLECTION, MONGODB_TIMEOUT, MongoSour
 from .episode_readers import ClusterReader, EpisodeReader, LocalReader
 from .episodes import EpisodeSource, find_episodes
 from .errors import MemoryFormatError
+from .formula_store import FORMULA_STORE_FILE
 from .memory import CALIBRATED, MEMORY_FILE, Memory
 from .neem_sources import NeemCollection
 from .normalise import DEFAULT_DROPPED_CONTEXTS, dropped_contexts
@@ -120,6 +121,9 @@ def _settings_changed(memory: Memory, memory_dir: str | Path, summary: LearnSumm
         summary.notices.append(
             f"{memory_dir}: {', '.join(damaged)} did not match {MEMORY_FILE} (damaged or edited); regenerated from it"
         )
+        changed = True
+    elif not changed and not (memory.generation / FORMULA_STORE_FILE).exists():
+        summary.notices.append(f"{memory_dir}: saved before {FORMULA_STORE_FILE}, which queries open; written now")
         changed = True
     dropped = options.dropped()
     if memory.dropped_contexts is None:

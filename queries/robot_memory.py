@@ -73,6 +73,8 @@ _log = logging.getLogger("queries")
 PROTOTYPES = 20_000
 #: How many parsed queries and evidence atoms a memory keeps (then it starts again).
 PARSED_ATOMS = 100_000
+#: How many answers a memory keeps for questions asked again (``cached_answers``).
+ANSWERS = 10_000
 
 
 class QueryError(ValueError):
@@ -99,6 +101,10 @@ class Answer:
     experience: bool
     #: ground query atom (as ``results`` names it) -> its last argument, unquoted
     values: dict[str, str] = field(default_factory=dict)
+
+    def copy(self) -> Answer:
+        """Return an answer equal to this one that shares nothing that can change with it."""
+        return Answer(dict(self.results), self.experience, dict(self.values))
 
     def distribution(self, min_probability: float = 0.0) -> Distribution:
         """Return the queried atoms' last arguments as a distribution."""
@@ -160,6 +166,7 @@ class RobotMemory:
         reduce: bool = True,
         indexed: bool = True,
         saved_index: bool = True,
+        cached_answers: int = ANSWERS,
         **params: Any,
     ) -> None:
         """Open the memory at ``path`` for queries answered by pracmln's ``method``.
@@ -171,7 +178,9 @@ class RobotMemory:
         ``formulas.sqlite`` (same answers, opening cost growing with the memory;
         :mod:`queries.saved_index`); ``reduce=False`` keeps property
         objects no formula can use in the evidence (same answers, slower;
-        :mod:`queries.reduction`).
+        :mod:`queries.reduction`).  The answers of the last ``cached_answers``
+        distinct questions are kept, and a question asked again is answered
+        from them without an inference (0: none kept).
         """
         import pracmln_fastexact  # noqa: F401  (compatibility layer and FastExact, before pracmln)
 
@@ -194,6 +203,13 @@ class RobotMemory:
             self._open_store(store)
         self._prototypes: OrderedDict[Any, Any] = OrderedDict()
         self.lock = threading.Lock()  # one inference at a time: pracmln objects are not thread-safe
+        if cached_answers < 0:
+            raise ValueError(f"cached_answers must be 0 or more, not {cached_answers}")
+        self.cached_answers = cached_answers
+        #: (question, queries) -> its answer, the most recently asked last; under its own lock, so that
+        #: a question asked again is answered while an inference runs
+        self._answers: OrderedDict[tuple[Question, tuple[str, ...]], Answer] = OrderedDict()
+        self._answers_lock = threading.Lock()
         self._deadline = threading.local()  # the time budget of the question asked in this thread
 
     def _open_store(self, store: FormulaStore) -> None:
@@ -440,8 +456,20 @@ class RobotMemory:
         return left
 
     def infer(self, question: Question, queries: Sequence[str] | str) -> Answer:
-        """Run ``queries`` (predicate names, atoms or formulas) given the question's evidence."""
+        """Run ``queries`` (predicate names, atoms or formulas) given the question's evidence.
+
+        A question asked before, among the last :attr:`cached_answers`, gets
+        that answer again: the memory's generation does not change, nor does
+        its answer.
+        """
         queries = [queries] if isinstance(queries, str) else list(queries)
+        key = (question, tuple(queries))
+        with self._answers_lock:
+            known = self._answers.get(key)
+            if known is not None:
+                self._answers.move_to_end(key)
+        if known is not None:
+            return known.copy()
         left = self._remaining()
         if not self.lock.acquire(timeout=-1 if left is None else left):
             raise QueryTimeout(
@@ -450,9 +478,15 @@ class RobotMemory:
             )
         try:
             self._remaining()
-            return self._infer(question, queries)
+            answer = self._infer(question, queries)
         finally:
             self.lock.release()
+        if self.cached_answers:
+            with self._answers_lock:
+                self._answers[key] = answer.copy()
+                while len(self._answers) > self.cached_answers:
+                    self._answers.popitem(last=False)
+        return answer
 
     def _infer(self, question: Question, queries: list) -> Answer:
         from pracmln_fastexact import NotConjunctiveError

@@ -22,6 +22,7 @@ import os
 import sqlite3
 import threading
 import urllib.parse
+import weakref
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -47,13 +48,22 @@ class FormulaStore:
 
     :class:`~memory_builder.MemoryFormatError` naming the file if it is not a
     formula store of this version.  Safe to use from several threads, and in
-    a process forked after opening (each process opens its own connection).
+    a process forked after opening: each process opens its own connection,
+    and if later saves have removed the generation by then, reads the file
+    from the descriptor held since the store was opened into memory.
     """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._lock = threading.Lock()
         self._pid = -1
+        #: the file, held open: a process forked later, once later saves have removed the generation,
+        #: reads it from this descriptor
+        try:
+            self._fd = os.open(self.path, os.O_RDONLY)
+        except OSError as exc:
+            raise self.damaged(exc) from None
+        weakref.finalize(self, os.close, self._fd)
         self._connection: sqlite3.Connection | None = None
         self._ids: dict[str, int | None] = {}
         self._texts: dict[int, str] = {}
@@ -82,10 +92,24 @@ class FormulaStore:
     def _db(self) -> sqlite3.Connection:
         if self._pid != os.getpid():  # a connection is never used across fork
             uri = f"file:{urllib.parse.quote(str(self.path))}?mode=ro&immutable=1"
-            self._connection = sqlite3.connect(uri, uri=True, check_same_thread=False)
+            try:
+                self._connection = sqlite3.connect(uri, uri=True, check_same_thread=False)
+                self._connection.execute("SELECT 1 FROM meta LIMIT 1")
+            except sqlite3.OperationalError:
+                if self.path.exists():
+                    raise
+                self._connection = self._from_descriptor()
             self._pid = os.getpid()
         assert self._connection is not None
         return self._connection
+
+    def _from_descriptor(self) -> sqlite3.Connection:
+        """Return a connection to a copy in memory of the file held open (saves removed its generation)."""
+        size = os.fstat(self._fd).st_size
+        data = os.pread(self._fd, size, 0)
+        connection = sqlite3.connect(":memory:", check_same_thread=False)
+        connection.deserialize(data)
+        return connection
 
     def _rows(self, sql: str, parameters: Sequence[Any]) -> list[tuple]:
         with self._lock:

@@ -7,6 +7,7 @@ is missing, damaged or outlived.
 
 from __future__ import annotations
 
+import json
 import logging
 import sqlite3
 from collections import Counter
@@ -14,11 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from memory_builder import Memory, MemoryFormatError
+from memory_builder import Memory, MemoryFormatError, learn
 from memory_builder.designator import Designator
 from memory_builder.formula_store import FORMULA_STORE_FILE
 from memory_builder.memory import CLOSED_FORM
 from memory_builder.mln_design import NO_FAILURE, TaskFormula, TasklessFormula
+from memory_builder.normalise import dropped_contexts
 from queries import RobotMemory
 
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
@@ -27,6 +29,7 @@ MUG, RED, BLUE = ("object.TYPE", "MUG"), ("object.COLOR", "RED"), ("object.COLOR
 
 def _memory(directory: Path) -> Memory:
     memory = Memory(directory)
+    memory.dropped_contexts = tuple(sorted(dropped_contexts()))  # what learn drops by default
     memory.set_weights(CLOSED_FORM)
     memory.task_counts = Counter(
         {
@@ -81,9 +84,10 @@ def test_a_damaged_store_is_reported_and_memory_json_answers(tmp_path, caplog):
     assert opened._memory is not None and _answers(opened) == expected
 
 
-def test_a_store_without_its_generation_s_memory_is_named_when_memory_json_is_needed(tmp_path):
+def test_a_generation_removed_by_later_saves_still_answers_and_is_named_where_memory_json_is_needed(tmp_path):
     _memory(tmp_path / "m")
     opened = RobotMemory(tmp_path / "m")
+    first = RobotMemory(tmp_path / "m", saved_index=False)
     for _ in range(3):  # later saves remove the generation opened
         memory = Memory.open(tmp_path / "m")
         memory.task_counts[next(iter(memory.task_counts))] += 1
@@ -93,3 +97,24 @@ def test_a_store_without_its_generation_s_memory_is_named_when_memory_json_is_ne
         pytest.fail(f"{opened.generation} outlived three saves; the test needs another way to remove it")
     with pytest.raises(MemoryFormatError, match="opened before is gone"):
         opened.memory  # noqa: B018
+    # the store is still read, from the file it holds open, also by a process forked since, which
+    # makes its own connection (as if the store had never been read in this one); it answers as
+    # the first generation did, not as the new one
+    store = opened.task_view.index.store  # type: ignore[union-attr]
+    store._pid = -1
+    assert _answers(opened) == _answers(first) != _answers(RobotMemory(tmp_path / "m"))
+
+
+def test_learn_writes_the_store_into_a_memory_saved_before_it(tmp_path):
+    memory = _memory(tmp_path / "m")
+    manifest = memory.memory_path
+    data = json.loads(manifest.read_text())
+    del data["files"][FORMULA_STORE_FILE]  # as a memory saved before the store has it
+    for path in (manifest, memory.generation / FORMULA_STORE_FILE):
+        path.chmod(0o644)
+    manifest.write_text(json.dumps(data))
+    (memory.generation / FORMULA_STORE_FILE).unlink()
+    assert RobotMemory(tmp_path / "m")._memory is not None  # answered from memory.json
+    summary = learn([], tmp_path / "m")
+    assert any(f"saved before {FORMULA_STORE_FILE}" in notice for notice in summary.notices)
+    assert RobotMemory(tmp_path / "m")._memory is None
