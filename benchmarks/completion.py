@@ -32,7 +32,7 @@ def worker(memory_dir: str, method: str, repeat: int) -> None:
     """Child process: load the memory, then time ``repeat`` completions."""
     from queries import RobotMemory, parse_designator, to_cram
 
-    memory = RobotMemory(memory_dir, method=method)
+    memory = RobotMemory(memory_dir, method=method, cached_answers=0)  # every completion inferred
     designator = parse_designator(DESIGNATOR)
     memory.prepare()  # before timing: what every question needs
     times, result = [], None

@@ -7,9 +7,12 @@ Without ``--memory`` the memory of the simulation's training phase is used
 (learned once into ``out/bench-completion``, as ``benchmarks/completion.py``
 does).  The questions are the plan's: the success of ``ACHIEVE``/``LOC ?OBJ
 ?LOC`` for an object designator of each type the memory knows, in turn, and
-one completion of ``(an object (type ...))`` to its first candidate.  Each is
-timed in process (``queries.json_api`` on a ``RobotMemory``), through the
-service (``robot-memory serve`` on a loopback port, ``MemoryClient`` with a
+one completion of ``(an object (type ...))`` to its first candidate, each
+designator with a property of a value never seen (``(serial s17)``: the same
+answer, but a question never asked, so that each is inferred and none is
+answered from the answers a memory keeps).  Each is timed in process
+(``queries.json_api`` on a ``RobotMemory``), through the service
+(``robot-memory serve`` on a loopback port, ``MemoryClient`` with a
 kept-alive connection) and through the command line (``robot-memory success
 --json``, a process per question: the only door before the service); p50 and
 p99 of each, then the throughput of one client and of ``--clients``
@@ -49,6 +52,11 @@ def percentiles(seconds: list[float]) -> tuple[float, float]:
     """(p50, p99) in milliseconds."""
     cuts = statistics.quantiles(seconds, n=100, method="inclusive")
     return statistics.median(seconds) * 1e3, cuts[98] * 1e3
+
+
+def new_question(designator: str, n: int) -> str:
+    """The designator with a property of a value never seen: the same answer, but a question never asked."""
+    return f"{designator[:-1]} (serial s{n}))"
 
 
 def timed(ask, questions: list, requests: int) -> list[float]:
@@ -101,6 +109,12 @@ def main() -> int:
     from queries.client import MemoryClient
 
     objects = designators(memory_dir)
+    # every question of the latencies and the throughput is new: each is inferred (none answered from those kept)
+    serials = itertools.count()
+
+    def fresh(count: int) -> list[str]:
+        return [new_question(objects[i % len(objects)], next(serials)) for i in range(count)]
+
     memory = RobotMemory(memory_dir).prepare()
     print(f"memory {memory_dir}: {memory.formula_count} formulas; {len(objects)} designators in turn")
     rows = {}
@@ -113,10 +127,11 @@ def main() -> int:
         complete["service"] = lambda d: client.complete(PARAMETER, d, TASK, GOAL, 1)
         for name, ask in success.items():
             ask(objects[0])  # the first question builds caches; every plan pays it once
-            rows[("success", name)] = percentiles(timed(ask, objects, args.requests))
+            rows[("success", name)] = percentiles(timed(ask, fresh(args.requests), args.requests))
         for name, ask in complete.items():
             ask(objects[0])
-            rows[("completion", name)] = percentiles(timed(ask, objects, max(args.requests // 10, 5)))
+            count = max(args.requests // 10, 5)
+            rows[("completion", name)] = percentiles(timed(ask, fresh(count), count))
         for question, command in (
             ("success", ["success", "--parameter", f"{PARAMETER}={DESIGNATOR}"]),
             ("completion", ["complete", "--parameter", f"{PARAMETER}={DESIGNATOR}", "--max", "1"]),
@@ -129,10 +144,10 @@ def main() -> int:
             per_client = args.requests // clients or 1
             own = [MemoryClient(url) for _ in range(clients)]
 
-            def run(c: MemoryClient) -> None:
-                timed(lambda d: c.success(TASK, GOAL, {PARAMETER: d}), objects, per_client)
+            def run(c: MemoryClient, questions: list[str]) -> None:
+                timed(lambda d: c.success(TASK, GOAL, {PARAMETER: d}), questions, per_client)
 
-            threads = [threading.Thread(target=run, args=(c,)) for c in own]
+            threads = [threading.Thread(target=run, args=(c, fresh(per_client))) for c in own]
             start = time.perf_counter()
             for thread in threads:
                 thread.start()
@@ -173,8 +188,8 @@ def under_load(url: str, ask_name: str, objects: list[str], clients: int, second
     def ask(c: MemoryClient, d: str) -> None:
         if ask_name == "success":
             c.success(TASK, GOAL, {PARAMETER: d})
-        elif ask_name == "new success":  # a property the memory never saw, of a new value: never asked before
-            c.success(TASK, GOAL, {PARAMETER: f"{d[:-1]} (serial s{next(serials)}))"})
+        elif ask_name == "new success":
+            c.success(TASK, GOAL, {PARAMETER: new_question(d, next(serials))})
         else:
             c.complete(PARAMETER, d, TASK, GOAL, 1)
 

@@ -106,7 +106,7 @@ def main(argv: Sequence[str]) -> int:
     from queries import RobotMemory, parse_designator, to_cram
 
     memory_dir, method, text = argv
-    memory = RobotMemory(memory_dir, method=method)
+    memory = RobotMemory(memory_dir, method=method, cached_answers=0)  # the second completion is inferred too
     designator = parse_designator(text)
     start = time.perf_counter()
     completion = next(memory.complete(designator, *DISPLACE, OBJECT_PARAMETER))

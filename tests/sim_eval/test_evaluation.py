@@ -109,7 +109,9 @@ def test_table_7_4(cli_run):
     # FastExact finishes on this small memory; a test that every timeout passed would check nothing
     assert {r["method"] for r in done} >= {"FastExact"} and len(done) >= 2
     for r in done:
-        assert float(r["seconds"]) >= 0 and "dummy-key" in r["completion"]
+        # the second completion is inferred again, not answered from the answers kept: several
+        # inferences, more than the millisecond the seconds are rounded to
+        assert float(r["seconds"]) > 0 and "dummy-key" in r["completion"]
     # the exact methods agree on the completion
     assert len({r["completion"] for r in done}) <= 1
 
