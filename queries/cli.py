@@ -114,8 +114,14 @@ def _serve(args: argparse.Namespace) -> int:
         return 2
     from .robot_memory import QueryError
 
+    kept = {} if args.cached_answers is None else {"cached_answers": args.cached_answers}
+    if kept and args.cached_answers < 0:
+        print(f"robot-memory serve: --cached-answers must be 0 or more, not {args.cached_answers}", file=sys.stderr)
+        return 2
     try:
-        return serve(args.memory, args.host, args.port, method=args.method, poll=args.poll, workers=args.workers)
+        return serve(
+            args.memory, args.host, args.port, method=args.method, poll=args.poll, workers=args.workers, **kept
+        )
     except (NotAMemoryError, MemoryFormatError, QueryError) as exc:
         print(f"robot-memory serve: {exc}", file=sys.stderr)
         return 2
@@ -185,5 +191,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--poll", type=float, default=0.5, metavar="SECONDS", help="how often to look for a new memory")
     p.add_argument(
         "--workers", type=int, default=usable_cores(), metavar="N", help="processes answering (default: one per core)"
+    )
+    p.add_argument(
+        "--cached-answers",
+        type=int,
+        metavar="N",
+        help="answers each worker keeps for questions asked again (default 10,000; 0: none)",
     )
     p.set_defaults(handler=_serve)

@@ -88,3 +88,17 @@ def _try_plate(memory: RobotMemory) -> object:
             return _success(memory, PLATE)
     except QueryTimeout as exc:
         return exc
+
+
+def test_serve_passes_the_answers_to_keep_and_refuses_a_negative_number(memory_dir, monkeypatch, capsys):
+    from queries import service
+    from robot_memory_cli.main import main
+
+    asked: list = []
+    monkeypatch.setattr(service, "serve", lambda *args, **options: asked.append(options) or 0)
+    assert main(["serve", "--memory", str(memory_dir), "--cached-answers", "0"]) == 0
+    assert main(["serve", "--memory", str(memory_dir)]) == 0
+    assert asked[0]["cached_answers"] == 0 and "cached_answers" not in asked[1]  # the default: RobotMemory's
+    assert main(["serve", "--memory", str(memory_dir), "--cached-answers", "-2"]) == 2
+    assert "--cached-answers must be 0 or more, not -2" in capsys.readouterr().err
+    assert len(asked) == 2
