@@ -4,11 +4,14 @@
 
 A long-running plan (or the service) asks success questions without end.
 This asks ``--queries`` of them in one process, an object of each type the
-memory knows in turn, and prints the resident memory every tenth of the
-run, the growth from the first sample (target: at most +50 MB over 100,000
-queries) and the time per question at the start and at the end (FastExact
-must not get slower for keeping memory flat).  Without ``--memory`` the
-simulation's training memory is used, as in ``benchmarks/service.py``.
+memory knows in turn, each inferred (``cached_answers=0``: the answers a
+memory keeps are bounded by their number, as
+``tests/queries/test_answer_cache.py`` checks), and prints the resident
+memory every tenth of the run, the growth from the first sample (target: at
+most +50 MB over 100,000 queries) and the time per question at the start and
+at the end (FastExact must not get slower for keeping memory flat).  Without
+``--memory`` the simulation's training memory is used, as in
+``benchmarks/service.py``.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ def main() -> int:
 
     from queries import RobotMemory, parse_designator
 
-    memory = RobotMemory(memory_dir)
+    memory = RobotMemory(memory_dir, cached_answers=0)  # every question inferred: the answers kept are bounded apart
     objects = [parse_designator(text) for text in designators(memory_dir)]
     process = psutil.Process()
     step = max(1, args.queries // 10)

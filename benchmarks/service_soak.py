@@ -6,7 +6,10 @@
 with its own kept-alive connection, asking without pause for ``--minutes``:
 the success of an object of each type the memory knows, in turn, and a
 completion (the first two candidates) for the share ``--completions`` of the
-questions.  Every 10 s the service's resident memory is sampled.  Printed:
+questions; each designator with a property of a value never seen
+(``service.new_question``), so that every question is inferred and the
+answers each worker keeps fill up to their bound, as under the most varied
+load.  Every 10 s the service's resident memory is sampled.  Printed:
 RSS at the start, at the end and its largest, the growth (target: at most
 +50 MB), the number of questions and errors, the throughput, and p50 and p99
 of each kind of question over the whole run and over its last minute.
@@ -17,6 +20,7 @@ Without ``--memory`` the simulation's training memory is used, as in
 from __future__ import annotations
 
 import argparse
+import itertools
 import random
 import sys
 import threading
@@ -25,7 +29,7 @@ from pathlib import Path
 
 import psutil
 from completion import GOAL, PARAMETER, ROOT, TASK, simulated_memory
-from service import designators, percentiles, start_service
+from service import designators, new_question, percentiles, start_service
 
 sys.path.insert(0, str(ROOT))
 
@@ -52,10 +56,12 @@ def main() -> int:
     answered: list[tuple[float, str, float]] = []  # (when, kind, seconds)
     errors: list[str] = []
 
+    serials = itertools.count()
+
     def client_loop(seed: int) -> None:
         rng, client = random.Random(seed), MemoryClient(url)
         while not done.is_set():
-            designator = rng.choice(objects)
+            designator = new_question(rng.choice(objects), next(serials))
             kind = "completion" if rng.random() < args.completions else "success"
             start = time.perf_counter()
             try:

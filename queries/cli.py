@@ -196,6 +196,6 @@ def register(subparsers: Any) -> None:
         "--cached-answers",
         type=int,
         metavar="N",
-        help="answers each worker keeps for questions asked again (default 10,000; 0: none)",
+        help="answers each worker keeps for questions asked again (default 2,000; 0: none)",
     )
     p.set_defaults(handler=_serve)

@@ -73,8 +73,8 @@ _log = logging.getLogger("queries")
 PROTOTYPES = 20_000
 #: How many parsed queries and evidence atoms a memory keeps (then it starts again).
 PARSED_ATOMS = 100_000
-#: How many answers a memory keeps for questions asked again (``cached_answers``).
-ANSWERS = 10_000
+#: How many answers a memory keeps for questions asked again (``cached_answers``; about 3.5 kB each).
+ANSWERS = 2_000
 
 
 class QueryError(ValueError):
