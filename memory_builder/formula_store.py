@@ -92,22 +92,25 @@ def formula_rows(view: int, weights: Mapping[Formula, float], counts: Mapping, i
         yield (view, kind, *columns, float(weights[f]), int(counts.get(f, 0)))  # type: ignore[misc]
 
 
+def named_properties(formula: Formula) -> list[tuple[str, str]]:
+    """Return the (key, value) properties a formula names: none for a goal formula."""
+    if isinstance(formula, GoalFormula):
+        return []
+    texts = texts_of(formula)
+    pairs = texts if isinstance(formula, TasklessFormula) else texts[4:]
+    return list(zip(pairs[::2], pairs[1::2]))
+
+
 def domain_rows(view: int, weights: Mapping[Formula, float], ids: Mapping[str, int]) -> list[tuple[int, str, int]]:
     """Return the constants of one MLN's formulas by pracmln domain (those :mod:`queries.formula_index` gives)."""
     domains: dict[str, set[str]] = {}
     for f in weights:
-        if isinstance(f, TasklessFormula):
-            named: tuple[tuple[str, str], ...] = tuple(f)
-        elif isinstance(f, GoalFormula):
-            named = ()
-        else:
-            named = f.properties if isinstance(f, TaskFormula) else (f.property,)
         if not isinstance(f, TasklessFormula):
-            for name, text in zip(("taskName", "failureName", "goalPattern"), (f.name, f.failure, f.goal_pattern)):
+            texts = texts_of(f)  # a task formula's first four: name, failure, goal pattern, parameter
+            names = ("taskName", "failureName", "goalPattern", "goalParameter")
+            for name, text in zip(names if not isinstance(f, GoalFormula) else names[:3], texts):
                 domains.setdefault(name, set()).add(text)
-            if not isinstance(f, GoalFormula):
-                domains.setdefault("goalParameter", set()).add(f.parameter)
-        for key, value in named:
+        for key, value in named_properties(f):
             domains.setdefault("designatorPropertyKey", set()).add(key)
             domains.setdefault("designatorPropertyValue", set()).add(value)
     return [(view, name, ids[text]) for name in sorted(domains) for text in sorted(domains[name])]
@@ -115,13 +118,7 @@ def domain_rows(view: int, weights: Mapping[Formula, float], ids: Mapping[str, i
 
 def property_rows(view: int, weights: Mapping[Formula, float], ids: Mapping[str, int]) -> list[tuple[int, int, int]]:
     """Return every (key, value) of one MLN's formulas, as numbers."""
-    named: set[tuple[str, str]] = set()
-    for f in weights:
-        texts = texts_of(f)
-        if isinstance(f, GoalFormula):
-            continue
-        pairs = texts[4:] if not isinstance(f, TasklessFormula) else texts
-        named.update(zip(pairs[::2], pairs[1::2]))
+    named = {prop for f in weights for prop in named_properties(f)}
     return sorted((view, ids[key], ids[value]) for key, value in named)
 
 

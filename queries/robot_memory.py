@@ -196,9 +196,10 @@ class RobotMemory:
         self.method = method
         self.params = {"multicore": False, "verbose": False, **params}
         self._memory: Memory | None = None
-        store = _saved_store(Path(path)) if indexed and saved_index else None
+        generation = storage.generation(Path(path))  # looked up once: a save may switch it meanwhile
+        store = _saved_store(generation) if indexed and saved_index else None
         if store is None:
-            self._open_memory(storage.generation(Path(path)))
+            self._open_memory(generation)
         else:
             self._open_store(store)
         self._prototypes: OrderedDict[Any, Any] = OrderedDict()
@@ -704,13 +705,12 @@ class RobotMemory:
         return answer.distribution(min_probability)
 
 
-def _saved_store(directory: Path) -> FormulaStore | None:
-    """Return the formula store of the memory's current generation.
+def _saved_store(generation: Path) -> FormulaStore | None:
+    """Return the formula store of a memory's generation.
 
     None where there is none (a memory saved before it, or no memory) or it
     cannot be read: then memory.json answers, and says what is wrong with it.
     """
-    generation = storage.generation(directory)
     path = generation / FORMULA_STORE_FILE
     if not (path.is_file() and (generation / MEMORY_FILE).is_file()):
         return None

@@ -72,9 +72,10 @@ class FormulaStore:
         self._kept: dict[Formula, tuple[float, int]] = {}
         self._found: dict[tuple, list[Formula]] = {}
         self._known: dict[tuple[int, Property], bool] = {}
+        rows = self._rows("SELECT key, value FROM meta", ())  # names the file if SQLite cannot read it
         try:
-            meta = {key: json.loads(value) for key, value in self._rows("SELECT key, value FROM meta", ())}
-        except (sqlite3.Error, ValueError) as exc:
+            meta = {key: json.loads(value) for key, value in rows}
+        except ValueError as exc:
             raise self.damaged(exc) from None
         if meta.get("version") != STORE_VERSION:
             raise MemoryFormatError(
@@ -116,8 +117,6 @@ class FormulaStore:
             try:
                 return self._db().execute(sql, parameters).fetchall()
             except sqlite3.Error as exc:
-                if not hasattr(self, "meta"):
-                    raise
                 raise self.damaged(exc) from None
 
     # -- texts ----------------------------------------------------------------------
