@@ -69,10 +69,12 @@ if TYPE_CHECKING:  # pracmln is imported when a memory is opened
 
 _log = logging.getLogger("queries")
 
-#: How many formula objects a memory keeps for building those MLNs (about 3 kB each).
+#: How many formula objects a memory keeps for building those MLNs (about 4 kB each, and as much
+#: again for FastExact's analysis of each once grounded).
 PROTOTYPES = 20_000
-#: How many parsed queries and evidence atoms a memory keeps (then it starts again).
-PARSED_ATOMS = 100_000
+#: How many parsed queries, and how many parsed evidence atoms, a memory keeps per view (about
+#: 0.3 kB each; then it starts again).
+PARSED_ATOMS = 10_000
 #: How many answers a memory keeps for questions asked again (``cached_answers``; about 3.5 kB each).
 ANSWERS = 2_000
 

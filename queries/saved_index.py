@@ -39,6 +39,10 @@ from .question import Question
 COLUMNS = "kind, name, failure, pattern, parameter, k1, v1, k2, v2, weight, count"
 #: how many formulas' weights and counts are kept between questions (then it starts again)
 KEPT_FORMULAS = 200_000
+#: how many texts' numbers, and answers to whether a property is known, are kept (then it starts again):
+#: a question with a value never seen adds one of each, so a service asked such questions without end
+#: would otherwise grow without end
+KEPT_TEXTS = 10_000
 #: rows read at a time when a search may stop early
 PAGE = 1_000
 
@@ -65,10 +69,11 @@ class FormulaStore:
             raise self.damaged(exc) from None
         weakref.finalize(self, os.close, self._fd)
         self._connection: sqlite3.Connection | None = None
+        self._texts: dict[int, str] = {}  # as many as the file has
+        #: the number of each text asked about lately (None: no formula names it), weight and count of the
+        #: formulas read lately, the formulas of the searches made lately, and whether a property is known
+        #: (kept until :meth:`start_question` finds them too many)
         self._ids: dict[str, int | None] = {}
-        self._texts: dict[int, str] = {}
-        #: weight and count of the formulas read lately, the formulas of the searches made lately, and
-        #: whether a property is known (kept until :meth:`start_question` finds them too many)
         self._kept: dict[Formula, tuple[float, int]] = {}
         self._found: dict[tuple, list[Formula]] = {}
         self._known: dict[tuple[int, Property], bool] = {}
@@ -182,10 +187,17 @@ class FormulaStore:
             yield from self._formulas(view, [row[1:] for row in rows])
 
     def start_question(self) -> None:
-        """Forget the searches and weights kept, if there are many (a question's stay until the next)."""
-        if len(self._kept) > KEPT_FORMULAS or len(self._known) > KEPT_FORMULAS:
+        """Forget what was kept of earlier questions, if it is much (a question's stays until the next).
+
+        The searches, weights and counts start again past :data:`KEPT_FORMULAS`
+        formulas; the numbers of texts and the known properties past
+        :data:`KEPT_TEXTS` entries.
+        """
+        if len(self._kept) > KEPT_FORMULAS:
             self._kept.clear()
             self._found.clear()
+        if max(len(self._ids), len(self._known)) > KEPT_TEXTS:
+            self._ids.clear()
             self._known.clear()
 
     def weight(self, formula: Formula) -> float:

@@ -9,11 +9,13 @@ is :func:`reallogs_folder`."""
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 from pathlib import Path
 
 import pytest
+from rdflib import Graph
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 RELATIVE = Path("..") / "shared" / "reallogs"
@@ -77,3 +79,14 @@ def reallogs_folder() -> Path:
 def owl_of(folder: Path) -> Path:
     (owl,) = sorted(folder.glob("*.owl"))
     return owl
+
+
+@functools.cache
+def owl_triples(path: str | Path) -> tuple[tuple, ...]:
+    """Return the triples of an OWL file as the tests read it themselves, with rdflib.
+
+    Parsed once per test process: several tests check the learner against
+    the same files, and rdflib takes seconds for the larger ones.  The
+    learner under test parses each file itself, every time.
+    """
+    return tuple(Graph().parse(str(path), format="xml"))

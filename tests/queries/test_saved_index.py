@@ -21,7 +21,7 @@ from memory_builder.formula_store import FORMULA_STORE_FILE
 from memory_builder.memory import CLOSED_FORM
 from memory_builder.mln_design import NO_FAILURE, TaskFormula, TasklessFormula
 from memory_builder.normalise import dropped_contexts
-from queries import RobotMemory
+from queries import RobotMemory, saved_index
 
 TASK, GOAL = "ACHIEVE", "OBJECT-IN-HAND ?OBJ"
 MUG, RED, BLUE = ("object.TYPE", "MUG"), ("object.COLOR", "RED"), ("object.COLOR", "BLUE")
@@ -118,3 +118,22 @@ def test_learn_writes_the_store_into_a_memory_saved_before_it(tmp_path):
     summary = learn([], tmp_path / "m")
     assert any(f"saved before {FORMULA_STORE_FILE}" in notice for notice in summary.notices)
     assert RobotMemory(tmp_path / "m")._memory is None
+
+
+def test_values_never_seen_do_not_grow_the_store_without_end(tmp_path, monkeypatch):
+    """A question with a value no formula names adds a text's number and a known
+    property to what the store keeps; past :data:`KEPT_TEXTS` it starts again,
+    and answers what a memory opened afresh answers."""
+    monkeypatch.setattr(saved_index, "KEPT_TEXTS", 10)
+    _memory(tmp_path / "m")
+    memory = RobotMemory(tmp_path / "m", cached_answers=0)
+    store = memory.task_view.index.store
+    sizes = []
+    for n in range(40):
+        designator = Designator.from_flat((MUG, RED, ("object.SERIAL", f"S{n}")))
+        answer = memory.success_probability(TASK, GOAL, {"?OBJ": designator}).to_json()
+        fresh = RobotMemory(tmp_path / "m", cached_answers=0).success_probability(TASK, GOAL, {"?OBJ": designator})
+        assert answer == fresh.to_json()
+        sizes.append(max(len(store._ids), len(store._known)))
+    assert max(sizes) <= 10 + 4  # the bound, and what one question adds beyond it
+    assert any(later < earlier for earlier, later in zip(sizes, sizes[1:]))  # it started again

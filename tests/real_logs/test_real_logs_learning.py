@@ -5,7 +5,7 @@ and look-alike formats are refused with a message, the memory untouched."""
 from __future__ import annotations
 
 import pytest
-from rdflib import Graph, Literal
+from rdflib import Literal
 
 from memory_builder import Memory, learn
 from memory_builder.mln_design import NO_FAILURE
@@ -13,7 +13,7 @@ from memory_builder.normalise import DEFAULT_DROPPED_CONTEXTS, normalise_text
 from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from robot_memory_cli.main import main
-from tests.helpers.real_logs import OTHER_FORMATS, SEMREC_RUNS, owl_of
+from tests.helpers.real_logs import OTHER_FORMATS, SEMREC_RUNS, owl_of, owl_triples
 
 pytestmark = pytest.mark.slow  # 16 real robot runs, seconds each
 
@@ -27,9 +27,8 @@ class _Owl:
     parent, taskSuccess and annotated literals."""
 
     def __init__(self, path):
-        graph = Graph().parse(str(path), format="xml")
         self.context, self.parent, self.success, self.literals, self.listed = {}, {}, {}, {}, {}
-        for s, p, o in graph:
+        for s, p, o in owl_triples(path):
             s, p = local_name(str(s)), local_name(str(p))
             if p == "taskContext":
                 self.context[s] = str(o)
@@ -98,11 +97,11 @@ def test_every_semrec_run_learns_as_one_episode(reallogs, tmp_path, run):
 def _run_of(path):
     """The file's task individuals with their start and end time points, as
     the test reads them itself with rdflib."""
-    graph = Graph().parse(str(path), format="xml")
-    tasks = {local_name(str(s)) for s, p, _ in graph if local_name(str(p)) == "taskContext"}
+    triples = owl_triples(path)
+    tasks = {local_name(str(s)) for s, p, _ in triples if local_name(str(p)) == "taskContext"}
     times = {
         (local_name(str(s)), local_name(str(p))): local_name(str(o))
-        for s, p, o in graph
+        for s, p, o in triples
         if local_name(str(p)) in ("startTime", "endTime")
     }
     return frozenset((t, times.get((t, "startTime")), times.get((t, "endTime"))) for t in tasks)

@@ -10,7 +10,7 @@ import math
 from collections import Counter
 
 import pytest
-from rdflib import Graph, Literal
+from rdflib import Literal
 
 from memory_builder import learn
 from memory_builder.mln_design import NO_FAILURE
@@ -18,7 +18,7 @@ from memory_builder.normalise import DEFAULT_DROPPED_CONTEXTS, normalise_text
 from memory_builder.owl_reader import local_name
 from memory_builder.task_tree import ANNOTATION_KEY
 from queries import Designator, RobotMemory
-from tests.helpers.real_logs import SEMREC_RUNS, owl_of
+from tests.helpers.real_logs import SEMREC_RUNS, owl_of, owl_triples
 
 pytestmark = pytest.mark.slow  # learns all real runs
 
@@ -37,9 +37,8 @@ def goal_outcomes(path):
     """(goal pattern, annotated parameters, failure) of every GOAL-ACHIEVE,
     read with rdflib: failures per log format §5.6 (emitter up to the topmost
     catcher), annotations from the dropped contexts below the goal."""
-    graph = Graph().parse(str(path), format="xml")
     context, parent, goal, emitted, caught, labels, literals, listed = {}, {}, {}, {}, {}, {}, {}, {}
-    for s, p, o in graph:
+    for s, p, o in owl_triples(path):
         s, p = local_name(str(s)), local_name(str(p))
         if p == "taskContext":
             context[s] = str(o)
