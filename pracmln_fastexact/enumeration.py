@@ -11,8 +11,8 @@ Two enumerations live here:
   (the thesis measured its algorithm 46x slower than plain enumeration on
   pracmln's taxonomies example; see ``FastExact``'s route choice).
 * :func:`log_enumeration_ask` -- pracmln's EnumerationAsk in log space, for
-  MLNs FastExact cannot count (formulas that are not conjunctions, fuzzy
-  evidence); enabled with ``fallback=True``.  Unlike EnumerationAsk it does
+  MLNs FastExact cannot count (formulas that are not conjunctions, degrees
+  of truth outside a fuzzy conjunction); enabled with ``fallback=True``.  Unlike EnumerationAsk it does
   not overflow once a world's weight sum passes ~709.
 """
 

@@ -29,8 +29,15 @@ without enumerating worlds:
 5. All sums are in log space with exact integer world counts, so weights of
    700 and more and domains of 10^9+ worlds neither overflow nor lose worlds.
 
-MLNs that are not conjunctive (or have fuzzy evidence) raise
-:class:`NotConjunctiveError` naming the formula.  With ``fallback=True``, beyond
+Under pracmln's ``FuzzyLogic``, atoms of fuzzy predicates that the evidence
+gives a degree of truth are counted too, beyond the thesis: a conjunction is
+the minimum of its literals there, so a ground conjunction is the least degree
+of its fuzzy literals times whether its other literals hold, a term of that
+weight over those.
+
+MLNs that are not conjunctive raise :class:`NotConjunctiveError` naming the
+formula, and evidence FastExact cannot count (a degree of truth elsewhere)
+:class:`~pracmln_fastexact.worldspace.UnsupportedEvidence`.  With ``fallback=True``, beyond
 the thesis, a non-conjunctive soft formula is grounded by pracmln and each
 ground formula split into pairwise disjoint DNF conjunctions of the same
 weight (exact, as at most one of them holds in a world; ``stats['fallback']``
@@ -148,6 +155,8 @@ class GroundProblem:
         self.compatible_groundings = 0
         #: eliminated hard definitions a <=> phi, as {atom index: phi} (:mod:`.definitions`)
         self.definitions: dict = {}
+        if self.space.degrees and any(f.weight == HARD for f in mrf.formulas):
+            raise UnsupportedEvidence("hard formulas beside degrees of truth cannot be counted; use fallback=True")
         hard = self._apply_hard_formulas()
         self.formulas: list[tuple[float, Term]] = self._ground_soft_formulas()
         used = {v for _, term in self.formulas for v in term}
@@ -221,16 +230,22 @@ class GroundProblem:
                 if not self.split_soft:
                     grounder.structure(formula)  # still reject non-conjunctive formulas
                 continue
-            for term in self._soft_terms(grounder, formula):
+            for degree, term in self._soft_terms(grounder, formula):
                 self.compatible_groundings += 1
                 if term:
-                    out.append((weight, term))
+                    out.append((weight * degree, term))
                 else:
-                    self.log_offset += weight
+                    self.log_offset += weight * degree
         return out
 
-    def _soft_terms(self, grounder: ConjunctionGrounder, formula: Formula) -> Iterator[Term]:
-        """Yield the terms of the ground conjunctions of a soft formula the evidence allows.
+    def _soft_terms(self, grounder: ConjunctionGrounder, formula: Formula) -> Iterator[tuple[float, Term]]:
+        """Yield the terms of the ground conjunctions of a soft formula the evidence allows, with their degrees.
+
+        A ground conjunction's degree is 1, or under ``FuzzyLogic`` the least
+        degree of truth of its literals on fuzzy atoms (the evidence gives them;
+        a negated one has 1 minus it): pracmln's conjunction is the minimum of
+        its literals, so with its other literals 0 or 1 it is that degree times
+        whether they all hold.  The term is over those other literals.
 
         With ``split_soft``, a non-conjunctive formula's groundings are yielded
         as pairwise disjoint DNF terms: at most one term of a ground formula
@@ -243,12 +258,19 @@ class GroundProblem:
                 raise
             self.split_formulas += 1
             for gf in formula.itergroundings(self.mrf, simplify=True):
-                yield from self._disjoint_terms(gf)
+                yield from ((1.0, term) for term in self._disjoint_terms(gf))
             return
+        degrees = self.space.degrees
         for literals in groundings:
+            degree = 1.0
+            if degrees:
+                fuzzy = [(a, positive) for a, positive in literals if a in degrees]
+                if fuzzy:
+                    degree = min(degrees[a] if positive else 1.0 - degrees[a] for a, positive in fuzzy)
+                    literals = [literal for literal in literals if literal[0] not in degrees]
             term = self.space.term(literals)
             if term is not None:
-                yield term
+                yield degree, term
 
     def _disjoint_terms(self, formula: Formula) -> list[Term]:
         """Return a ground formula as pairwise disjoint DNF terms under the evidence.

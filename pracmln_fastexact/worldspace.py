@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 #: ``(True, code)``: the variable takes ``code``; ``(False, codes)``: it takes none of ``codes``.
@@ -44,7 +44,7 @@ MRF = Any
 
 
 class UnsupportedEvidence(ValueError):
-    """Evidence with degrees of truth strictly between 0 and 1."""
+    """Evidence with degrees of truth strictly between 0 and 1 where FastExact cannot count it."""
 
 
 @dataclass
@@ -56,13 +56,21 @@ class WorldSpace:
     allowed: list[frozenset]  # codes allowed by the evidence (and hard conjunctions)
     var_of_atom: dict[int, int]
     code_of_atom: dict[int, int]
+    #: the atoms of fuzzy predicates, each with its degree of truth from the evidence: not variables
+    degrees: dict[int, float] = field(default_factory=dict)
 
     @classmethod
     def from_mrf(cls, mrf: MRF) -> WorldSpace:
-        """Read variables and evidence from a grounded pracmln MRF."""
-        from pracmln.mln.mrfvars import BinaryVariable, MutexVariable, SoftMutexVariable
+        """Read variables and evidence from a grounded pracmln MRF.
 
-        blocks = []
+        Under pracmln's ``FuzzyLogic`` an atom of a fuzzy predicate is given
+        its degree of truth by the evidence (pracmln enumerates no value for
+        it): it is kept in :attr:`degrees`, not made a variable.
+        """
+        from pracmln.logic.fuzzy import FuzzyLogic
+        from pracmln.mln.mrfvars import BinaryVariable, FuzzyVariable, MutexVariable, SoftMutexVariable
+
+        blocks, degrees = [], {}
         for var in mrf.variables:
             if isinstance(var, BinaryVariable):
                 kind = BINARY
@@ -70,13 +78,22 @@ class WorldSpace:
                 kind = SOFT_MUTEX
             elif isinstance(var, MutexVariable):
                 kind = MUTEX
+            elif (
+                isinstance(var, FuzzyVariable)
+                and isinstance(mrf.mln.logic, FuzzyLogic)
+                and mrf.evidence[var.gndatoms[0].idx] is not None
+            ):
+                degrees[var.gndatoms[0].idx] = float(mrf.evidence[var.gndatoms[0].idx])
+                continue
             else:
                 raise UnsupportedEvidence(
                     f"variable {var} of type {type(var).__name__} (fuzzy predicates) "
                     "cannot be counted; use fallback=True"
                 )
             blocks.append((kind, [a.idx for a in var.gndatoms]))
-        return cls._build(blocks, mrf.evidence)
+        space = cls._build(blocks, mrf.evidence)
+        space.degrees = degrees
+        return space
 
     @classmethod
     def from_blocks(cls, blocks: Sequence[tuple[str, int]], evidence: Sequence) -> WorldSpace:
@@ -124,7 +141,15 @@ class WorldSpace:
 
     def literal(self, atom: int, positive: bool) -> tuple[int, Constraint]:
         """Return the variable of a ground literal and the constraint the literal puts on it."""
-        v, code = self.var_of_atom[atom], self.code_of_atom[atom]
+        try:
+            v, code = self.var_of_atom[atom], self.code_of_atom[atom]
+        except KeyError:
+            if atom in self.degrees:
+                raise UnsupportedEvidence(
+                    f"ground atom {atom} has a degree of truth, and FastExact counts one only in a "
+                    "conjunction of a soft formula; use fallback=True"
+                ) from None
+            raise
         if self.kinds[v] == BINARY:
             return v, (True, code if positive else 0)
         return v, (True, code) if positive else (False, frozenset((code,)))
@@ -246,8 +271,12 @@ class WorldSpace:
             self.allowed[v] = codes
 
     def atom_truth(self, atom: int) -> int | None:
-        """1 or 0 when the allowed values decide the atom, else None."""
-        v, code = self.var_of_atom[atom], self.code_of_atom[atom]
+        """1 or 0 when the allowed values decide the atom, else None (also for a degree between 0 and 1)."""
+        try:
+            v, code = self.var_of_atom[atom], self.code_of_atom[atom]
+        except KeyError:
+            degree = self.degrees[atom]
+            return int(degree) if degree in (0, 1) else None
         allowed = self.allowed[v]
         if self.kinds[v] == BINARY:
             return next(iter(allowed)) if len(allowed) == 1 else None
