@@ -12,8 +12,9 @@ Two enumerations live here:
   pracmln's taxonomies example; see ``FastExact``'s route choice).
 * :func:`log_enumeration_ask` -- pracmln's EnumerationAsk in log space, for
   MLNs FastExact cannot count (formulas that are not conjunctions, degrees
-  of truth outside a fuzzy conjunction); enabled with ``fallback=True``.  Unlike EnumerationAsk it does
-  not overflow once a world's weight sum passes ~709.
+  of truth outside a fuzzy conjunction); enabled with ``fallback=True``.
+  Unlike EnumerationAsk it does not overflow once a world's weight sum
+  passes ~709.
 """
 
 from __future__ import annotations

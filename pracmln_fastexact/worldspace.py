@@ -81,9 +81,9 @@ class WorldSpace:
             elif (
                 isinstance(var, FuzzyVariable)
                 and isinstance(mrf.mln.logic, FuzzyLogic)
-                and mrf.evidence[var.gndatoms[0].idx] is not None
+                and (degree := mrf.evidence[var.gndatoms[0].idx]) is not None
             ):
-                degrees[var.gndatoms[0].idx] = float(mrf.evidence[var.gndatoms[0].idx])
+                degrees[var.gndatoms[0].idx] = float(degree)
                 continue
             else:
                 raise UnsupportedEvidence(

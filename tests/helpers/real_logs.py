@@ -81,7 +81,6 @@ def owl_of(folder: Path) -> Path:
     return owl
 
 
-@functools.cache
 def owl_triples(path: str | Path) -> tuple[tuple, ...]:
     """Return the triples of an OWL file as the tests read it themselves, with rdflib.
 
@@ -89,4 +88,9 @@ def owl_triples(path: str | Path) -> tuple[tuple, ...]:
     the same files, and rdflib takes seconds for the larger ones.  The
     learner under test parses each file itself, every time.
     """
+    return _parsed(Path(path).resolve())  # one entry per file, however its path is written
+
+
+@functools.cache
+def _parsed(path: Path) -> tuple[tuple, ...]:
     return tuple(Graph().parse(str(path), format="xml"))
