@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/python -m robot_memory_cli.demo
-	$(BIN)/robot-memory sim run --out out/sim-demo --train 3 --test 1 --seeds 2 --quiet
+	$(BIN)/robot-memory sim run --out out/sim-demo --train 3 --test 1 --estimate 2 --seeds 2 --quiet
 
 # style first (seconds), then the whole suite, doctests included, on every core (pytest-xdist)
 test: $(STAMP) lint

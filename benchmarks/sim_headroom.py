@@ -37,23 +37,24 @@ def main() -> int:
     args = parser.parse_args()
 
     from sim_eval.baselines import location_frequency
-    from sim_eval.csv_files import read_csv
     from sim_eval.experiment import seed_folders
+    from sim_eval.report import phase_rows
     from sim_eval.statistics import outcomes
 
     by_location: dict[str, list[float]] = defaultdict(list)
     reference: list[float] = []
     ceiling: dict[int, list[float]] = defaultdict(list)
     for folder in seed_folders(args.out):
-        training, informed, theory = (read_csv(folder / f"{phase}.csv") for phase in ("training", "informed", "theory"))
+        rows = phase_rows(folder)
+        training, informed, estimated = rows["training"], rows["informed"], rows["estimated"]
         train = [(r["type"], r["location"], bool(int(r["success"]))) for r in training]
-        cells = [(r["type"], r["location"]) for r in theory]
+        cells = [(r["type"], r["location"]) for r in estimated]
         place = location_frequency(train)(cells)
         successes, counts = Counter(), Counter()
         for t, loc, s in train:
             successes[(t, loc)] += s
             counts[(t, loc)] += 1
-        for (estimate, actual), p_loc, cell in zip(outcomes(informed, theory), place, cells):
+        for (estimate, actual), p_loc, cell in zip(outcomes(informed, estimated), place, cells):
             by_location[cell[1]].append((estimate - actual) ** 2 - (p_loc - actual) ** 2)
             reference.append((p_loc - actual) ** 2)
             for k in SHRINKAGE:

@@ -149,10 +149,12 @@ def ceiling_leave_one_out(objects: Sequence[Example]) -> float:
     Ties count as success; an object whose cell has no other object is
     predicted by the majority of all other objects.
     """
+    size: Counter[Cell] = Counter((t, loc) for t, loc, _ in objects)
+    wins: Counter[Cell] = Counter((t, loc) for t, loc, s in objects if s)
+    successes = sum(wins.values())
     right = 0
-    successes = sum(s for _, _, s in objects)
-    for i, (t, loc, s) in enumerate(objects):
-        others = [o for j, o in enumerate(objects) if j != i and o[:2] == (t, loc)]
-        share = sum(o[2] for o in others) / len(others) if others else (successes - s) / (len(objects) - 1)
+    for t, loc, s in objects:
+        others, won = size[(t, loc)] - 1, wins[(t, loc)] - s
+        share = won / others if others else (successes - s) / (len(objects) - 1)
         right += (share >= THRESHOLD) == s
     return right / len(objects)

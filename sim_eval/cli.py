@@ -22,7 +22,14 @@ def run_command(args: argparse.Namespace) -> int:
     from sim_eval.timing import table_7_4
 
     out = Path(args.out)
-    config = Config(n_train=args.train, n_test=args.test, n_objects=args.objects, seed=args.seed, weights=args.weights)
+    config = Config(
+        n_train=args.train,
+        n_test=args.test,
+        n_objects=args.objects,
+        seed=args.seed,
+        weights=args.weights,
+        n_estimate=args.estimate,
+    )
     try:
         tallies = run_seeds(out, config, args.seeds, args.workers, progress=not args.quiet)
     except ValueError as exc:  # a folder holding a run with another configuration
@@ -46,6 +53,13 @@ def report_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _at_least_zero(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, not {value}")
+    return value
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -61,7 +75,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, help="output folder (resumed if it holds a run)")
     parser.add_argument("--train", type=int, default=20, help="training kitchens (default 20)")
     parser.add_argument(
-        "--test", type=int, default=20, help="test kitchens (default 20: 1,000 test objects over the default seeds)"
+        "--test",
+        type=int,
+        default=20,
+        help="test kitchens of every test (default 20: 1,000 test objects over the default seeds)",
+    )
+    parser.add_argument(
+        "--estimate",
+        type=_at_least_zero,
+        default=130,
+        help="more test kitchens for the success estimates alone: informed test and estimate, no completion "
+        "(default 130: 7,500 test objects for the success lines over the default seeds)",
     )
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed of the kitchen sampler (default 0)")

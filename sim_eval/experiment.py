@@ -5,8 +5,9 @@ One seed is 50 test objects, too few to compare a share with the thesis's
 repeats the whole protocol -- kitchens, training, tests -- with the seeds
 ``seed``, ``seed + 1``, ... in ``OUT/seed-<n>/`` (each a complete run that
 :func:`sim_eval.protocol.run` can resume) and :mod:`sim_eval.report`
-summarises them.  Seeds run in worker processes, one per core by default;
-each seed's results do not depend on how many run at once.
+summarises them.  Seeds run in worker processes, one per core by default,
+each seed as two jobs that need nothing of each other (:data:`JOBS`); each
+seed's results do not depend on how many run at once.
 """
 
 from __future__ import annotations
@@ -21,13 +22,16 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from sim_eval.protocol import PHASES, Config, run
+from sim_eval.protocol import PHASES, Config, prepare, run
 
 SEED_FOLDER = re.compile(r"seed-(\d+)")
 #: What one finished seed reports back: per phase, (successes, objects).
 Tally = dict[str, tuple[int, int]]
-#: The column counted per phase where it is not ``success``.
-SUCCESS_COLUMN = {"theory": "mln_success"}
+#: The column counted per phase where it is not ``success`` (``None``: a phase with no outcome to count).
+SUCCESS_COLUMN: dict[str, str | None] = {"theory": "mln_success", "estimate": None}
+#: A seed's phases as two jobs of about equal cost: the informed test runs plans
+#: and needs no memory; the others learn the training kitchens and ask the memory.
+JOBS = (tuple(p for p in PHASES if p != "informed"), ("informed",))
 
 
 def seed_folder(out: Path, seed: int) -> Path:
@@ -49,35 +53,42 @@ def seed_folders(out: Path) -> list[Path]:
     return [out] if (out / "informed.csv").exists() else []
 
 
-def _run_seed(out: Path, config: Config, progress: bool = False) -> Tally:
-    results = run(out, config, progress=progress)
-    return {
-        phase: (sum(int(r[SUCCESS_COLUMN.get(phase, "success")]) for r in rows), len(rows))
-        for phase, rows in results.items()
-    }
+def _run_seed(out: Path, config: Config, phases: Sequence[str] = PHASES, progress: bool = False) -> Tally:
+    tally = {}
+    for phase, rows in run(out, config, phases, progress=progress).items():
+        column = SUCCESS_COLUMN.get(phase, "success")
+        if column is not None:
+            tally[phase] = (sum(int(r[column]) for r in rows), len(rows))
+    return tally
 
 
 def run_seeds(
     out: Path, config: Config, seeds: int, workers: int | None = None, progress: bool = False
 ) -> dict[int, Tally]:
-    """Run (or resume) ``seeds`` seeds from ``config.seed`` on, ``workers`` at a time.
+    """Run (or resume) ``seeds`` seeds from ``config.seed`` on, ``workers`` jobs at a time.
 
-    ``workers`` defaults to one per core.  Returns each seed's successes per
-    phase.
+    ``workers`` defaults to one per core; a seed is two jobs (:data:`JOBS`).
+    Returns each seed's successes per phase that has an outcome.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be at least 1, not {seeds}")
     numbers = [config.seed + i for i in range(seeds)]
-    workers = max(1, min(workers or os.cpu_count() or 1, seeds))
+    workers = max(1, min(workers or os.cpu_count() or 1, len(JOBS) * seeds))
     out.mkdir(parents=True, exist_ok=True)
     if workers == 1:
-        return {s: _run_seed(seed_folder(out, s), replace(config, seed=s), progress) for s in numbers}
-    tallies: dict[int, Tally] = {}
+        return {s: _run_seed(seed_folder(out, s), replace(config, seed=s), progress=progress) for s in numbers}
+    found: dict[int, Tally] = {s: {} for s in numbers}
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(_run_seed, seed_folder(out, s), replace(config, seed=s)): s for s in numbers}
-        for future in tqdm(as_completed(futures), total=len(futures), desc="seeds", unit="seed", disable=not progress):
-            tallies[futures[future]] = future.result()
-    return dict(sorted(tallies.items()))
+        # every seed's kitchens first (side by side), so that a seed's two jobs never sample them at once
+        list(pool.map(prepare, [seed_folder(out, s) for s in numbers], [replace(config, seed=s) for s in numbers]))
+        futures = {
+            pool.submit(_run_seed, seed_folder(out, s), replace(config, seed=s), job): s
+            for s in numbers
+            for job in JOBS
+        }
+        for future in tqdm(as_completed(futures), total=len(futures), desc="seeds", unit="job", disable=not progress):
+            found[futures[future]].update(future.result())
+    return {s: {phase: found[s][phase] for phase in PHASES if phase in found[s]} for s in numbers}
 
 
 def format_tallies(tallies: dict[int, Tally], phases: Sequence[str] = PHASES) -> str:

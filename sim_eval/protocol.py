@@ -11,7 +11,17 @@
   succeeds; the CSV has the number of tries;
 * **mln** completion test and **theory** (the theoretical test) -- they ask
   the learned memory; the theoretical test runs no plans, so its kitchens
-  have no world and no log.
+  have no world and no log;
+* **estimate** -- the memory's success estimate alone, for the test kitchens
+  beyond the first ``n_test``.
+
+The completion tests (naive, mln, theory) run in the first ``n_test`` test
+kitchens.  The informed test runs in those and in ``n_estimate`` more, whose
+objects only the success estimate asks about: a success estimate costs a
+displacement and one inference, a completion several of each, so the success
+lines get the test objects their intervals need (a paired Brier difference
+varies by about 0.085 an object: about 7,000 objects for an interval of
++-0.002) at a fifth of the cost of as many whole test kitchens.
 
 The strategies are :mod:`sim_eval.strategies`; this module runs them.
 
@@ -42,9 +52,11 @@ from sim_eval.strategies import Strategy, strategy_for
 from sim_eval.tables import THESIS_TABLES, Tables
 
 RESULTS = "results.csv"
-PHASES = ("training", "informed", "naive", "mln", "theory")
+PHASES = ("training", "informed", "naive", "mln", "theory", "estimate")
 #: Phases that only infer: their strategies get no :class:`Plans` (``None``).
-INFERENCE_PHASES = frozenset({"theory"})
+INFERENCE_PHASES = frozenset({"theory", "estimate"})
+#: Phases of the first ``n_test`` test kitchens only (the informed test has them all).
+COMPLETION_PHASES = frozenset({"naive", "mln", "theory"})
 MEMORY = "memory"
 
 #: Learn episode folders into a memory directory (``memory_builder.learn``).
@@ -56,12 +68,19 @@ class Config:
     """What a run is; stored as ``OUT/config.json`` so that a resumed run cannot differ."""
 
     n_train: int = 20
-    #: 20 test kitchens of 10 objects: 1,000 test objects over the five default seeds
+    #: 20 test kitchens of 10 objects: 1,000 test objects for the completions over the five default seeds
     n_test: int = 20
     n_objects: int = 10
     seed: int = 0
     #: the memory's weight mode (``robot-memory learn --weights``)
     weights: str = "backoff"
+    #: more test kitchens for the success estimates alone: 7,500 test objects in all over the five default seeds
+    n_estimate: int = 130
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Config:
+        """Read a stored ``config.json``; one written before ``n_estimate`` existed had none."""
+        return cls(**{"n_estimate": 0, **data})
 
 
 def _object_columns(kitchen: Kitchen, obj: SampledObject) -> dict[str, Any]:
@@ -149,14 +168,29 @@ def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[K
     out.mkdir(parents=True, exist_ok=True)
     config_path = out / "config.json"
     if config_path.exists():
-        stored = Config(**json.loads(config_path.read_text()))
+        stored = Config.from_json(json.loads(config_path.read_text()))
         if stored != config:
             raise ValueError(f"{out} holds a run with {stored}; it cannot be resumed with {config}")
         return load_kitchens(out / "kitchens.json")
-    kitchens = sample_kitchens(config.n_train, config.n_test, config.n_objects, config.seed, tables)
+    kitchens = sample_kitchens(config.n_train, config.n_test + config.n_estimate, config.n_objects, config.seed, tables)
     save_kitchens(kitchens, out / "kitchens.json")
     config_path.write_text(json.dumps(asdict(config), indent=1) + "\n")
     return kitchens
+
+
+def phase_kitchens(phase: str, kitchens: Sequence[Kitchen], config: Config) -> list[Kitchen]:
+    """Return the kitchens ``phase`` runs in, in order (module docstring).
+
+    Training has the training kitchens and the informed test every test
+    kitchen.  The completion tests have the first ``config.n_test`` test
+    kitchens and the estimate phase the others.
+    """
+    if phase == "training":
+        return [k for k in kitchens if not k.test]
+    tests = [k for k in kitchens if k.test]
+    if phase in COMPLETION_PHASES:
+        return tests[: config.n_test]
+    return tests[config.n_test :] if phase == "estimate" else tests
 
 
 def default_learner(folders: Sequence[Path], memory_dir: Path, weights: str = "backoff") -> Any:
@@ -183,11 +217,10 @@ def run(
     learner = learner or functools.partial(default_learner, weights=config.weights)
     results = {}
     for phase in phases:
-        subset = [k for k in kitchens if k.test == (phase != "training")]
         results[phase] = run_phase(
             out,
             phase,
-            subset,
+            phase_kitchens(phase, kitchens, config),
             config,
             strategy_for(phase, out / MEMORY),
             learner if phase == "training" else None,

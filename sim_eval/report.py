@@ -42,12 +42,20 @@ from sim_eval.timing import TABLE
 STATISTICS_CSV = "statistics.csv"
 STATISTICS_PNG = "statistics.png"
 RELIABILITY_PNG = "reliability.png"
-TEST_PHASES = ("informed", "naive", "mln", "theory")
+TEST_PHASES = ("informed", "naive", "mln", "theory", "estimate")
 RELIABILITY_BINS = 10
 
 
-def _rows(folder: Path) -> dict[str, list[dict[str, str]]]:
-    return {phase: read_csv(folder / f"{phase}.csv") for phase in ("training",) + TEST_PHASES}
+def phase_rows(folder: Path) -> dict[str, list[dict[str, str]]]:
+    """Return the rows of every phase of a seed's folder, and ``estimated``: the theory and estimate phases'.
+
+    A run from before the estimate phase has no ``estimate.csv``: no rows.
+    """
+    rows = {}
+    for phase in ("training",) + TEST_PHASES:
+        path = folder / f"{phase}.csv"
+        rows[phase] = read_csv(path) if phase != "estimate" or path.exists() else []
+    return {**rows, "estimated": rows["theory"] + rows["estimate"]}
 
 
 def summaries_of(folders: Sequence[Path]) -> tuple[list[Summary], list[tuple[float, bool]]]:
@@ -61,15 +69,15 @@ def summaries_of(folders: Sequence[Path]) -> tuple[list[Summary], list[tuple[flo
     pooled: dict[str, list[float]] = {}
     strata: list[int] = []
     for seed, folder in enumerate(folders):
-        rows = _rows(folder)
+        rows = phase_rows(folder)
         runs.append(
-            table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"])
-            + prediction(rows["training"], rows["informed"], rows["theory"])
+            table_7_3(rows["informed"], rows["naive"], rows["mln"], rows["theory"], rows["estimated"])
+            + prediction(rows["training"], rows["informed"], rows["estimated"])
         )
-        found = outcomes(rows["informed"], rows["theory"])
+        found = outcomes(rows["informed"], rows["estimated"])
         pairs += found
         objects += examples(rows["informed"])
-        for name, values in estimates(rows["training"], rows["informed"], rows["theory"]).items():
+        for name, values in estimates(rows["training"], rows["informed"], rows["estimated"]).items():
             pooled.setdefault(name, []).extend(values)
         strata += [seed] * len(found)
     paired = paired_differences(pooled, [a for _, a in pairs], strata) if pooled else []

@@ -108,15 +108,21 @@ def completion(rows: Sequence[Row], success: str = "success", tries: str = "trie
     ]
 
 
-def outcomes(informed: Sequence[Row], theory: Sequence[Row]) -> list[tuple[float, bool]]:
-    """(estimated success, actual success) of every test object, in the theoretical test's order."""
+def outcomes(informed: Sequence[Row], estimated: Sequence[Row]) -> list[tuple[float, bool]]:
+    """(estimated success, actual success) of every test object with an estimate, in the order of ``estimated``."""
     actual = {(r["kitchen"], r["object"]): bool(int(r["success"])) for r in informed}
-    return [(float(r["estimated_success"]), actual[(r["kitchen"], r["object"])]) for r in theory]
+    return [(float(r["estimated_success"]), actual[(r["kitchen"], r["object"])]) for r in estimated]
 
 
-def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[Value]:
-    """Return the first part of table 7.3: the informed test beside the theoretical estimates."""
-    pairs = outcomes(informed, theory)
+def informed_rows(
+    informed: Sequence[Row], theory: Sequence[Row], estimated: Sequence[Row] | None = None
+) -> list[Value]:
+    """Return the first part of table 7.3: the informed test beside the theoretical estimates.
+
+    The estimates are those of ``estimated`` (the theory and estimate phases'
+    rows, :mod:`sim_eval.protocol`), or of ``theory``; the ranks are the theoretical test's.
+    """
+    pairs = outcomes(informed, theory if estimated is None else estimated)
     ranks = [int(r["type_rank"]) for r in theory if r["type_rank"] != ""]
     average, n = _mean(e for e, _ in pairs)
     return [
@@ -129,11 +135,15 @@ def informed_rows(informed: Sequence[Row], theory: Sequence[Row]) -> list[Value]
 
 
 def table_7_3(
-    informed: Sequence[Row], naive: Sequence[Row], mln: Sequence[Row], theory: Sequence[Row]
+    informed: Sequence[Row],
+    naive: Sequence[Row],
+    mln: Sequence[Row],
+    theory: Sequence[Row],
+    estimated: Sequence[Row] | None = None,
 ) -> list[Statistic]:
-    """Every line of table 7.3 from the rows of the four test CSVs."""
+    """Every line of table 7.3 from the rows of the test CSVs (the estimates as in :func:`informed_rows`)."""
     ours = (
-        informed_rows(informed, theory)
+        informed_rows(informed, theory, estimated)
         + completion(mln)
         + completion(naive)
         + completion(theory, "mln_success", "mln_tries")
@@ -208,16 +218,16 @@ def examples(rows: Sequence[Row]) -> list[tuple[str, str, bool]]:
     return [(r["type"], r["location"], bool(int(r["success"]))) for r in rows]
 
 
-def estimates(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> dict[str, list[float]]:
-    """Return every predictor's success probability of each test object, in the theoretical test's order.
+def estimates(training: Sequence[Row], informed: Sequence[Row], estimated: Sequence[Row]) -> dict[str, list[float]]:
+    """Return every predictor's success probability of each test object of ``estimated``, in its order.
 
     The predictors are the memory and the baselines trained on the same
     training kitchens.
     """
     train = examples(training)
-    cells = [(r["type"], r["location"]) for r in theory]
+    cells = [(r["type"], r["location"]) for r in estimated]
     return {
-        "memory": [e for e, _ in outcomes(informed, theory)],
+        "memory": [e for e, _ in outcomes(informed, estimated)],
         "majority class": baselines.majority(train)(cells),
         "frequency per (type, location)": baselines.frequency(train)(cells),
         "frequency per location": baselines.location_frequency(train)(cells),
@@ -233,14 +243,14 @@ MEASURES = (
 )
 
 
-def prediction(training: Sequence[Row], informed: Sequence[Row], theory: Sequence[Row]) -> list[Statistic]:
+def prediction(training: Sequence[Row], informed: Sequence[Row], estimated: Sequence[Row]) -> list[Statistic]:
     """Return accuracy at 0.5, Brier score and calibration error of the memory's and the baselines' estimates.
 
     The baselines are trained on the same training kitchens
     (:mod:`sim_eval.baselines`); all are measured on the test objects.
     """
-    actual = [a for _, a in outcomes(informed, theory)]
-    probabilities = estimates(training, informed, theory)
+    actual = [a for _, a in outcomes(informed, estimated)]
+    probabilities = estimates(training, informed, estimated)
     thesis = {(GUESSED, "memory"): THESIS_TABLE_7_3[(INFORMED, "Correctly guessed success assuming threshold 0.5 (%)")]}
     lines = []
     for measure, score, scale in MEASURES:
@@ -256,16 +266,30 @@ PAIRED = "Success prediction, memory - baseline, paired by object (bootstrap 95 
 BOOTSTRAP_REPLICATES = 2000
 
 
-def _calibration_errors(p: np.ndarray, y: np.ndarray, index: np.ndarray, bins: int = 10) -> np.ndarray:
-    """Return the calibration error of every bootstrap replicate (rows of ``index``), vectorised."""
-    which = np.minimum((p * bins).astype(int), bins - 1)[index]
-    out = np.zeros(len(index))
-    for b in range(bins):  # a bin adds its objects times |mean estimate - mean observed|, over all objects
-        chosen = which == b
-        estimated = np.where(chosen, p[index], 0.0).sum(axis=1)
-        observed = np.where(chosen, y[index], 0.0).sum(axis=1)
-        out += np.abs(estimated - observed) / index.shape[1]
-    return out
+def _resampled(groups: Sequence[np.ndarray], n: int, rng: np.random.Generator) -> np.ndarray:
+    """Return how often each of ``n`` objects is drawn in every bootstrap replicate (one row each).
+
+    Each replicate draws as many objects from every stratum (``groups``) as it
+    has, with replacement.  Counts rather than the drawn indices make every
+    replicate's score one matrix product.
+    """
+    counts = np.zeros((BOOTSTRAP_REPLICATES, n))
+    rows = np.arange(BOOTSTRAP_REPLICATES)[:, None] * n
+    for g in groups:
+        drawn = rng.choice(g, size=(BOOTSTRAP_REPLICATES, len(g)))
+        counts += np.bincount((drawn + rows).ravel(), minlength=counts.size).reshape(counts.shape)
+    return counts
+
+
+def _calibration_errors(p: np.ndarray, y: np.ndarray, counts: np.ndarray, bins: int = 10) -> np.ndarray:
+    """Return the calibration error of every bootstrap replicate (rows of ``counts``), vectorised.
+
+    A bin adds its objects times |mean estimate - mean observed|, over all
+    objects: |sum of its estimates - sum of its outcomes| / objects.
+    """
+    member = np.eye(bins)[np.minimum((p * bins).astype(int), bins - 1)]
+    estimated, observed = counts @ (member * p[:, None]), counts @ (member * y[:, None])
+    return np.abs(estimated - observed).sum(axis=1) / counts.shape[1]
 
 
 def paired_differences(
@@ -281,16 +305,16 @@ def paired_differences(
     y = np.asarray(actual, float)
     groups = [np.flatnonzero(np.asarray(strata) == s) for s in sorted(set(strata))]
     rng = np.random.default_rng(seed)
-    index = np.hstack([rng.choice(g, size=(BOOTSTRAP_REPLICATES, len(g))) for g in groups]) if len(y) else None
+    counts = _resampled(groups, len(y), rng) if len(y) else None
     lines, paired = [], []
     for measure, score, scale in MEASURES:
         replicated = {}
         for name in PREDICTORS:
             p = np.asarray(probabilities[name], float)
-            if index is None:
+            if counts is None:
                 lines.append(Summary(POOLED, f"{measure}: {name}", None, None, None, len(groups), 0, None))
                 continue
-            replicated[name] = scale * _replicates(score, p, y, index)
+            replicated[name] = scale * _replicates(score, p, y, counts)
             low, high = np.percentile(replicated[name], [2.5, 97.5])
             value = scale * score(p.tolist(), (y > 0.5).tolist())
             lines.append(
@@ -298,7 +322,7 @@ def paired_differences(
             )
         for name in PREDICTORS[1:]:
             metric = f"{measure}: memory - {name}"
-            if index is None:
+            if counts is None:
                 paired.append(Summary(PAIRED, metric, None, None, None, len(groups), 0, None))
                 continue
             memory, other = (np.asarray(probabilities[n], float) for n in ("memory", name))
@@ -311,13 +335,13 @@ def paired_differences(
     return lines + paired
 
 
-def _replicates(score, p: np.ndarray, y: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """``score`` of ``p`` on every bootstrap replicate (rows of ``index``)."""
+def _replicates(score, p: np.ndarray, y: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``score`` of ``p`` on every bootstrap replicate (rows of ``counts``, :func:`_resampled`)."""
     if score is baselines.calibration_error:
-        return _calibration_errors(p, y, index)
+        return _calibration_errors(p, y, counts)
     if score is baselines.brier:
-        return ((p - y) ** 2)[index].mean(axis=1)
-    return ((p >= THRESHOLD) == (y > 0.5)).astype(float)[index].mean(axis=1)
+        return counts @ ((p - y) ** 2) / counts.shape[1]
+    return counts @ ((p >= THRESHOLD) == (y > 0.5)).astype(float) / counts.shape[1]
 
 
 def verdict(lines: Sequence[Summary], baseline: str = "frequency per location") -> str:

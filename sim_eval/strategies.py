@@ -17,7 +17,10 @@ Each strategy gives one CSV row per object.
   designator alone (as listing 4.30 conditions on the object only); the rank of the object's type among
   the objects expected for ``perceive-object (a ?obj-desig)`` given only the
   training object's location; the MLN and the naive completion, a try
-  succeeding when its location equals the training designator's.
+  succeeding when its location equals the training designator's;
+* **estimate** -- no plan runs: the theoretical test's success estimate
+  alone, for the test kitchens that only the informed test and the success
+  estimate are run in (:mod:`sim_eval.protocol`).
 
 A completion attempt counts as a success (``success``) only when the plan
 succeeded *and* put down the intended object; in training and the informed
@@ -148,22 +151,35 @@ def mln_completion(memory: RobotMemory) -> Strategy:
     return strategy
 
 
+def estimate_columns(memory: RobotMemory, obj: SampledObject, tables: Tables) -> dict[str, Any]:
+    """Return the estimated success of displacing ``obj`` with its training designator alone (listing 4.30)."""
+    training = obj.training_designator(tables)
+    estimate = memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: training})
+    return {
+        "designator": to_cram(training),
+        "estimated_success": estimate.success,
+        "experience": int(estimate.experience),
+    }
+
+
+def success_estimate(memory: RobotMemory) -> Strategy:
+    """Return the estimate phase: the theoretical test's success estimate alone."""
+    return lambda plans, obj, tables: estimate_columns(memory, obj, tables)
+
+
 def theoretical(memory: RobotMemory) -> Strategy:
     """Return the theoretical test: inferences only, compared with the training designator."""
 
     def strategy(plans: Plans | None, obj: SampledObject, tables: Tables) -> dict[str, Any]:
-        training = obj.training_designator(tables)
-        location = training.get("AT")
+        estimated = estimate_columns(memory, obj, tables)
+        location = obj.training_designator(tables).get("AT")
         assert isinstance(location, Designator)
-        estimate = memory.success_probability(*DISPLACE, {OBJECT_PARAMETER: training})  # listing 4.30
         expected = memory.expected_objects(location, *PERCEIVE)
         rank = expected.rank(tables.object_type(obj.type).symbol)
         mln_success, mln_tries = tries_until(mln_candidates(memory, obj, tables), location)
         naive_success, naive_tries = tries_until(naive_candidates(obj, tables), location)
         return {
-            "designator": to_cram(training),
-            "estimated_success": estimate.success,
-            "experience": int(estimate.experience),
+            **estimated,
             "type_rank": rank if rank is not None else "",
             "types_expected": len(expected.ranking),
             "best_type": expected.best or "",
@@ -181,6 +197,7 @@ STRATEGIES: dict[str, Strategy] = {"training": informed, "informed": informed, "
 MEMORY_STRATEGIES: dict[str, Callable[[Path], Strategy]] = {
     "mln": lambda directory: mln_completion(RobotMemory(directory)),
     "theory": lambda directory: theoretical(RobotMemory(directory)),
+    "estimate": lambda directory: success_estimate(RobotMemory(directory)),
 }
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-#: two seeds of two training kitchens and one test kitchen of three objects each
-SIM_RUN = ["--train", "2", "--test", "1", "--objects", "3", "--seeds", "2", "--quiet"]
+#: two seeds of two training kitchens, one test kitchen and one estimate kitchen, of three objects each
+SIM_RUN = ["--train", "2", "--test", "1", "--estimate", "1", "--objects", "3", "--seeds", "2", "--quiet"]
 
 
 @pytest.fixture(scope="session")

@@ -48,3 +48,15 @@ def test_the_decision_tree_learns_a_separable_rule_and_scores_are_right():
     assert baselines.decision_tree([("mug", "sink", True)] * 3)([("pot", "oven")]) == [1.0]  # one class only
     assert baselines.brier([1.0, 0.0, 0.5], [True, True, False]) == pytest.approx((0 + 1 + 0.25) / 3)
     assert baselines.accuracy([0.5, 0.49], [True, False]) == 1.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(examples)
+def test_leave_one_out_is_each_object_s_others_in_its_cell(objects):
+    right = 0
+    for i, (t, loc, s) in enumerate(objects):  # the definition, object by object
+        others = [o[2] for j, o in enumerate(objects) if j != i and o[:2] == (t, loc)]
+        rest = [o[2] for j, o in enumerate(objects) if j != i]
+        share = sum(others) / len(others) if others else sum(rest) / len(rest)
+        right += (share >= 0.5) == s
+    assert baselines.ceiling_leave_one_out(objects) == pytest.approx(right / len(objects), abs=1e-12)

@@ -27,7 +27,7 @@ def cli_run(sim_run):
 def test_every_seed_is_a_whole_run_with_its_own_kitchens(sim_run):
     assert sorted(p.name for p in sim_run.iterdir() if p.is_dir()) == ["seed-0", "seed-1"]
     first, second = (read_csv(sim_run / f"seed-{s}" / "informed.csv") for s in (0, 1))
-    assert len(first) == len(second) == 3
+    assert len(first) == len(second) == 6  # a test kitchen and an estimate kitchen of three objects
     assert [(r["type"], r["x"]) for r in first] != [(r["type"], r["x"]) for r in second]
     assert (sim_run / "seed-1" / "memory" / "memory.mln").exists()
     assert not (sim_run / "seed-1" / "table74.csv").exists()  # table 7.4 is measured on the first seed
@@ -39,7 +39,7 @@ def test_two_kitchen_run_writes_every_csv(cli_run, sim_run):
     informed = read_csv(out / "informed.csv")
     mln, theory = read_csv(out / "mln.csv"), read_csv(out / "theory.csv")
     assert len(mln) == len(theory) == 3
-    assert [r["object"] for r in theory] == [r["object"] for r in informed]
+    assert [(r["kitchen"], r["object"]) for r in theory] == [(r["kitchen"], r["object"]) for r in informed[:3]]
     for row in mln:
         assert int(row["tries"]) >= 1 and row["success"] in ("0", "1")
         assert any(k.startswith("DUMMY-KEY") for k in parse_designator(row["designator"]).keys())  # noqa: SIM118 -- a designator, not a dict
@@ -64,7 +64,11 @@ def test_statistics_csv_has_table_7_3_over_the_seeds(sim_run):
         shares.append(100 * sum(int(r["success"]) for r in informed) / len(informed))
     first = table[0]
     assert float(first["mean"]) == pytest.approx(sum(shares) / 2, abs=1e-4)
-    assert (first["seeds"], first["objects"]) == ("2", "6")
+    assert (first["seeds"], first["objects"]) == ("2", "12")
+    estimated = {r["metric"]: r for r in table}["Average estimated success rate (%)"]
+    assert estimated["objects"] == "12"  # the theory and the estimate kitchens' objects
+    ranked = {r["metric"]: r for r in table}["Successfully guessed objects for a location (%)"]
+    assert ranked["objects"] == "6"  # the theoretical test's only
     assert float(first["ci_low"]) <= float(first["mean"]) <= float(first["ci_high"])
     assert table[-1]["mean"] == "" and table[-1]["thesis"] == ""  # naive in theory never fails
     beyond = [r["metric"] for r in rows[len(THESIS_TABLE_7_3) :] if r["section"] == PREDICTION]
@@ -85,8 +89,8 @@ def test_statistics_csv_has_table_7_3_over_the_seeds(sim_run):
     brier = {r["metric"]: r for r in paired}["Brier score: memory - frequency per location"]
     means = {r["metric"]: float(r["mean"]) for r in rows if r["section"] == PREDICTION and r["mean"] != ""}
     pooled = {r["metric"]: float(r["mean"]) for r in rows if r["section"] == POOLED}
-    assert brier["objects"] == "6" and float(brier["ci_low"]) <= float(brier["mean"]) <= float(brier["ci_high"])
-    # three objects a seed: the pooled Brier scores are the seeds' means, and the difference is theirs
+    assert brier["objects"] == "12" and float(brier["ci_low"]) <= float(brier["mean"]) <= float(brier["ci_high"])
+    # six objects a seed: the pooled Brier scores are the seeds' means, and the difference is theirs
     for name in ("memory", "frequency per location"):
         assert pooled[f"Brier score: {name}"] == pytest.approx(means[f"Brier score: {name}"], abs=2e-4)
     expected = means["Brier score: memory"] - means["Brier score: frequency per location"]

@@ -7,7 +7,7 @@ from sim_eval.protocol import Config
 
 pytestmark = pytest.mark.slow  # runs the pybullet kitchen
 
-TINY = Config(n_train=1, n_test=1, n_objects=2, seed=3)
+TINY = Config(n_train=1, n_test=1, n_objects=2, seed=3, n_estimate=1)
 
 
 def _files(folder):
@@ -23,6 +23,7 @@ def test_seeds_in_parallel_give_what_they_give_one_after_the_other(tmp_path):
     serial = run_seeds(tmp_path / "serial", TINY, seeds=2, workers=1)
     parallel = run_seeds(tmp_path / "parallel", TINY, seeds=2, workers=2)
     assert serial == parallel and list(serial) == [3, 4]
+    assert "estimate" not in serial[3] and serial[3]["informed"][1] == 4  # no outcome to count; two test kitchens
     assert [p.name for p in seed_folders(tmp_path / "parallel")] == ["seed-3", "seed-4"]
     for name in ("seed-3", "seed-4"):
         a, b = _files(tmp_path / "serial" / name), _files(tmp_path / "parallel" / name)
