@@ -1,8 +1,8 @@
 """Several seeds of the protocol, one folder each, run side by side (thesis section 7.1.1).
 
-One seed is 50 test objects, too few to compare a share with the thesis's
-(a 95 % interval of ±13 points around 62 %), so ``robot-memory sim run``
-repeats the whole protocol -- kitchens, training, tests -- with the seeds
+One seed's training kitchens are one draw of what the memory learns from,
+and its 200 test objects give a completion share a 95 % interval of about
+±7 points, so ``robot-memory sim run`` repeats the whole protocol -- kitchens, training, tests -- with the seeds
 ``seed``, ``seed + 1``, ... in ``OUT/seed-<n>/`` (each a complete run that
 :func:`sim_eval.protocol.run` can resume) and :mod:`sim_eval.report`
 summarises them.  Seeds run in worker processes, one per core by default,

@@ -20,8 +20,8 @@ kitchens.  The informed test runs in those and in ``n_estimate`` more, whose
 objects only the success estimate asks about: a success estimate costs a
 displacement and one inference, a completion several of each, so the success
 lines get the test objects their intervals need (a paired Brier difference
-varies by about 0.085 an object: about 7,000 objects for an interval of
-+-0.002) at a fifth of the cost of as many whole test kitchens.
+varies by 0.08 to 0.09 an object: about 7,000 objects for an interval of
++-0.002) at about a quarter of the cost of as many whole test kitchens.
 
 The strategies are :mod:`sim_eval.strategies`; this module runs them.
 
