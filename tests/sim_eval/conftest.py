@@ -1,6 +1,7 @@
 """The ``robot-memory sim run`` the sim_eval tests read, run once per test session
 (per pytest-xdist worker).  It is read only: a test that writes into it takes
-:func:`sim_run_copy`."""
+:func:`sim_run_copy`.  The modules that read it carry ``xdist_group("sim-run")``,
+so ``--dist loadgroup`` runs them in one worker, which runs the simulation once."""
 
 from __future__ import annotations
 

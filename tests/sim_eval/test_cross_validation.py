@@ -5,7 +5,8 @@ import pytest
 from sim_eval import cross_validation
 from sim_eval.csv_files import read_csv
 
-pytestmark = pytest.mark.slow  # runs the pybullet kitchen
+# runs the pybullet kitchen, and reads the shared sim run (in one worker: conftest.py)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sim-run")]
 
 
 @pytest.fixture

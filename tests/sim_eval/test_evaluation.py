@@ -13,7 +13,8 @@ from sim_eval.strategies import same_location, theoretical, tries_until
 from sim_eval.tables import THESIS_TABLES
 from sim_eval.timing import measure
 
-pytestmark = pytest.mark.slow  # runs the pybullet kitchen
+# runs the pybullet kitchen, and reads the shared sim run (in one worker: conftest.py)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sim-run")]
 
 LOCATIONS = [loc.name for loc in THESIS_TABLES.locations]
 
