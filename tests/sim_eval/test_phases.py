@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from sim_eval.protocol import PHASES, Config, phase_kitchens, prepare
 from sim_eval.sampling import sample_kitchens
 
@@ -30,3 +32,12 @@ def test_a_run_stored_before_the_estimate_phase_resumes_without_one(tmp_path):
     (tmp_path / "config.json").write_text(json.dumps(stored))
     assert Config.from_json(stored) == old
     assert [k.name for k in prepare(tmp_path, old)] == ["train-00", "test-00"]
+
+
+def test_a_negative_number_of_estimate_kitchens_is_refused_by_the_command_line(tmp_path, capsys):
+    from robot_memory_cli.main import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["sim", "run", "--out", str(tmp_path / "run"), "--estimate", "-1"])
+    assert exit_.value.code == 2 and "--estimate: must be at least 0, not -1" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
