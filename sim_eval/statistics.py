@@ -3,7 +3,7 @@
 * *Successful grasps* -- the share of objects displaced (informed, mln,
   naive) or, in theory, completed to the training location;
 * *Average estimated success rate* -- the mean success estimate of the
-  theoretical test;
+  theoretical test and the estimate phase (every test kitchen's objects);
 * *Correctly guessed success* -- the share of objects whose estimate,
   binarised at 0.5 (0.5 and above: success), matches the informed test;
 * *Successfully guessed objects for a location* -- the share of objects
