@@ -38,7 +38,7 @@ from __future__ import annotations
 import functools
 import json
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -170,7 +170,11 @@ def prepare(out: Path, config: Config, tables: Tables = THESIS_TABLES) -> list[K
     if config_path.exists():
         stored = Config.from_json(json.loads(config_path.read_text()))
         if stored != config:
-            raise ValueError(f"{out} holds a run with {stored}; it cannot be resumed with {config}")
+            hint = ""
+            if replace(stored, n_estimate=config.n_estimate) == config:
+                n = stored.n_estimate
+                hint = f" (it has {n} estimate kitchens: resume it with `sim run --estimate {n}`)"
+            raise ValueError(f"{out} holds a run with {stored}; it cannot be resumed with {config}{hint}")
         return load_kitchens(out / "kitchens.json")
     kitchens = sample_kitchens(config.n_train, config.n_test + config.n_estimate, config.n_objects, config.seed, tables)
     save_kitchens(kitchens, out / "kitchens.json")

@@ -32,6 +32,10 @@ def test_a_run_stored_before_the_estimate_phase_resumes_without_one(tmp_path):
     (tmp_path / "config.json").write_text(json.dumps(stored))
     assert Config.from_json(stored) == old
     assert [k.name for k in prepare(tmp_path, old)] == ["train-00", "test-00"]
+    with pytest.raises(ValueError, match=r"resume it with `sim run --estimate 0`"):
+        prepare(tmp_path, Config(n_train=1, n_test=1, n_objects=1))  # today's default of estimate kitchens
+    with pytest.raises(ValueError, match=r"cannot be resumed with Config\(n_train=2.*\)$"):
+        prepare(tmp_path, Config(n_train=2, n_test=1, n_objects=1, n_estimate=0))  # no hint where more differs
 
 
 def test_a_negative_number_of_estimate_kitchens_is_refused_by_the_command_line(tmp_path, capsys):
