@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 #: seconds one table 7.4 completion may take (:func:`sim_eval.timing.table_7_4`)
@@ -53,18 +54,16 @@ def report_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _at_least_zero(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, not {value}")
-    return value
+def _at_least(minimum: int) -> Callable[[str], int]:
+    """Return an argparse type: an integer of at least ``minimum``."""
 
+    def number(text: str) -> int:
+        value = int(text)
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, not {value}")
+        return value
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
+    return number
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -82,7 +81,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--estimate",
-        type=_at_least_zero,
+        type=_at_least(0),
         default=130,
         help="more test kitchens for the success estimates alone: informed test and estimate, no completion "
         "(default 130: 7,500 test objects for the success lines over the default seeds)",
@@ -90,7 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--objects", type=int, default=10, help="objects per kitchen (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed of the kitchen sampler (default 0)")
     parser.add_argument(
-        "--seeds", type=_positive, default=5, help="seeds run, from --seed on, each in OUT/seed-N (default 5)"
+        "--seeds", type=_at_least(1), default=5, help="seeds run, from --seed on, each in OUT/seed-N (default 5)"
     )
     parser.add_argument(
         "--weights",
@@ -98,7 +97,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="backoff",
         help="the memory's weights (robot-memory learn --weights; default backoff; closed-form is the thesis's)",
     )
-    parser.add_argument("--workers", type=_positive, default=None, help="seeds run at once (default: one per core)")
+    parser.add_argument("--workers", type=_at_least(1), default=None, help="seeds run at once (default: one per core)")
     parser.add_argument(
         "--timeout",
         type=float,
